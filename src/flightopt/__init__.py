@@ -1,0 +1,8 @@
+"""flightopt: flight plans that minimise total cost in real forecast weather.
+
+The package is organised by physical concern (see docs/architecture.md):
+``atmosphere`` (ISA and airspeeds), ``weather`` (GRIB/NetCDF input, 4D
+interpolation), ``errors`` (typed exceptions) and ``cli``.
+"""
+
+__version__ = "0.1.0"

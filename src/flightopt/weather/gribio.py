@@ -1,0 +1,260 @@
+"""Forecast readers: GRIB (ecCodes) and NetCDF/zarr (xarray).
+
+Each reader returns a :class:`RawFields`: 2-D fields keyed by
+(variable, valid time, level) on one lat-lon geometry, already cut to the
+requested area and levels, so memory is proportional to the subset and not to
+the file. ``grid.py`` stacks them into a :class:`~flightopt.weather.WeatherGrid`.
+
+Variables are named ``T`` (air temperature, K), ``U`` (eastward wind, m/s),
+``V`` (northward wind, m/s); levels are isobaric, in Pa.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from flightopt.errors import WeatherError
+from flightopt.weather.lonlat import Geometry, Selection, select
+
+VARIABLES = ("T", "U", "V")
+_GRIB_NAMES = {"t": "T", "u": "U", "v": "V"}
+
+
+@dataclass
+class RawFields:
+    """Fields read from one file: {(var, time datetime64[s], level_pa): 2-D array}."""
+
+    source: str
+    geometry: Geometry          # the file's own lat/lon axes (before selection)
+    selection: Selection        # indices and continuous longitudes kept
+    fields: dict = field(default_factory=dict)
+
+
+def sniff(path: str) -> str:
+    """Return 'grib', 'netcdf' or 'zarr' for a path, or raise WeatherError."""
+    if not os.path.exists(path):
+        raise WeatherError(f"{path}: file not found")
+    if os.path.isdir(path):
+        names = set(os.listdir(path))
+        if names & {".zgroup", ".zmetadata", "zarr.json", ".zattrs"}:
+            return "zarr"
+        raise WeatherError(f"{path}: is a folder but not a zarr store")
+    with open(path, "rb") as fh:
+        head = fh.read(4096)
+    if not head:
+        raise WeatherError(f"{path}: file is empty; need a GRIB2, NetCDF or zarr forecast")
+    if head[:3] == b"CDF" or head[:4] == b"\x89HDF":
+        return "netcdf"
+    if b"GRIB" in head:
+        return "grib"
+    raise WeatherError(f"{path}: not a GRIB, NetCDF or zarr file (no GRIB/CDF/HDF5 signature)")
+
+
+def read(path: str, bbox=None, levels_pa=None) -> RawFields:
+    """Read the T, U, V fields of one file (see module docstring)."""
+    kind = sniff(path)
+    if kind == "grib":
+        return read_grib(path, bbox=bbox, levels_pa=levels_pa)
+    return read_xarray(path, kind, bbox=bbox, levels_pa=levels_pa)
+
+
+# ---------------------------------------------------------------- GRIB
+def _grib_time(date: int, hhmm: int) -> np.datetime64:
+    y, mo, d = date // 10000, (date // 100) % 100, date % 100
+    h, mi = hhmm // 100, hhmm % 100
+    return np.datetime64(f"{y:04d}-{mo:02d}-{d:02d}T{h:02d}:{mi:02d}:00", "s")
+
+
+def _grib_geometry(ec, h, path) -> Geometry:
+    ni = ec.codes_get(h, "Ni")
+    nj = ec.codes_get(h, "Nj")
+    lat1 = ec.codes_get(h, "latitudeOfFirstGridPointInDegrees")
+    lat2 = ec.codes_get(h, "latitudeOfLastGridPointInDegrees")
+    lon1 = ec.codes_get(h, "longitudeOfFirstGridPointInDegrees")
+    lon2 = ec.codes_get(h, "longitudeOfLastGridPointInDegrees")
+    if ec.codes_get(h, "iScansNegatively"):
+        lon1, lon2 = lon2, lon1
+    # make longitudes continuous eastwards
+    while lon2 < lon1:
+        lon2 += 360.0
+    lats = np.linspace(lat1, lat2, nj)
+    lons = np.linspace(lon1, lon2, ni)
+    if ec.codes_get(h, "jPointsAreConsecutive"):
+        raise WeatherError(f"{path}: column-major GRIB scanning (jPointsAreConsecutive=1) is not supported")
+    return Geometry(lats=lats, lons=lons, lat_flip=bool(lats[0] > lats[-1]),
+                    lon_flip=bool(ec.codes_get(h, "iScansNegatively")))
+
+
+def read_grib(path: str, bbox=None, levels_pa=None) -> RawFields:
+    """Read T/U/V on isobaric levels from a GRIB (edition 1 or 2) file with ecCodes.
+
+    NCEP packs u and v in one multi-field message: multi-field support is
+    switched on so that both are seen.
+    """
+    import eccodes as ec
+
+    out = None
+    seen_grid_types = set()
+    seen_other = set()
+    want_levels = None if levels_pa is None else {float(p) for p in levels_pa}
+    ec.codes_grib_multi_support_on()
+    try:
+        with open(path, "rb") as fh:
+            while True:
+                try:
+                    h = ec.codes_grib_new_from_file(fh)
+                except ec.CodesInternalError as e:
+                    raise WeatherError(f"{path}: truncated or corrupt GRIB message ({e})") from None
+                if h is None:
+                    break
+                try:
+                    out = _grib_message(ec, h, path, bbox, want_levels, out,
+                                        seen_grid_types, seen_other)
+                except ec.CodesInternalError as e:
+                    raise WeatherError(f"{path}: unreadable GRIB message ({e})") from None
+                finally:
+                    ec.codes_release(h)
+    finally:
+        ec.codes_grib_multi_support_off()
+    if out is None or not out.fields:
+        bad = sorted(g for g in seen_grid_types if g != "regular_ll")
+        if bad:
+            raise WeatherError(f"{path}: grid type {bad[0]} is not supported; need regular_ll")
+        if not seen_grid_types and not seen_other:
+            raise WeatherError(f"{path}: no GRIB message could be read (truncated or not GRIB)")
+        found = ", ".join(sorted(seen_other)[:8]) or "nothing"
+        raise WeatherError(
+            f"{path}: no u/v/t on isobaric levels (found: {found}); need temperature and wind "
+            f"components on pressure levels"
+        )
+    return out
+
+
+def _grib_message(ec, h, path, bbox, want_levels, out, seen_grid_types, seen_other):
+    short = ec.codes_get(h, "shortName")
+    tol = ec.codes_get(h, "typeOfLevel")
+    grid_type = ec.codes_get(h, "gridType")
+    seen_grid_types.add(grid_type)
+    var = _GRIB_NAMES.get(short)
+    if var is None or tol != "isobaricInhPa":
+        seen_other.add(f"{short}@{tol}")
+        return out
+    if grid_type != "regular_ll":
+        raise WeatherError(f"{path}: grid type {grid_type} is not supported; need regular_ll")
+    level_pa = float(ec.codes_get(h, "level")) * 100.0
+    if want_levels is not None and level_pa not in want_levels:
+        return out
+    geom = _grib_geometry(ec, h, path)
+    if out is None:
+        out = RawFields(source=path, geometry=geom, selection=select(geom, bbox, path))
+    elif not out.geometry.same_as(geom):
+        raise WeatherError(f"{path}: messages on different lat-lon grids; need one grid per file")
+    values = np.asarray(ec.codes_get_values(h), dtype=np.float64)
+    if values.size != geom.lats.size * geom.lons.size:
+        raise WeatherError(f"{path}: {short} at {level_pa / 100:g} hPa has {values.size} values, "
+                           f"expected {geom.lats.size} x {geom.lons.size}")
+    if ec.codes_get(h, "bitmapPresent"):
+        values[values == ec.codes_get(h, "missingValue")] = np.nan
+    grid2d = values.reshape(geom.lats.size, geom.lons.size)
+    t = _grib_time(ec.codes_get(h, "validityDate"), ec.codes_get(h, "validityTime"))
+    key = (var, t, level_pa)
+    if key in out.fields:
+        raise WeatherError(f"{path}: {short} at {level_pa / 100:g} hPa valid {t} appears twice")
+    out.fields[key] = out.selection.apply(grid2d)
+    return out
+
+
+# ---------------------------------------------------------------- NetCDF / zarr
+_NC_VARS = {
+    "T": ("t", "T", "air_temperature", "ta", "temperature"),
+    "U": ("u", "U", "eastward_wind", "ua", "u_component_of_wind"),
+    "V": ("v", "V", "northward_wind", "va", "v_component_of_wind"),
+}
+_NC_UNITS = {"T": {"K", "kelvin", "Kelvin"},
+             "U": {"m s**-1", "m/s", "m s-1", "m.s-1", "meter/second", "meters/second"},
+             "V": {"m s**-1", "m/s", "m s-1", "m.s-1", "meter/second", "meters/second"}}
+_NC_LAT = ("latitude", "lat")
+_NC_LON = ("longitude", "lon")
+_NC_LEV = ("isobaricInhPa", "pressure_level", "level", "plev", "lev", "isobaric", "pressure")
+_NC_TIME = ("valid_time", "time")
+
+
+def _pick(names, candidates, what, path):
+    for c in candidates:
+        if c in names:
+            return c
+    raise WeatherError(f"{path}: no {what} found (looked for {', '.join(candidates)}; "
+                       f"file has {', '.join(sorted(map(str, names))) or 'nothing'})")
+
+
+def read_xarray(path: str, kind: str, bbox=None, levels_pa=None) -> RawFields:
+    """Read T/U/V on pressure levels from a NetCDF file or zarr store with xarray."""
+    import xarray as xr
+
+    try:
+        if kind == "zarr":
+            ds = xr.open_zarr(path, consolidated=os.path.exists(os.path.join(path, ".zmetadata")))
+        else:
+            ds = xr.open_dataset(path, engine="netcdf4")
+    except Exception as e:  # xarray raises many types on a corrupt file
+        first = str(e).strip().splitlines()[0] if str(e).strip() else ""
+        raise WeatherError(f"{path}: cannot open as {kind} ({type(e).__name__}: {first})") from None
+    with ds:
+        names = set(ds.variables)
+        vnames = {v: _pick(names, _NC_VARS[v], f"variable {v}", path) for v in VARIABLES}
+        latn = _pick(names, _NC_LAT, "latitude coordinate", path)
+        lonn = _pick(names, _NC_LON, "longitude coordinate", path)
+        levn = _pick(names, _NC_LEV, "pressure-level coordinate", path)
+        lev = np.atleast_1d(np.asarray(ds[levn].values, dtype=np.float64))
+        lev_units = str(ds[levn].attrs.get("units", "hPa"))
+        if lev_units in ("Pa", "pascal", "Pascal"):
+            lev_pa = lev
+        elif lev_units in ("hPa", "millibar", "mbar", "mb", "hectopascal"):
+            lev_pa = lev * 100.0
+        else:
+            raise WeatherError(f"{path}: pressure levels in unit {lev_units!r}; need hPa or Pa")
+        timen = next((c for c in _NC_TIME if c in names), None)
+        if timen is None:
+            raise WeatherError(f"{path}: no valid time (looked for {', '.join(_NC_TIME)})")
+        times = np.atleast_1d(np.asarray(ds[timen].values).astype("datetime64[s]"))
+        lats = np.asarray(ds[latn].values, dtype=np.float64)
+        lons = np.asarray(ds[lonn].values, dtype=np.float64)
+        if lats.ndim != 1 or lons.ndim != 1:
+            raise WeatherError(f"{path}: latitude/longitude are not 1-D; need a regular lat-lon grid")
+        lons = np.unwrap(lons, period=360.0) if lons.size > 1 else lons
+        geom = Geometry(lats=lats, lons=lons, lat_flip=bool(lats.size > 1 and lats[0] > lats[-1]),
+                        lon_flip=bool(lons.size > 1 and lons[0] > lons[-1]))
+        out = RawFields(source=path, geometry=geom, selection=select(geom, bbox, path))
+        want = None if levels_pa is None else {float(p) for p in levels_pa}
+        for v in VARIABLES:
+            da = ds[vnames[v]]
+            units = str(da.attrs.get("units", ""))
+            if units and units not in _NC_UNITS[v]:
+                raise WeatherError(f"{path}: variable {vnames[v]} has unit {units!r}; "
+                                   f"need {sorted(_NC_UNITS[v])[0]}")
+            dims = set(da.dims)
+            order = [d for d in (timen, levn, latn, lonn) if d in dims]
+            extra = dims - set(order)
+            if extra:
+                raise WeatherError(f"{path}: variable {vnames[v]} has unexpected dimensions {sorted(extra)}")
+            if latn not in dims or lonn not in dims:
+                raise WeatherError(f"{path}: variable {vnames[v]} is not on the latitude/longitude grid")
+            da = da.transpose(*order)
+            for it, t in enumerate(times):
+                for il, p in enumerate(lev_pa):
+                    if want is not None and p not in want:
+                        continue
+                    sel = {}
+                    if timen in dims:
+                        sel[timen] = it
+                    if levn in dims:
+                        sel[levn] = il
+                    arr = np.asarray(da.isel(sel).values, dtype=np.float64)
+                    out.fields[(v, t, float(p))] = out.selection.apply(arr)
+    if not out.fields:
+        raise WeatherError(f"{path}: none of the requested levels are in the file")
+    return out
+
