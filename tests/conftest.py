@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from flightopt.weather.synthetic import write_grib2
+from flightopt.weather.synthetic import moving_jet, write_grib2
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED = Path(os.environ.get("FLIGHTOPT_SHARED_DATA", REPO.parent / "shared" / "data"))
@@ -27,15 +27,7 @@ def shared_file(name: str) -> Path:
     pytest.skip(f"{name} not available")
 
 
-def analytic_field(var, t_s, p_pa, lat, lon):
-    """A smooth, non-linear field that changes with time (for 4D tests)."""
-    h = (t_s - T_START_S) / 3600.0
-    jet = np.exp(-((lat - 45.0 - 0.5 * h) / 8.0) ** 2)
-    if var == "T":
-        return 220.0 + 0.3 * (60.0 - lat) + 2e-4 * (p_pa - 25000.0) + 0.2 * h + 3.0 * np.sin(np.radians(3 * lon))
-    if var == "U":
-        return 10.0 + 60.0 * jet * (1.0 + 1e-5 * (p_pa - 30000.0)) + 0.5 * h
-    return 5.0 * np.cos(np.radians(2 * lon + 10 * h)) - 2e-5 * p_pa
+analytic_field = moving_jet(T_START_S)
 
 
 @pytest.fixture(scope="session")

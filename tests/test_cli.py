@@ -53,11 +53,11 @@ def test_bench_weather_prints_result_line():
     assert last.startswith("RESULT interp_points_per_s=") and "scalar_points_per_s=" in last
 
 
-@pytest.mark.parametrize("cmd", [[], ["weather"], ["weather", "info"], ["bench"], ["bench", "weather"], ["demo"]])
+@pytest.mark.parametrize("cmd", [[], ["weather"], ["weather", "info"], ["bench"], ["bench", "weather"], ["bench", "adm"], ["demo"], ["grid"], ["scenario"], ["scenario", "list"], ["scenario", "show"]])
 def test_every_command_has_help(cmd):
     r = run(*cmd, "--help")
     assert r.exit_code == 0
-    if cmd and cmd[-1] not in ("weather", "bench") or cmd == ["bench", "weather"]:
+    if cmd and cmd[-1] not in ("weather", "bench", "scenario") or cmd[:1] == ["bench"] and len(cmd) == 2:
         assert "Example:" in r.output
 
 
@@ -66,3 +66,44 @@ def test_console_script_installed():
     out = subprocess.run([exe, "weather", "info", "--json"], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert json.loads(out.stdout)["times"] == ["2011-01-15T12:00:00Z"]
+
+
+def test_grid_command_json_and_geojson(tmp_path):
+    gj = tmp_path / "g.geojson"
+    r = run("grid", "--scenario", "tsc601", "--json", "--geojson", gj)
+    assert r.exit_code == 0, r.output
+    info = json.loads(r.output)
+    assert {k: info[k] for k in ("segments", "nodes_total", "max_across")} == {
+        "segments": 55, "nodes_total": 3056, "max_across": 101}
+    assert info["ort_nm"] == pytest.approx(2712.4, abs=0.1) and info["segment_nm"] < 50
+    assert json.loads(gj.read_text())["type"] == "FeatureCollection"
+    r = run("grid", "--scenario", "tsc601", "--max-dev-nm", "250", "--lateral-step-nm", "20",
+            "--max-lateral-steps", "1", "--json")
+    assert json.loads(r.output)["nodes_total"] == 1148
+
+
+def test_grid_command_bad_scenario_exit_2(tmp_path):
+    r = run("grid", "--scenario", "nosuch")
+    assert r.exit_code == 2 and "not a bundled scenario" in r.stderr
+    p = tmp_path / "bad.toml"
+    p.write_text('name = "x"\n[aircraft]\ntype = "B77W"\ncolour = "red"\n')
+    r = run("grid", "--scenario", p)
+    assert r.exit_code == 2
+    assert len(r.stderr.strip().splitlines()) == 1 and "unknown key 'aircraft.colour'" in r.stderr
+
+
+def test_scenario_list_and_show():
+    r = run("scenario", "list")
+    assert r.exit_code == 0 and all(n in r.output for n in ("demo", "aal107", "swr40", "tsc601", "wk24"))
+    r = run("scenario", "show", "demo", "--json")
+    assert r.exit_code == 0 and json.loads(r.output)["aircraft"]["type"] == "B77W"
+
+
+def test_bench_adm_prints_result_line():
+    r = run("bench", "adm", "--lookups", "20000")
+    assert r.exit_code == 0, r.output
+    last = r.output.strip().splitlines()[-1]
+    assert last.startswith("RESULT grids=4 nodes=2180,1148,3056,1556 max_abs_diff=")
+    kv = dict(x.split("=") for x in last.split()[1:])
+    assert float(kv["max_abs_diff"]) < 1e-10
+    assert float(kv["lookup_speedup"]) > 1.0

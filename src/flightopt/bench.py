@@ -45,3 +45,90 @@ def bench_weather(paths=None, points: int = 1_000_000, seed: int = 0, repeats: i
     return {"points": points, "interp_points_per_s": points / t_vec,
             "scalar_points_per_s": points / t_sca, "max_abs_diff": max_diff,
             "grid_shape": "x".join(map(str, wx.data.shape))}
+
+
+TSC601_GRIDS = ((250.0, 10.0, 2), (250.0, 20.0, 1), (500.0, 10.0, 2), (500.0, 20.0, 1))
+
+
+def tsc601_forecast(path: str, sc, margin_deg: float = 1.8, step_deg: float = 0.6) -> str:
+    """Write the ADM benchmark's forecast: 5 steps (12-24 UTC, 3-hourly) at
+    ``step_deg`` over the area of the widest tsc601 grid, levels 300 and 350 hPa,
+    analytic moving-jet fields (see :func:`flightopt.weather.synthetic.moving_jet`)."""
+    from flightopt.weather.synthetic import moving_jet, write_grib2
+
+    g = sc.grid_model(max_dev_nm=500.0, lateral_step_nm=10.0, max_lateral_steps=2)
+    la, lo = g.node_latlon()
+    lats = np.arange(np.floor(la.max() + margin_deg), la.min() - margin_deg, -step_deg)
+    lons = np.arange(np.floor(lo.min() - margin_deg), lo.max() + margin_deg, step_deg)
+    day = np.datetime64(sc.start.time_utc.strftime("%Y-%m-%d"), "s")
+    times = [day + np.timedelta64(12 + 3 * k, "h") for k in range(5)]
+    t0 = float(times[0].astype(np.int64))
+    return write_grib2(path, times, [300, 350], lats, lons, moving_jet(t0))
+
+
+def bench_adm(scenario: str = "tsc601", lookups: int = 1_000_000, seed: int = 0, repeats: int = 5) -> dict:
+    """The thesis' ADM experiment (Tables 3.7-3.9) on a generated 5-step forecast.
+
+    For each of the four tsc601 grids: node count, ADM build time by the direct
+    formulas and via 4D interpolation (compiled kernels, best of ``repeats``),
+    memory, the largest |ADM - 4D| over every node at each forecast time and at
+    10 equally spaced times inside each interval, and the lookup speed ratio
+    (compiled scalar 4D / compiled scalar ADM on the same random node-time points).
+    """
+    import tempfile
+
+    from flightopt import weather
+    from flightopt.scenario import load_scenario
+    from flightopt.weather import adm as admmod
+
+    sc = load_scenario(scenario, check_weather=False)
+    alt_ft = float(sc.vertical.cruise_alt_ft[0])
+    with tempfile.TemporaryDirectory() as tmp:
+        wx = weather.load(tsc601_forecast(f"{tmp}/tsc601.grib2", sc))
+    levels = admmod.levels_from_alt_ft([alt_ft])
+    ts = wx.time_s
+    window = (ts[0], ts[-1])
+    idx, _, _, _ = admmod._intervals(wx, window)
+    # every forecast time and 10 equally spaced times inside each interval
+    inner = [ts[m] + (ts[m + 1] - ts[m]) * (np.arange(1, 11) / 11.0) for m in range(ts.size - 1)]
+    t_check = np.concatenate([ts] + inner)
+    rng = np.random.default_rng(seed)
+    rows = []
+    for max_dev, lat_step, nw in TSC601_GRIDS:
+        g = sc.grid_model(max_dev_nm=max_dev, lateral_step_nm=lat_step, max_lateral_steps=nw)
+        la, lo = g.node_latlon()
+        la, lo = np.ascontiguousarray(la), np.ascontiguousarray(lo)
+        a = admmod.build(wx, la, lo, levels, window)
+        b = admmod.build_via_4d(wx, la, lo, levels, window)
+        t_direct = _best_of(lambda: admmod._build_direct(*wx.kernel_args, la, lo, levels, idx), repeats)
+        t_4d = _best_of(lambda: admmod._build_4d(*wx.kernel_args, la, lo, levels, idx), repeats)
+        # ADM vs 4D interpolation at every node and check time
+        node = np.repeat(np.arange(la.size), t_check.size)
+        tt = np.tile(t_check, la.size)
+        va = np.stack(a.lookup(node, 0, tt))
+        vb = np.stack(wx.interp(la[node], lo[node], levels[0], tt))
+        max_diff = float(np.max(np.abs(va - vb)))
+        build_diff = float(max(np.abs(a.d0 - b.d0).max(), np.abs(a.dm - b.dm).max() * 3600.0))
+        # lookup speed, compiled scalar both, same points
+        kn = rng.integers(0, la.size, lookups)
+        kt = rng.uniform(ts[0], ts[-1], lookups)
+        lev = np.zeros(lookups, dtype=np.int64)
+        plat, plon, pp = la[kn], lo[kn], np.full(lookups, levels[0])
+        out = np.empty((3, lookups))
+        a_args = a.kernel_args
+        t_adm = _best_of(lambda: admmod.adm_many(*a_args, kn, lev, kt, out), repeats)
+        t_interp = _best_of(lambda: interp_many(*wx.kernel_args, plat, plon, pp, kt, out), repeats)
+        rows.append({"max_dev_nm": max_dev, "lateral_step_nm": lat_step, "max_lateral_steps": nw,
+                     "nodes": int(la.size), "build_direct_ms": t_direct * 1e3, "build_4d_ms": t_4d * 1e3,
+                     "build_speedup": t_4d / t_direct, "bytes": a.nbytes, "max_abs_diff": max_diff,
+                     "direct_vs_4d_build_diff": build_diff, "lookup_adm_ns": t_adm / lookups * 1e9,
+                     "lookup_4d_ns": t_interp / lookups * 1e9, "lookup_speedup": t_interp / t_adm})
+    return {
+        "scenario": scenario, "alt_ft": alt_ft, "pressure_hpa": float(levels[0] / 100.0),
+        "forecast": wx.info(), "intervals": int(ts.size - 1), "check_times": int(t_check.size),
+        "rows": rows, "grids": len(rows), "nodes": ",".join(str(r["nodes"]) for r in rows),
+        "max_abs_diff": max(r["max_abs_diff"] for r in rows),
+        "lookup_speedup": float(np.mean([r["lookup_speedup"] for r in rows])),
+        "lookup_speedup_min": min(r["lookup_speedup"] for r in rows),
+        "build_speedup": float(np.mean([r["build_speedup"] for r in rows])),
+    }

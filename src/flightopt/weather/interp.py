@@ -80,21 +80,27 @@ def _interp_chunk(data, t_ax, p_ax, lat_ax, lon_ax, lat, lon, p, t):
 
 # ---------------------------------------------------------------- compiled
 @njit(cache=True, nogil=True)
-def locate(axis, x):
-    """Compiled scalar form of :func:`locate_numpy` (binary search)."""
-    n = axis.size
-    if n == 1:
-        return 0, 0.0
+def cell(axis, x):
+    """Largest i < n - 1 with axis[i] <= x (0 if x < axis[0]); binary search."""
     lo = 0
-    hi = n - 1
+    hi = axis.size - 1
     while hi - lo > 1:
         mid = (lo + hi) >> 1
         if axis[mid] <= x:
             lo = mid
         else:
             hi = mid
-    a = axis[lo]
-    return lo, (x - a) / (axis[lo + 1] - a)
+    return lo
+
+
+@njit(cache=True, nogil=True)
+def locate(axis, x):
+    """Compiled scalar form of :func:`locate_numpy`: cell index and weight."""
+    if axis.size == 1:
+        return 0, 0.0
+    i = cell(axis, x)
+    a = axis[i]
+    return i, (x - a) / (axis[i + 1] - a)
 
 
 @njit(cache=True, nogil=True)

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flightopt.errors import WeatherError
+from flightopt.errors import WeatherCoverageError, WeatherError
 
 _EPS = 1e-9
 
@@ -91,6 +91,9 @@ def select(geom: Geometry, bbox, path: str = "") -> Selection:
         lat_min, lon_min, lat_max, lon_max = (float(b) for b in bbox)
         if not (-90.0 <= lat_min < lat_max <= 90.0):
             raise WeatherError(f"bbox latitudes ({lat_min}, {lat_max}) must satisfy -90 <= lat_min < lat_max <= 90")
+        if lat_max < lat_sorted[0] or lat_min > lat_sorted[-1]:
+            raise WeatherCoverageError("latitude", f"{lat_min:g}..{lat_max:g}",
+                                       (f"{lat_sorted[0]:g}", f"{lat_sorted[-1]:g}"), "deg")
         i0 = max(int(np.searchsorted(lat_sorted, lat_min, side="right")) - 1, 0)
         i1 = min(int(np.searchsorted(lat_sorted, lat_max, side="left")), lat_sorted.size - 1)
         lat_idx = lat_order[i0:i1 + 1]
@@ -108,6 +111,12 @@ def select(geom: Geometry, bbox, path: str = "") -> Selection:
                 k1 = int(np.ceil((end - lon0) / step - _EPS))
                 ks = np.arange(k0, k1 + 1)
         else:
+            if start > lon_sorted[-1]:          # the area starts west of the grid: look one turn back
+                start, end = start - 360.0, end - 360.0
+            if end < lon0:
+                west = (lon0 + 180.0) % 360.0 - 180.0
+                raise WeatherCoverageError("longitude", f"{(lon_min + 180) % 360 - 180:g}..{(lon_max + 180) % 360 - 180:g}",
+                                           (f"{west:g}", f"{west + lon_sorted[-1] - lon0:g}"), "deg")
             j0 = max(int(np.searchsorted(lon_sorted, start, side="right")) - 1, 0)
             j1 = min(int(np.searchsorted(lon_sorted, end, side="left")), n - 1)
             ks = np.arange(j0, j1 + 1)

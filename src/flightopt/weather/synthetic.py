@@ -66,3 +66,21 @@ def write_grib2(path: str, times: Sequence, levels_hpa: Sequence[float], lats: n
                     finally:
                         ec.codes_release(h)
     return path
+
+
+def moving_jet(t0_s: float, lat0: float = 45.0, drift_deg_per_h: float = 0.5):
+    """An analytic forecast field (for ``write_grib2``) that changes with time:
+    a westerly jet centred at ``lat0`` drifting north at ``drift_deg_per_h``,
+    temperature falling with latitude and height, a wavy meridional wind."""
+
+    def field(var, t_s, p_pa, lat, lon):
+        h = (t_s - t0_s) / 3600.0
+        jet = np.exp(-((lat - lat0 - drift_deg_per_h * h) / 8.0) ** 2)
+        if var == "T":
+            return (220.0 + 0.3 * (60.0 - lat) + 2e-4 * (p_pa - 25000.0) + 0.2 * h
+                    + 3.0 * np.sin(np.radians(3 * lon)))
+        if var == "U":
+            return 10.0 + 60.0 * jet * (1.0 + 1e-5 * (p_pa - 30000.0)) + 0.5 * h
+        return 5.0 * np.cos(np.radians(2 * lon + 10 * h)) - 2e-5 * p_pa
+
+    return field
