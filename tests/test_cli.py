@@ -53,11 +53,11 @@ def test_bench_weather_prints_result_line():
     assert last.startswith("RESULT interp_points_per_s=") and "scalar_points_per_s=" in last
 
 
-@pytest.mark.parametrize("cmd", [[], ["weather"], ["weather", "info"], ["bench"], ["bench", "weather"], ["bench", "adm"], ["demo"], ["grid"], ["scenario"], ["scenario", "list"], ["scenario", "show"]])
+@pytest.mark.parametrize("cmd", [[], ["weather"], ["weather", "info"], ["bench"], ["bench", "weather"], ["bench", "adm"], ["demo"], ["grid"], ["scenario"], ["scenario", "list"], ["scenario", "show"], ["aircraft"], ["aircraft", "info"], ["aircraft", "point"], ["aircraft", "compare"], ["aircraft", "envelope"], ["bench", "aircraft"]])
 def test_every_command_has_help(cmd):
     r = run(*cmd, "--help")
     assert r.exit_code == 0
-    if cmd and cmd[-1] not in ("weather", "bench", "scenario") or cmd[:1] == ["bench"] and len(cmd) == 2:
+    if cmd and cmd[-1] not in ("weather", "bench", "scenario", "aircraft") or cmd[:1] == ["bench"] and len(cmd) == 2:
         assert "Example:" in r.output
 
 
@@ -107,3 +107,51 @@ def test_bench_adm_prints_result_line():
     kv = dict(x.split("=") for x in last.split()[1:])
     assert float(kv["max_abs_diff"]) < 1e-10
     assert float(kv["lookup_speedup"]) > 1.0
+
+
+def test_aircraft_point_json():
+    r = run("aircraft", "point", "B77W", "--mass-kg", "300000", "--alt-ft", "35000", "--mach", "0.84", "--json")
+    assert r.exit_code == 0, r.output
+    d = json.loads(r.output)
+    for k in ("backend", "drag_n", "thrust_mcmb_n", "thrust_mcrz_n", "thrust_idle_n", "fuel_flow_kgh",
+              "specific_range_nm_per_kg", "ceiling_ft", "mach_min", "mach_max"):
+        assert k in d
+    assert d["backend"] == "ps" and 35000 <= d["ceiling_ft"] <= 38000
+    assert d["thrust_mcmb_n"] > d["thrust_mcrz_n"] > d["drag_n"] > d["thrust_idle_n"] > 0
+    r = run("aircraft", "point", "B77W", "--mass-kg", "300000", "--alt-ft", "35000", "--mach", "0.84",
+            "--backend", "openap", "--json")
+    d = json.loads(r.output)
+    assert d["ceiling_ft"] is None and d["mach_min"] is None
+
+
+def test_aircraft_compare_shows_both_backends():
+    r = run("aircraft", "compare", "B77W", "--mass-kg", "290000", "--alt-ft", "35000", "--mach", "0.84")
+    assert r.exit_code == 0, r.output
+    assert "ps" in r.output and "openap" in r.output and "19.96" in r.output and "14.89" in r.output
+
+
+def test_aircraft_info_and_envelope(tmp_path):
+    r = run("aircraft", "info", "A343", "--json")
+    assert r.exit_code == 0 and json.loads(r.output)["n_engines"] == 4
+    png = tmp_path / "env.png"
+    r = run("aircraft", "envelope", "B77W", "--mass-kg", "300000", "--png", png)
+    assert r.exit_code == 0, r.output
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize("args, msg", [
+    (["point", "B77X", "--mass-kg", "3e5", "--alt-ft", "35000", "--mach", "0.84"], "close names: "),
+    (["point", "B77W", "--mass-kg", "4e5", "--alt-ft", "35000", "--mach", "0.84"], "above the B77W MTOW"),
+    (["point", "B77W", "--mass-kg", "1e5", "--alt-ft", "35000", "--mach", "0.84"], "below the B77W OEW"),
+    (["point", "B77W", "--mass-kg", "3e5", "--alt-ft", "55000", "--mach", "0.84"], "--alt-ft 55000 is outside"),
+    (["point", "B77W", "--mass-kg", "3e5", "--alt-ft", "35000", "--mach", "0.95"], "--mach 0.95 is outside"),
+])
+def test_aircraft_bad_input_exit_2(args, msg):
+    r = run("aircraft", *args)
+    assert r.exit_code == 2 and msg in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_bench_aircraft_result_line():
+    r = run("bench", "aircraft", "--points", "20000")
+    assert r.exit_code == 0, r.output
+    assert r.output.strip().splitlines()[-1].startswith("RESULT points_per_s=")

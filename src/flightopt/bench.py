@@ -132,3 +132,54 @@ def bench_adm(scenario: str = "tsc601", lookups: int = 1_000_000, seed: int = 0,
         "lookup_speedup_min": min(r["lookup_speedup"] for r in rows),
         "build_speedup": float(np.mean([r["build_speedup"] for r in rows])),
     }
+
+
+_LEVEL_LOOPS: dict = {}
+
+
+def _level_loop(module):
+    """A compiled loop: level-flight fuel flow (thrust = drag) over arrays."""
+    from numba import njit
+
+    from flightopt import atmosphere as isa
+    from flightopt.aircraft.base import compiled_kernels
+
+    fn = _LEVEL_LOOPS.get(module.__name__)
+    if fn is None:
+        drag_k, _, ff_k, _ = compiled_kernels(module)
+
+        @njit(cache=False)
+        def loop(P, mass, h, mach, temp, out):
+            for k in range(mass.size):
+                p = isa.pressure_s(h[k])
+                tas = isa.mach_to_tas(mach[k], temp[k])
+                out[k] = ff_k(P, drag_k(P, mass[k], h[k], p, tas, temp[k], 1.0), h[k], p, tas, temp[k])
+            return out
+
+        fn = _LEVEL_LOOPS[module.__name__] = loop
+    return fn
+
+
+def bench_aircraft(type_: str = "B77W", backend: str | None = None, points: int = 1_000_000, seed: int = 0,
+                   repeats: int = 3) -> dict:
+    """Level-flight fuel flow for ``points`` random (mass, altitude, Mach,
+    temperature) points: numpy (vectorised) and compiled (numba loop, one core)."""
+    from flightopt import aircraft
+    from flightopt import atmosphere as isa
+    from flightopt.units import FT
+
+    ac = aircraft.load(type_, backend)
+    rng = np.random.default_rng(seed)
+    mass = rng.uniform(ac.oew_kg + 0.2 * ac.max_payload_kg, ac.mtow_kg, points)
+    h = rng.uniform(10_000.0, 41_000.0, points) * FT
+    mach = rng.uniform(0.5, ac.mmo - 0.01, points)
+    temp = isa.temperature_isa(h) + rng.uniform(-15.0, 15.0, points)
+    out = np.empty(points)
+    loop = _level_loop(ac.module)
+    loop(ac.params, mass[:10], h[:10], mach[:10], temp[:10], out[:10])      # compile
+    t_np = _best_of(lambda: ac.level_fuel_flow(mass, h, mach, temp), repeats)
+    t_nb = _best_of(lambda: loop(ac.params, mass, h, mach, temp, out), repeats)
+    ref = ac.level_fuel_flow(mass[:1000], h[:1000], mach[:1000], temp[:1000])
+    return {"type": ac.type, "backend": ac.backend, "backend_version": ac.backend_version, "points": points,
+            "points_per_s": points / t_np, "compiled_points_per_s": points / t_nb,
+            "max_rel_diff": float(np.max(np.abs(out[:1000] / ref - 1.0)))}

@@ -8,6 +8,7 @@ import json
 import sys
 
 import click
+import numpy as np
 from rich.console import Console
 from rich.table import Table
 
@@ -232,6 +233,187 @@ def bench_adm(scenario_name, lookups, seed):
     console.print("grid = (max deviation NM, lateral step NM, max lateral steps); build: ADM construction by the "
                   "direct formulas vs via 4D interpolation; lookup: compiled scalar, per point")
     _result(d, ["grids", "nodes", "max_abs_diff", "lookup_speedup", "build_speedup", "lookup_speedup_min"])
+
+
+# ---------------------------------------------------------------- aircraft
+BACKEND_OPT = click.option("--backend", type=click.Choice(["ps", "openap"]), default=None,
+                           help="Performance model (default: Poll-Schumann when it covers the type, else OpenAP).")
+
+
+@cli.group(cls=_Group)
+def aircraft():
+    """Aircraft performance models (Poll-Schumann, OpenAP) and the flight envelope."""
+
+
+@aircraft.command("info")
+@click.argument("type_")
+@BACKEND_OPT
+@click.option("--json", "as_json", is_flag=True, help="Print JSON.")
+def aircraft_info(type_, backend, as_json):
+    """Masses (kg), VMO (kt CAS), MMO, maximum altitude (ft), wing area and engines of TYPE.
+
+    Example: flightopt aircraft info B77W
+    """
+    from flightopt import aircraft as acmod
+
+    info = acmod.load(type_, backend).info()
+    if as_json:
+        click.echo(json.dumps(info, indent=2))
+        return
+    table = Table(title=f"{info['type']}: {info['name']}", show_header=False)
+    for k, v in info.items():
+        if k not in ("type", "name", "notes"):
+            table.add_row(k, f"{v:,.1f}" if isinstance(v, float) else str(v))
+    console.print(table)
+    for n in info["notes"]:
+        console.print(f"note: {n}")
+
+
+def _point(ac, mass_kg, alt_ft, mach, isa_dev):
+    from flightopt import atmosphere as isa
+    from flightopt.units import FT, NM
+
+    ac.check_mass(mass_kg)
+    h = alt_ft * FT
+    if not 0 <= alt_ft <= ac.max_alt_m / FT + 1:
+        from flightopt.errors import AircraftError
+
+        raise AircraftError(f"--alt-ft {alt_ft:g} is outside 0 .. {ac.max_alt_m / FT:.0f} ft (the {ac.type} maximum)")
+    if not 0.2 <= mach <= ac.mmo:
+        from flightopt.errors import AircraftError
+
+        raise AircraftError(f"--mach {mach:g} is outside 0.2 .. {ac.mmo:g} (the {ac.type} MMO)")
+    t = float(isa.temperature_isa(h)) + isa_dev
+    tas = float(isa.mach_to_tas(mach, t))
+    d = float(ac.drag(mass_kg, h, tas, t))
+    ff = float(ac.fuel_flow(d, h, mach, t))
+    ceiling = ac.ceiling(mass_kg, mach, lambda a: isa.temperature_isa(a) + isa_dev)
+    lo, hi = ac.speed_range(mass_kg, h, t)
+    return {"type": ac.type, "backend": ac.backend, "backend_version": ac.backend_version,
+            "mass_kg": mass_kg, "alt_ft": alt_ft, "mach": mach, "isa_dev_k": isa_dev, "tas_kt": tas / 0.514444,
+            "drag_n": d, "lift_to_drag": mass_kg * 9.80665 / d,
+            "thrust_mcmb_n": float(ac.thrust("MCMB", h, mach, t)), "thrust_mcrz_n": float(ac.thrust("MCRZ", h, mach, t)),
+            "thrust_idle_n": float(ac.thrust("IDLE", h, mach, t)), "fuel_flow_kgh": ff * 3600.0,
+            "specific_range_nm_per_kg": tas / ff / NM,
+            "ceiling_ft": None if np.isnan(ceiling) else round(ceiling / FT),
+            "mach_min": None if np.isnan(lo) else round(lo, 3), "mach_max": None if np.isnan(hi) else round(hi, 3)}
+
+
+POINT_OPTS = [
+    click.option("--mass-kg", type=float, required=True, help="Gross mass [kg]."),
+    click.option("--alt-ft", type=float, required=True, help="Pressure altitude [ft]."),
+    click.option("--mach", type=float, required=True, help="Mach number."),
+    click.option("--isa-dev", type=float, default=0.0, show_default=True, help="Temperature deviation from ISA [K]."),
+]
+
+
+def _with(opts):
+    def deco(f):
+        for o in reversed(opts):
+            f = o(f)
+        return f
+    return deco
+
+
+@aircraft.command("point")
+@click.argument("type_")
+@_with(POINT_OPTS)
+@BACKEND_OPT
+@click.option("--json", "as_json", is_flag=True, help="Print JSON (backend, drag_n, thrust_mcmb_n, thrust_mcrz_n, "
+              "thrust_idle_n, fuel_flow_kgh, specific_range_nm_per_kg, ceiling_ft, mach_min, mach_max).")
+def aircraft_point(type_, mass_kg, alt_ft, mach, isa_dev, backend, as_json):
+    """Performance at one point: drag (N), thrust at MCMB/MCRZ/IDLE (N),
+    level-flight fuel flow (kg/h), specific range (NM/kg), the ceiling (ft) at
+    that mass and Mach, and the valid Mach range at that altitude.
+
+    Example: flightopt aircraft point B77W --mass-kg 300000 --alt-ft 35000 --mach 0.84
+    """
+    from flightopt import aircraft as acmod
+
+    d = _point(acmod.load(type_, backend), mass_kg, alt_ft, mach, isa_dev)
+    if as_json:
+        click.echo(json.dumps(d, indent=2))
+        return
+    table = Table(title=f"{d['type']} ({d['backend']}, {d['backend_version']})", show_header=False)
+    for k, v in d.items():
+        if k not in ("type", "backend", "backend_version"):
+            table.add_row(k, "none (empty envelope)" if v is None else f"{v:,.4g}" if isinstance(v, float) else str(v))
+    console.print(table)
+
+
+@aircraft.command("compare")
+@click.argument("type_")
+@_with(POINT_OPTS)
+def aircraft_compare(type_, mass_kg, alt_ft, mach, isa_dev):
+    """One table of drag, L/D, fuel flow and specific range from every backend
+    that covers TYPE, at one point.
+
+    Example: flightopt aircraft compare B77W --mass-kg 290000 --alt-ft 35000 --mach 0.84
+    """
+    from flightopt import aircraft as acmod
+    from flightopt.errors import AircraftError
+
+    rows = []
+    for b in acmod.BACKENDS:
+        try:
+            rows.append(_point(acmod.load(type_, b), mass_kg, alt_ft, mach, isa_dev))
+        except AircraftError as e:
+            if "not covered" not in str(e):
+                raise
+    if not rows:
+        raise AircraftError(f"aircraft type {type_!r} is not covered by any backend")
+    table = Table(title=f"{type_.upper()} at {mass_kg:,.0f} kg, {alt_ft:,.0f} ft, M{mach:.3f}, ISA{isa_dev:+g} K")
+    for col in ("backend", "drag N", "L/D", "fuel flow kg/h", "SR NM/kg", "ceiling ft", "Mach range"):
+        table.add_column(col, justify="right")
+    for d in rows:
+        mr = "empty" if d["mach_min"] is None else f"{d['mach_min']:.3f}-{d['mach_max']:.3f}"
+        table.add_row(d["backend"], f"{d['drag_n']:,.0f}", f"{d['lift_to_drag']:.2f}",
+                      f"{d['fuel_flow_kgh']:,.0f}", f"{d['specific_range_nm_per_kg']:.4f}",
+                      "none" if d["ceiling_ft"] is None else f"{d['ceiling_ft']:,}", mr)
+    table.caption = "; ".join(d["backend_version"] for d in rows)
+    console.print(table)
+
+
+@aircraft.command("envelope")
+@click.argument("type_")
+@click.option("--mass-kg", type=float, required=True, help="Gross mass [kg].")
+@click.option("--png", type=click.Path(dir_okay=False, writable=True), required=True, help="Output image.")
+@BACKEND_OPT
+def aircraft_envelope(type_, mass_kg, png, backend):
+    """Plot the altitude-Mach envelope at one mass (ISA): valid speeds at every
+    1,000 ft, the ceiling, the minimum-drag and MMO/VMO limits.
+
+    Example: flightopt aircraft envelope B77W --mass-kg 300000 --png envelope.png
+    """
+    from flightopt import aircraft as acmod
+    from flightopt.report import envelope_plot
+
+    ac = acmod.load(type_, backend)
+    ac.check_mass(mass_kg)
+    envelope_plot(ac, mass_kg, png)
+    console.print(f"wrote {png}")
+
+
+@bench.command("aircraft")
+@click.option("--type", "type_", default="B77W", show_default=True, help="ICAO aircraft type.")
+@BACKEND_OPT
+@click.option("--points", default=1_000_000, show_default=True, type=click.IntRange(1000, 50_000_000),
+              help="Random (mass, altitude, Mach, temperature) points.")
+@click.option("--seed", default=0, show_default=True, type=int, help="Random seed.")
+def bench_aircraft(type_, backend, points, seed):
+    """Level-flight fuel flow for random points, numpy (vectorised) and
+    compiled (numba, one core).
+
+    Example: flightopt bench aircraft --backend ps
+    """
+    from flightopt.bench import bench_aircraft as run
+
+    d = run(type_, backend, points=points, seed=seed)
+    console.print(f"{d['type']} {d['backend']} ({d['backend_version']}), {d['points']:,} points")
+    console.print(f"numpy    : {d['points_per_s']:,.0f} points/s")
+    console.print(f"compiled : {d['compiled_points_per_s']:,.0f} points/s")
+    console.print(f"max relative difference compiled vs numpy: {d['max_rel_diff']:.1e}")
+    _result(d, ["points_per_s", "compiled_points_per_s"])
 
 
 # ---------------------------------------------------------------- demo

@@ -1,0 +1,133 @@
+"""Aircraft performance: Poll-Schumann (default), OpenAP, and the envelope.
+
+>>> from flightopt import aircraft
+>>> ac = aircraft.load("B77W")              # Poll-Schumann (pycontrails' parameters)
+>>> ac.ceiling(300_000, 0.84) / 0.3048      # ft
+"""
+
+from __future__ import annotations
+
+import difflib
+from functools import lru_cache
+
+import numpy as np
+
+from flightopt import atmosphere as isa
+from flightopt.aircraft import openap as _oa
+from flightopt.aircraft import ps as _ps
+from flightopt.aircraft.base import IDLE, MCMB, MCRZ, RATINGS, AircraftModel
+from flightopt.errors import AircraftError
+from flightopt.units import FT, KT
+
+BACKENDS = ("ps", "openap")
+
+__all__ = ["load", "available", "AircraftModel", "MCMB", "MCRZ", "IDLE", "RATINGS", "BACKENDS"]
+
+
+@lru_cache(maxsize=1)
+def _ps_table():
+    return _ps.table()
+
+
+@lru_cache(maxsize=1)
+def _openap_types() -> frozenset:
+    from openap import prop
+
+    return frozenset(t.upper() for t in prop.available_aircraft())
+
+
+def available() -> dict:
+    """{backend: sorted list of ICAO types it covers}."""
+    tab, syn = _ps_table()
+    return {"ps": sorted(set(tab) | {k for k, v in syn.items() if v in tab}), "openap": sorted(_openap_types())}
+
+
+def _ps_type(t: str):
+    tab, syn = _ps_table()
+    if t in tab:
+        return t
+    s = syn.get(t)
+    return s if s in tab else None
+
+
+def load(type: str, backend: str | None = None, path: str | None = None) -> AircraftModel:  # noqa: A002
+    """Performance model of an ICAO type. ``backend``: None (Poll-Schumann when
+    it covers the type, else OpenAP), 'ps' or 'openap'. Raises AircraftError
+    for an unknown type (listing close names) or backend."""
+    t = type.strip().upper()
+    if backend is not None and backend not in BACKENDS:
+        raise AircraftError(f"backend {backend!r} is not available; choose one of {', '.join(BACKENDS)}")
+    if backend is None:
+        backend = "ps" if _ps_type(t) else "openap" if t in _openap_types() else None
+    covered = _ps_type(t) if backend == "ps" else (t if t in _openap_types() else None) if backend == "openap" else None
+    if covered is None:
+        pool = set(available()["ps"]) | _openap_types() if backend is None else set(available()[backend])
+        close = difflib.get_close_matches(t, sorted(pool), n=5, cutoff=0.5)
+        where = f"backend {backend}" if backend else "any backend (ps, openap)"
+        hint = f"; close names: {', '.join(close)}" if close else ""
+        raise AircraftError(f"aircraft type {t!r} is not covered by {where}{hint}")
+    return _load_ps(t, covered) if backend == "ps" else _load_openap(t)
+
+
+def _openap_limits(t: str):
+    if t not in _openap_types():
+        return None
+    from openap import prop
+
+    return prop.aircraft(t.lower())
+
+
+@lru_cache(maxsize=64)
+def _load_ps(t: str, ps_type: str) -> AircraftModel:
+    atyp = _ps_table()[0][ps_type]
+    oa = _openap_limits(t)
+    notes = []
+    if oa is not None:
+        max_fuel = oa["limits"]["MFC"] * _oa.FUEL_DENSITY
+        notes.append(f"max fuel from OpenAP's capacity {oa['limits']['MFC']:.0f} L x {_oa.FUEL_DENSITY} kg/L")
+    else:
+        max_fuel = atyp.amass_mtow - atyp.amass_oew
+        notes.append("max fuel not in the PS table: taken as MTOW - OEW (an upper bound)")
+    if oa is not None:
+        vmo = float(oa["limits"]["VMO"]) * KT
+        notes.append("VMO from OpenAP's type data (the PS table's impact-pressure limit implies a higher VMO)")
+    else:
+        vmo = float(isa.A0 * np.sqrt(5.0 * ((atyp.p_i_max / isa.P0 + 1.0) ** (2.0 / 7.0) - 1.0)))
+        notes.append("VMO from the PS table's maximum impact pressure")
+    if ps_type != t:
+        notes.append(f"PS parameters of {ps_type} (synonym of {t})")
+    notes.append(f"MCRZ = {_ps.MCRZ_FACTOR} x maximum available (max continuous climb) thrust")
+    return AircraftModel(type=t, backend="ps", backend_version=_ps.version(),
+                         name=f"{atyp.manufacturer} {atyp.aircraft_type}", mtow_kg=float(atyp.amass_mtow),
+                         oew_kg=float(atyp.amass_oew), max_payload_kg=float(atyp.amass_mpl),
+                         mzfw_kg=float(atyp.amass_mzfw), max_fuel_kg=float(max_fuel), vmo_ms=vmo,
+                         mmo=float(atyp.max_mach_num), max_alt_m=float(atyp.fl_max) * 100.0 * FT,
+                         wing_area_m2=float(atyp.wing_surface_area), n_engines=int(atyp.n_engine),
+                         params=_ps.params(atyp), module=_ps, notes=tuple(notes))
+
+
+@lru_cache(maxsize=64)
+def _load_openap(t: str) -> AircraftModel:
+    try:
+        P = _oa.params(t.lower())
+    except Exception as e:   # OpenAP raises ValueError/KeyError for types without a drag polar or engine
+        raise AircraftError(f"OpenAP cannot build {t}: {e}") from None
+    a = _openap_limits(t)
+    lim = a["limits"]
+    ps_type = _ps_type(t)
+    notes = [f"MCMB = OpenAP climb thrust at {_oa.MCMB_ROC_FPM:g} ft/min; MCRZ = OpenAP cruise thrust; "
+             f"IDLE = OpenAP descent idle"]
+    if ps_type:
+        atyp = _ps_table()[0][ps_type]
+        mpl, mzfw = float(atyp.amass_mpl), float(atyp.amass_mzfw)
+        notes.append(f"max payload and MZFW from the PS table ({ps_type})")
+    else:
+        mpl = float(lim["MLW"] - lim["OEW"])
+        mzfw = float(lim["MLW"])
+        notes.append("max payload taken as MLW - OEW (OpenAP has no MZFW)")
+    return AircraftModel(type=t, backend="openap", backend_version=_oa.version(), name=a["aircraft"],
+                         mtow_kg=float(lim["MTOW"]), oew_kg=float(lim["OEW"]), max_payload_kg=mpl, mzfw_kg=mzfw,
+                         max_fuel_kg=float(lim["MFC"]) * _oa.FUEL_DENSITY, vmo_ms=float(lim["VMO"]) * KT,
+                         mmo=float(lim["MMO"]), max_alt_m=float(lim["ceiling"]),
+                         wing_area_m2=float(a["wing"]["area"]), n_engines=int(a["engine"]["number"]),
+                         params=P, module=_oa, notes=tuple(notes))
