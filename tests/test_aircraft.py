@@ -229,3 +229,84 @@ def test_mass_checks(b77w_ps):
         b77w_ps.check_mass(400_000)
     with pytest.raises(AircraftError, match="below the B77W OEW"):
         b77w_ps.check_mass(100_000)
+
+
+# ---------------------------------------------------------------- BADA 4 vs pyBADA
+@pytest.fixture(scope="module")
+def dummy_twin():
+    pytest.importorskip("pyBADA")
+    return aircraft.load("Dummy-TWIN", "bada4")
+
+
+def test_bada4_reference_point(dummy_twin):
+    from pyBADA.bada4 import Bada4Aircraft
+
+    h = 35000 * FT
+    t = isa.temperature_isa(h)
+    tas = isa.mach_to_tas(0.78, t)
+    d = dummy_twin.drag(52_000, h, tas, t)
+    assert d == pytest.approx(33_537, abs=1.0)
+    ref = Bada4Aircraft(badaVersion="DUMMY", acName="Dummy-TWIN")
+    delta = isa.pressure(h) / isa.P0
+    assert ref.CL(delta=delta, mass=52_000, M=0.78) == pytest.approx(0.4249, abs=1e-4)
+    assert dummy_twin.fuel_flow(d, h, 0.78, t) == pytest.approx(0.6045, abs=1e-4)
+
+
+def test_bada4_equals_pybada_scalar_functions(dummy_twin):
+    from pyBADA.bada4 import Bada4Aircraft
+
+    ref = Bada4Aircraft(badaVersion="DUMMY", acName="Dummy-TWIN")
+    P, mod = dummy_twin.params, dummy_twin.module
+    for mass, alt_ft, mach, dtemp in itertools.product([45_000.0, 60_000.0], [15_000.0, 29_000.0, 37_000.0],
+                                                      [0.5, 0.72, 0.80, 0.815], [-10.0, 0.0, 15.0]):
+        h = alt_ft * FT
+        p = float(isa.pressure(h))
+        t = float(isa.temperature_isa(h)) + dtemp
+        tas = mach * np.sqrt(1.4 * 287.05287 * t)
+        delta, theta = p / isa.P0, t / 288.15
+        c_l = ref.CL(delta=delta, mass=mass, M=mach)
+        d_ref = ref.D(delta=delta, M=mach, CD=ref.CD(HLid=0, LG="LGUP", CL=c_l, M=mach))
+        assert mod.drag(P, mass, h, p, tas, t, 1.0) == pytest.approx(d_ref, rel=1e-9)
+        for rating, name in ((MCMB, "MCMB"), (MCRZ, "MCRZ"), (IDLE, "LIDL")):
+            f_ref = ref.Thrust(delta=delta, rating=name, theta=theta, M=mach, deltaTemp=dtemp)
+            assert mod.thrust(P, rating, h, p, tas, t) == pytest.approx(f_ref, rel=1e-9, abs=1e-6)
+        ff_ref = ref.ff(delta=delta, theta=theta, deltaTemp=dtemp, M=mach, CT=d_ref / (delta * ref.WREF))
+        assert mod.fuel_flow(P, d_ref, h, p, tas, t) == pytest.approx(ff_ref, rel=1e-9)
+        idle_ref = ref.ff(delta=delta, theta=theta, deltaTemp=dtemp, M=mach, rating="LIDL")
+        assert mod.idle_fuel_flow(P, h, p, tas, t) == pytest.approx(idle_ref, rel=1e-9)
+    # vectorised over arrays too
+    m = np.array([50_000.0, 55_000.0])
+    h = np.array([30_000.0, 35_000.0]) * FT
+    t = isa.temperature_isa(h)
+    np.testing.assert_allclose(dummy_twin.drag(m, h, isa.mach_to_tas(0.78, t), t),
+                               [float(dummy_twin.drag(m[k], h[k], isa.mach_to_tas(0.78, t[k]), t[k])) for k in range(2)])
+
+
+def test_bada4_compiled_equals_numpy(dummy_twin):
+    drag_k, thrust_k, ff_k, idle_k = dummy_twin.kernels
+    P = dummy_twin.params
+    h = 33_000 * FT
+    p = float(isa.pressure(h))
+    t = float(isa.temperature_isa(h))
+    tas = float(isa.mach_to_tas(0.78, t))
+    mod = dummy_twin.module
+    assert drag_k(P, 52_000.0, h, p, tas, t, 1.2) == pytest.approx(mod.drag(P, 52_000.0, h, p, tas, t, 1.2), rel=1e-13)
+    for r in (0, 1, 2):
+        assert thrust_k(P, r, h, p, tas, t) == pytest.approx(mod.thrust(P, r, h, p, tas, t), rel=1e-13)
+    assert ff_k(P, 3e4, h, p, tas, t) == pytest.approx(mod.fuel_flow(P, 3e4, h, p, tas, t), rel=1e-13)
+    assert idle_k(P, h, p, tas, t) == pytest.approx(mod.idle_fuel_flow(P, h, p, tas, t), rel=1e-13)
+
+
+def test_bada4_envelope_uses_our_ceiling_rule(dummy_twin):
+    c = dummy_twin.ceiling(52_000, 0.78) / FT
+    assert 30_000 <= c <= 37_000 and c % 1000 == 0
+
+
+def test_bada4_errors(tmp_path):
+    pytest.importorskip("pyBADA")
+    with pytest.raises(AircraftError, match=r"BADA 4 version '4\.9' not found .*available: DUMMY"):
+        aircraft.load("Dummy-TWIN", "bada4", bada_version="4.9")
+    with pytest.raises(AircraftError, match=r"BADA 4 aircraft 'A320' not in .*available: .*Dummy-TWIN"):
+        aircraft.load("A320", "bada4")
+    with pytest.raises(AircraftError, match="missing BADA files"):
+        aircraft.load("Dummy-TWIN", "bada4", path=str(tmp_path / "nothing"), bada_version="4.3")

@@ -155,3 +155,15 @@ def test_bench_aircraft_result_line():
     r = run("bench", "aircraft", "--points", "20000")
     assert r.exit_code == 0, r.output
     assert r.output.strip().splitlines()[-1].startswith("RESULT points_per_s=")
+
+
+def test_aircraft_point_bada4_dummy():
+    pytest.importorskip("pyBADA")
+    r = run("aircraft", "point", "Dummy-TWIN", "--backend", "bada4", "--mass-kg", "52000", "--alt-ft", "35000",
+            "--mach", "0.78", "--json")
+    assert r.exit_code == 0, r.output
+    d = json.loads(r.output)
+    assert d["backend"] == "bada4" and "pyBADA" in d["backend_version"]
+    assert d["drag_n"] == pytest.approx(33_537, abs=1) and d["fuel_flow_kgh"] == pytest.approx(0.6045 * 3600, abs=1)
+    r = run("aircraft", "info", "Dummy-TWIN", "--backend", "bada4", "--bada-version", "4.3")
+    assert r.exit_code == 2 and "BADA 4 version '4.3' not found" in r.stderr

@@ -161,17 +161,17 @@ def _level_loop(module):
 
 
 def bench_aircraft(type_: str = "B77W", backend: str | None = None, points: int = 1_000_000, seed: int = 0,
-                   repeats: int = 3) -> dict:
+                   repeats: int = 3, path: str | None = None, bada_version: str = "DUMMY") -> dict:
     """Level-flight fuel flow for ``points`` random (mass, altitude, Mach,
     temperature) points: numpy (vectorised) and compiled (numba loop, one core)."""
     from flightopt import aircraft
     from flightopt import atmosphere as isa
     from flightopt.units import FT
 
-    ac = aircraft.load(type_, backend)
+    ac = aircraft.load(type_, backend, path=path, bada_version=bada_version)
     rng = np.random.default_rng(seed)
     mass = rng.uniform(ac.oew_kg + 0.2 * ac.max_payload_kg, ac.mtow_kg, points)
-    h = rng.uniform(10_000.0, 41_000.0, points) * FT
+    h = rng.uniform(10_000.0, min(41_000.0, ac.max_alt_m / FT), points) * FT
     mach = rng.uniform(0.5, ac.mmo - 0.01, points)
     temp = isa.temperature_isa(h) + rng.uniform(-15.0, 15.0, points)
     out = np.empty(points)

@@ -19,7 +19,7 @@ from flightopt.aircraft.base import IDLE, MCMB, MCRZ, RATINGS, AircraftModel
 from flightopt.errors import AircraftError
 from flightopt.units import FT, KT
 
-BACKENDS = ("ps", "openap")
+BACKENDS = ("ps", "openap", "bada4")
 
 __all__ = ["load", "available", "AircraftModel", "MCMB", "MCRZ", "IDLE", "RATINGS", "BACKENDS"]
 
@@ -37,7 +37,7 @@ def _openap_types() -> frozenset:
 
 
 def available() -> dict:
-    """{backend: sorted list of ICAO types it covers}."""
+    """{backend: sorted list of ICAO types it covers} for 'ps' and 'openap'."""
     tab, syn = _ps_table()
     return {"ps": sorted(set(tab) | {k for k, v in syn.items() if v in tab}), "openap": sorted(_openap_types())}
 
@@ -50,13 +50,22 @@ def _ps_type(t: str):
     return s if s in tab else None
 
 
-def load(type: str, backend: str | None = None, path: str | None = None) -> AircraftModel:  # noqa: A002
-    """Performance model of an ICAO type. ``backend``: None (Poll-Schumann when
-    it covers the type, else OpenAP), 'ps' or 'openap'. Raises AircraftError
-    for an unknown type (listing close names) or backend."""
-    t = type.strip().upper()
+def load(type: str, backend: str | None = None, path: str | None = None,  # noqa: A002
+         bada_version: str = "DUMMY") -> AircraftModel:
+    """Performance model of an aircraft type.
+
+    ``backend``: None (Poll-Schumann when it covers the ICAO type, else
+    OpenAP), 'ps', 'openap' or 'bada4'. For 'bada4', ``type`` is the BADA 4
+    aircraft name (e.g. 'Dummy-TWIN'), ``path`` the folder holding the user's
+    BADA 4 version folders (default: pyBADA's shipped DUMMY data) and
+    ``bada_version`` the version folder ('4.2', '4.3', 'DUMMY').
+    Raises AircraftError for an unknown type (listing close names), backend,
+    BADA version or missing BADA files."""
     if backend is not None and backend not in BACKENDS:
         raise AircraftError(f"backend {backend!r} is not available; choose one of {', '.join(BACKENDS)}")
+    if backend == "bada4":
+        return _load_bada4(type.strip(), path, bada_version)
+    t = type.strip().upper()
     if backend is None:
         backend = "ps" if _ps_type(t) else "openap" if t in _openap_types() else None
     covered = _ps_type(t) if backend == "ps" else (t if t in _openap_types() else None) if backend == "openap" else None
@@ -131,3 +140,22 @@ def _load_openap(t: str) -> AircraftModel:
                          mmo=float(lim["MMO"]), max_alt_m=float(lim["ceiling"]),
                          wing_area_m2=float(a["wing"]["area"]), n_engines=int(a["engine"]["number"]),
                          params=P, module=_oa, notes=tuple(notes))
+
+
+@lru_cache(maxsize=16)
+def _load_bada4(name: str, path: str | None, version: str) -> AircraftModel:
+    try:
+        from flightopt.aircraft import bada4 as _b4
+    except ImportError:   # pragma: no cover - pyBADA is an optional extra
+        raise AircraftError("backend bada4 needs pyBADA: pip install 'flightopt[bada]'") from None
+    try:
+        ac = _b4._bada4_aircraft(name, path, version)
+    except ImportError:
+        raise AircraftError("backend bada4 needs pyBADA: pip install 'flightopt[bada]'") from None
+    return AircraftModel(type=name, backend="bada4", backend_version=f"{_b4.version()}, BADA {version}",
+                         name=f"{ac.model} ({ac.engines})", mtow_kg=float(ac.MTOW), oew_kg=float(ac.OEW),
+                         max_payload_kg=float(ac.MPL), mzfw_kg=float(ac.MZFW), max_fuel_kg=float(ac.MFL),
+                         vmo_ms=float(ac.VMO) * KT, mmo=float(ac.MMO), max_alt_m=float(ac.hmo) * FT,
+                         wing_area_m2=float(ac.S), n_engines=int(ac.n_eng), params=_b4.params(ac), module=_b4,
+                         notes=("MCRZ/MCMB from the BADA 4 rating polynomials; IDLE = LIDL; ceiling by "
+                                "flightopt's rule, not pyBADA's maxAltitude",))

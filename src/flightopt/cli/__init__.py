@@ -236,8 +236,23 @@ def bench_adm(scenario_name, lookups, seed):
 
 
 # ---------------------------------------------------------------- aircraft
-BACKEND_OPT = click.option("--backend", type=click.Choice(["ps", "openap"]), default=None,
-                           help="Performance model (default: Poll-Schumann when it covers the type, else OpenAP).")
+_BACKEND = click.option("--backend", type=click.Choice(["ps", "openap", "bada4"]), default=None,
+                        help="Performance model (default: Poll-Schumann when it covers the type, else OpenAP; "
+                             "bada4: TYPE is the BADA 4 aircraft name, e.g. Dummy-TWIN).")
+_BADA_PATH = click.option("--bada-path", type=click.Path(file_okay=False), default=None,
+                          help="Folder holding your BADA 4 version folders (default: pyBADA's DUMMY data).")
+_BADA_VERSION = click.option("--bada-version", default="DUMMY", show_default=True,
+                             help="BADA 4 version folder (4.2, 4.3, DUMMY).")
+
+
+def BACKEND_OPT(f):
+    return _BACKEND(_BADA_PATH(_BADA_VERSION(f)))
+
+
+def _load_ac(type_, backend, bada_path, bada_version):
+    from flightopt import aircraft as acmod
+
+    return acmod.load(type_, backend, path=bada_path, bada_version=bada_version)
 
 
 @cli.group(cls=_Group)
@@ -249,24 +264,28 @@ def aircraft():
 @click.argument("type_")
 @BACKEND_OPT
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
-def aircraft_info(type_, backend, as_json):
+def aircraft_info(type_, backend, bada_path, bada_version, as_json):
     """Masses (kg), VMO (kt CAS), MMO, maximum altitude (ft), wing area and engines of TYPE.
 
     Example: flightopt aircraft info B77W
     """
-    from flightopt import aircraft as acmod
-
-    info = acmod.load(type_, backend).info()
+    info = _load_ac(type_, backend, bada_path, bada_version).info()
     if as_json:
         click.echo(json.dumps(info, indent=2))
         return
     table = Table(title=f"{info['type']}: {info['name']}", show_header=False)
     for k, v in info.items():
         if k not in ("type", "name", "notes"):
-            table.add_row(k, f"{v:,.1f}" if isinstance(v, float) else str(v))
+            table.add_row(k, _num(v))
     console.print(table)
     for n in info["notes"]:
         console.print(f"note: {n}")
+
+
+def _num(v) -> str:
+    if isinstance(v, float):
+        return f"{v:,.0f}" if abs(v) >= 1000 else f"{v:.4g}"
+    return str(v)
 
 
 def _point(ac, mass_kg, alt_ft, mach, isa_dev):
@@ -321,23 +340,21 @@ def _with(opts):
 @BACKEND_OPT
 @click.option("--json", "as_json", is_flag=True, help="Print JSON (backend, drag_n, thrust_mcmb_n, thrust_mcrz_n, "
               "thrust_idle_n, fuel_flow_kgh, specific_range_nm_per_kg, ceiling_ft, mach_min, mach_max).")
-def aircraft_point(type_, mass_kg, alt_ft, mach, isa_dev, backend, as_json):
+def aircraft_point(type_, mass_kg, alt_ft, mach, isa_dev, backend, bada_path, bada_version, as_json):
     """Performance at one point: drag (N), thrust at MCMB/MCRZ/IDLE (N),
     level-flight fuel flow (kg/h), specific range (NM/kg), the ceiling (ft) at
     that mass and Mach, and the valid Mach range at that altitude.
 
     Example: flightopt aircraft point B77W --mass-kg 300000 --alt-ft 35000 --mach 0.84
     """
-    from flightopt import aircraft as acmod
-
-    d = _point(acmod.load(type_, backend), mass_kg, alt_ft, mach, isa_dev)
+    d = _point(_load_ac(type_, backend, bada_path, bada_version), mass_kg, alt_ft, mach, isa_dev)
     if as_json:
         click.echo(json.dumps(d, indent=2))
         return
     table = Table(title=f"{d['type']} ({d['backend']}, {d['backend_version']})", show_header=False)
     for k, v in d.items():
         if k not in ("type", "backend", "backend_version"):
-            table.add_row(k, "none (empty envelope)" if v is None else f"{v:,.4g}" if isinstance(v, float) else str(v))
+            table.add_row(k, "none (empty envelope)" if v is None else _num(v))
     console.print(table)
 
 
@@ -354,7 +371,7 @@ def aircraft_compare(type_, mass_kg, alt_ft, mach, isa_dev):
     from flightopt.errors import AircraftError
 
     rows = []
-    for b in acmod.BACKENDS:
+    for b in ("ps", "openap"):
         try:
             rows.append(_point(acmod.load(type_, b), mass_kg, alt_ft, mach, isa_dev))
         except AircraftError as e:
@@ -379,16 +396,15 @@ def aircraft_compare(type_, mass_kg, alt_ft, mach, isa_dev):
 @click.option("--mass-kg", type=float, required=True, help="Gross mass [kg].")
 @click.option("--png", type=click.Path(dir_okay=False, writable=True), required=True, help="Output image.")
 @BACKEND_OPT
-def aircraft_envelope(type_, mass_kg, png, backend):
+def aircraft_envelope(type_, mass_kg, png, backend, bada_path, bada_version):
     """Plot the altitude-Mach envelope at one mass (ISA): valid speeds at every
     1,000 ft, the ceiling, the minimum-drag and MMO/VMO limits.
 
     Example: flightopt aircraft envelope B77W --mass-kg 300000 --png envelope.png
     """
-    from flightopt import aircraft as acmod
     from flightopt.report import envelope_plot
 
-    ac = acmod.load(type_, backend)
+    ac = _load_ac(type_, backend, bada_path, bada_version)
     ac.check_mass(mass_kg)
     envelope_plot(ac, mass_kg, png)
     console.print(f"wrote {png}")
@@ -400,7 +416,7 @@ def aircraft_envelope(type_, mass_kg, png, backend):
 @click.option("--points", default=1_000_000, show_default=True, type=click.IntRange(1000, 50_000_000),
               help="Random (mass, altitude, Mach, temperature) points.")
 @click.option("--seed", default=0, show_default=True, type=int, help="Random seed.")
-def bench_aircraft(type_, backend, points, seed):
+def bench_aircraft(type_, backend, bada_path, bada_version, points, seed):
     """Level-flight fuel flow for random points, numpy (vectorised) and
     compiled (numba, one core).
 
@@ -408,7 +424,7 @@ def bench_aircraft(type_, backend, points, seed):
     """
     from flightopt.bench import bench_aircraft as run
 
-    d = run(type_, backend, points=points, seed=seed)
+    d = run(type_, backend, points=points, seed=seed, path=bada_path, bada_version=bada_version)
     console.print(f"{d['type']} {d['backend']} ({d['backend_version']}), {d['points']:,} points")
     console.print(f"numpy    : {d['points_per_s']:,.0f} points/s")
     console.print(f"compiled : {d['compiled_points_per_s']:,.0f} points/s")
