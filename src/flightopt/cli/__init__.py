@@ -435,14 +435,21 @@ def bench_aircraft(type_, backend, bada_path, bada_version, points, seed):
 # ---------------------------------------------------------------- demo
 @cli.command("demo")
 def demo():
-    """Run the embedded offline demo: describe the embedded GFS forecast and
-    benchmark weather interpolation on it. No network needed.
+    """Run the embedded offline demo on the `demo` scenario (London -> New York,
+    B777-300ER, real GFS forecast): describe the forecast, build the routing
+    grid, compare the aircraft models at cruise, benchmark weather
+    interpolation. No network needed.
 
     Example: flightopt demo
     """
     ctx = click.get_current_context()
     console.rule("flightopt demo: the embedded forecast")
     ctx.invoke(weather_info, files=(), as_json=False)
+    console.rule("routing grid of the demo scenario")
+    ctx.invoke(grid_cmd, scenario_name="demo", max_dev_nm=None, lateral_step_nm=None, max_lateral_steps=None,
+               step_nm=None, earth=None, as_json=False, geojson=None)
+    console.rule("B777-300ER at 290 t, FL350, M0.84: Poll-Schumann vs OpenAP")
+    ctx.invoke(aircraft_compare, type_="B77W", mass_kg=290_000.0, alt_ft=35_000.0, mach=0.84, isa_dev=0.0)
     console.rule("weather interpolation benchmark")
     ctx.invoke(bench_weather, files=(), points=1_000_000, seed=0)
 
