@@ -143,8 +143,8 @@ def test_aircraft_info_and_envelope(tmp_path):
     (["point", "B77X", "--mass-kg", "3e5", "--alt-ft", "35000", "--mach", "0.84"], "close names: "),
     (["point", "B77W", "--mass-kg", "4e5", "--alt-ft", "35000", "--mach", "0.84"], "above the B77W MTOW"),
     (["point", "B77W", "--mass-kg", "1e5", "--alt-ft", "35000", "--mach", "0.84"], "below the B77W OEW"),
-    (["point", "B77W", "--mass-kg", "3e5", "--alt-ft", "55000", "--mach", "0.84"], "--alt-ft 55000 is outside"),
-    (["point", "B77W", "--mass-kg", "3e5", "--alt-ft", "35000", "--mach", "0.95"], "--mach 0.95 is outside"),
+    (["point", "B77W", "--mass-kg", "3e5", "--alt-ft", "55000", "--mach", "0.84"], "altitude 55000 ft is outside 0 .. 43100 ft"),
+    (["point", "B77W", "--mass-kg", "3e5", "--alt-ft", "35000", "--mach", "0.95"], "Mach 0.95 is outside 0.2 .. 0.89"),
 ])
 def test_aircraft_bad_input_exit_2(args, msg):
     r = run("aircraft", *args)

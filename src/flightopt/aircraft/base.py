@@ -174,6 +174,15 @@ class AircraftModel:
                 "vmo_kt": self.vmo_ms / KT, "mmo": self.mmo, "max_alt_ft": self.max_alt_m / FT,
                 "wing_area_m2": self.wing_area_m2, "n_engines": self.n_engines, "notes": list(self.notes)}
 
+    def check_point(self, mass_kg: float, alt_m: float, mach: float) -> None:
+        """Raise AircraftError when a mass [kg], altitude [m] or Mach is outside the model's range."""
+        self.check_mass(mass_kg)
+        if not 0.0 <= alt_m <= self.max_alt_m * (1 + 1e-9):
+            raise AircraftError(f"altitude {alt_m / FT:.0f} ft is outside 0 .. {self.max_alt_m / FT:.0f} ft "
+                                f"(the {self.type} maximum)")
+        if not 0.2 <= mach <= self.mmo:
+            raise AircraftError(f"Mach {mach:g} is outside 0.2 .. {self.mmo:g} (the {self.type} MMO)")
+
     def check_mass(self, mass_kg: float) -> None:
         if mass_kg > self.mtow_kg * (1 + 1e-9):
             raise AircraftError(f"mass {mass_kg:.0f} kg is above the {self.type} MTOW {self.mtow_kg:.0f} kg")

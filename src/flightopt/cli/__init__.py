@@ -292,16 +292,8 @@ def _point(ac, mass_kg, alt_ft, mach, isa_dev):
     from flightopt import atmosphere as isa
     from flightopt.units import FT, NM
 
-    ac.check_mass(mass_kg)
     h = alt_ft * FT
-    if not 0 <= alt_ft <= ac.max_alt_m / FT + 1:
-        from flightopt.errors import AircraftError
-
-        raise AircraftError(f"--alt-ft {alt_ft:g} is outside 0 .. {ac.max_alt_m / FT:.0f} ft (the {ac.type} maximum)")
-    if not 0.2 <= mach <= ac.mmo:
-        from flightopt.errors import AircraftError
-
-        raise AircraftError(f"--mach {mach:g} is outside 0.2 .. {ac.mmo:g} (the {ac.type} MMO)")
+    ac.check_point(mass_kg, h, mach)
     t = float(isa.temperature_isa(h)) + isa_dev
     tas = float(isa.mach_to_tas(mach, t))
     d = float(ac.drag(mass_kg, h, tas, t))
