@@ -53,11 +53,11 @@ def test_bench_weather_prints_result_line():
     assert last.startswith("RESULT interp_points_per_s=") and "scalar_points_per_s=" in last
 
 
-@pytest.mark.parametrize("cmd", [[], ["weather"], ["weather", "info"], ["bench"], ["bench", "weather"], ["bench", "adm"], ["demo"], ["grid"], ["scenario"], ["scenario", "list"], ["scenario", "show"], ["aircraft"], ["aircraft", "info"], ["aircraft", "point"], ["aircraft", "compare"], ["aircraft", "envelope"], ["bench", "aircraft"]])
+@pytest.mark.parametrize("cmd", [[], ["weather"], ["weather", "info"], ["bench"], ["bench", "weather"], ["bench", "adm"], ["demo"], ["grid"], ["scenario"], ["scenario", "list"], ["scenario", "show"], ["aircraft"], ["aircraft", "info"], ["aircraft", "point"], ["aircraft", "compare"], ["aircraft", "envelope"], ["bench", "aircraft"], ["plan"], ["plan", "ort"], ["simulate"], ["bench", "simulate"]])
 def test_every_command_has_help(cmd):
     r = run(*cmd, "--help")
     assert r.exit_code == 0
-    if cmd and cmd[-1] not in ("weather", "bench", "scenario", "aircraft") or cmd[:1] == ["bench"] and len(cmd) == 2:
+    if cmd and cmd[-1] not in ("weather", "bench", "scenario", "aircraft", "plan") or cmd[:1] == ["bench"] and len(cmd) == 2:
         assert "Example:" in r.output
 
 
@@ -167,3 +167,38 @@ def test_aircraft_point_bada4_dummy():
     assert d["drag_n"] == pytest.approx(33_537, abs=1) and d["fuel_flow_kgh"] == pytest.approx(0.6045 * 3600, abs=1)
     r = run("aircraft", "info", "Dummy-TWIN", "--backend", "bada4", "--bada-version", "4.3")
     assert r.exit_code == 2 and "BADA 4 version '4.3' not found" in r.stderr
+
+
+def test_plan_ort_and_simulate(tmp_path):
+    plan = tmp_path / "plan.json"
+    r = run("plan", "ort", "--scenario", "demo", "--alt-ft", "35000", "--mach", "0.84", "--out", plan)
+    assert r.exit_code == 0, r.output
+    out = tmp_path / "sim"
+    r = run("simulate", "--scenario", "demo", "--plan", plan, "--out", out)
+    assert r.exit_code == 0, r.output
+    s = json.loads((out / "summary.json").read_text())
+    for k in ("fuel_kg", "time_s", "total_cost_kg", "valid", "reason", "toc", "eoc", "tod"):
+        assert k in s
+    assert s["valid"] and s["backend"] == "ps"
+    lines = (out / "trajectory.csv").read_text().splitlines()
+    assert lines[0] == ("time_utc,time_s,dist_nm,lat,lon,alt_ft,cas_kt,tas_kt,mach,gs_kt,mass_kg,fuel_flow_kgh,"
+                        "phase")
+    phases = {line.rsplit(",", 1)[1] for line in lines[1:]}
+    assert {"climb", "cruise", "descent"} <= phases
+    assert (out / "profile.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_simulate_bad_plan_exit_2(tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"format": "flightopt-plan/1", "lateral": {"offsets": [0, 5, 0]}, "vertical": {}}')
+    r = run("simulate", "--scenario", "demo", "--plan", bad, "--out", tmp_path / "o")
+    assert r.exit_code == 2 and "vertical: keys must be" in r.stderr
+    r = run("plan", "ort", "--scenario", "demo", "--alt-ft", "35500", "--mach", "0.84", "--out", tmp_path / "p.json")
+    assert r.exit_code == 2 and "multiple of 1,000 ft" in r.stderr
+
+
+def test_bench_simulate_result_line():
+    r = run("bench", "simulate", "--plans", "50")
+    assert r.exit_code == 0, r.output
+    last = r.output.strip().splitlines()[-1]
+    assert last.startswith("RESULT plans_per_s=") and "valid_share=" in last and "reference_us_per_plan=" in last

@@ -109,13 +109,13 @@ def bench_adm(scenario: str = "tsc601", lookups: int = 1_000_000, seed: int = 0,
         vb = np.stack(wx.interp(la[node], lo[node], levels[0], tt))
         max_diff = float(np.max(np.abs(va - vb)))
         build_diff = float(max(np.abs(a.d0 - b.d0).max(), np.abs(a.dm - b.dm).max() * 3600.0))
+        a_args = a.kernel_args
         # lookup speed, compiled scalar both, same points
         kn = rng.integers(0, la.size, lookups)
         kt = rng.uniform(ts[0], ts[-1], lookups)
         lev = np.zeros(lookups, dtype=np.int64)
         plat, plon, pp = la[kn], lo[kn], np.full(lookups, levels[0])
         out = np.empty((3, lookups))
-        a_args = a.kernel_args
         t_adm = _best_of(lambda: admmod.adm_many(*a_args, kn, lev, kt, out), repeats)
         t_interp = _best_of(lambda: interp_many(*wx.kernel_args, plat, plon, pp, kt, out), repeats)
         rows.append({"max_dev_nm": max_dev, "lateral_step_nm": lat_step, "max_lateral_steps": nw,
@@ -183,3 +183,36 @@ def bench_aircraft(type_: str = "B77W", backend: str | None = None, points: int 
     return {"type": ac.type, "backend": ac.backend, "backend_version": ac.backend_version, "points": points,
             "points_per_s": points / t_np, "compiled_points_per_s": points / t_nb,
             "max_rel_diff": float(np.max(np.abs(out[:1000] / ref - 1.0)))}
+
+
+def bench_simulate(scenario: str = "demo", plans: int = 10_000, seed: int = 0, reference_plans: int = 3) -> dict:
+    """Simulate ``plans`` random template plans drawn inside the envelope in one
+    compiled batch (one core, after warm-up); time the pure-Python reference on
+    a few of them; and the ratio of simulation time via 4D interpolation only
+    to the ADM path."""
+    from flightopt import simulate
+    from flightopt.optimize import operators as op
+    from flightopt.plan import encode
+    from flightopt.scenario import load_scenario
+
+    sc = load_scenario(scenario)
+    ctx = simulate.context(sc)
+    rng = np.random.default_rng(seed)
+    env = op.envelope_for(ctx)
+    lat, vert = encode(op.random_plans(rng, ctx, plans, env))
+    simulate.simulate_many(lat[:4], vert[:4], ctx)          # compile / load cache
+    t0 = time.perf_counter()
+    r = simulate.simulate_many(lat, vert, ctx)
+    wall = time.perf_counter() - t0
+    ctx4 = simulate.context(sc, use_adm=False)
+    simulate.simulate_many(lat[:4], vert[:4], ctx4)
+    t1 = time.perf_counter()
+    simulate.simulate_many(lat, vert, ctx4)
+    wall4 = time.perf_counter() - t1
+    t2 = time.perf_counter()
+    simulate.simulate_reference(lat[:reference_plans], vert[:reference_plans], ctx)
+    ref = (time.perf_counter() - t2) / reference_plans
+    return {"scenario": scenario, "plans": plans, "plans_per_s": plans / wall,
+            "valid_share": float(r["valid"].mean()), "us_per_plan": wall / plans * 1e6,
+            "reference_us_per_plan": ref * 1e6, "adm_speedup": wall4 / wall,
+            "backend": f"{ctx.aircraft.backend} ({ctx.aircraft.backend_version})"}

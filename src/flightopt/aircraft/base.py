@@ -63,6 +63,13 @@ class AircraftModel:
 
     # ------------------------------------------------------------ compiled kernels
     @property
+    def backend_id(self) -> int:
+        """Backend id for :mod:`flightopt.aircraft.kernels` (0 ps, 1 openap, 2 bada4)."""
+        from flightopt.aircraft.kernels import BACKEND_IDS
+
+        return BACKEND_IDS[self.backend]
+
+    @property
     def kernels(self):
         """Compiled (numba) (drag, thrust, fuel_flow, idle_fuel_flow) of the backend."""
         return compiled_kernels(self.module)
@@ -166,6 +173,31 @@ class AircraftModel:
         ok = self.climb_margin_fpm(mass[..., None], alts, mach[..., None], temp) >= CLIMB_MARGIN_FPM
         top = np.where(ok.any(axis=-1), alts[::-1][np.argmax(ok[..., ::-1], axis=-1)], np.nan)
         return top if top.ndim else float(top)
+
+    def envelope_table(self, alts_m, masses_kg, temps_k, mach_lo: float = 0.3, mach_hi: float | None = None):
+        """Valid Mach range (lo, hi) for every (altitude, mass): arrays (n_alt, n_mass),
+        NaN where no speed is valid. ``temps_k`` gives the temperature [K] at each
+        altitude. The same rules as :meth:`is_valid`, on a 0.001 Mach grid, vectorised."""
+        alts = np.asarray(alts_m, dtype=float)[:, None, None]
+        masses = np.asarray(masses_kg, dtype=float)[None, :, None]
+        temps = np.asarray(temps_k, dtype=float)[:, None, None]
+        _, m_top = self.mach_limits(np.asarray(alts_m, dtype=float))
+        hi = float(np.max(m_top)) if mach_hi is None else mach_hi
+        machs = np.arange(mach_lo, hi + 1e-9, MACH_STEP)[None, None, :]
+        tas = isa.mach_to_tas(machs, temps)
+        d = self.drag(masses, alts, tas, temps)
+        stable = np.empty(d.shape, dtype=bool)
+        stable[..., 1:] = d[..., 1:] >= d[..., :-1]
+        stable[..., 0] = stable[..., 1] if d.shape[-1] > 1 else True
+        margin = (self.thrust(MCRZ, alts, machs, temps) - self.drag(masses, alts, tas, temps, MARGIN_LOAD_FACTOR)) \
+            * tas / (masses * G) / FPM >= CLIMB_MARGIN_FPM
+        ok = stable & margin & (machs <= m_top[:, None, None] + 1e-9) & (alts <= self.max_alt_m + 1e-6)
+        ok &= machs >= self.min_mach_lift(masses[..., 0], alts[..., 0])[..., None] - 1e-9
+        any_ok = ok.any(axis=-1)
+        m = np.broadcast_to(machs, ok.shape)
+        lo = np.where(any_ok, np.where(ok, m, np.inf).min(axis=-1), np.nan)
+        hi_v = np.where(any_ok, np.where(ok, m, -np.inf).max(axis=-1), np.nan)
+        return lo, hi_v
 
     def info(self) -> dict:
         return {"type": self.type, "name": self.name, "backend": self.backend,

@@ -424,6 +424,115 @@ def bench_aircraft(type_, backend, bada_path, bada_version, points, seed):
     _result(d, ["points_per_s", "compiled_points_per_s"])
 
 
+# ---------------------------------------------------------------- plans and simulation
+@cli.group(cls=_Group)
+def plan():
+    """Make flight plans (JSON files for `flightopt simulate`)."""
+
+
+@plan.command("ort")
+@click.option("--scenario", "scenario_name", required=True, help=SCENARIO_HELP)
+@click.option("--alt-ft", type=float, required=True, help="Cruise altitude [ft], a multiple of 1,000.")
+@click.option("--mach", type=float, required=True, help="Cruise Mach (also the climb and descent Mach).")
+@click.option("--climb-cas-kt", type=int, default=300, show_default=True, help="Climb CAS [kt].")
+@click.option("--descent-cas-kt", type=int, default=290, show_default=True, help="Descent CAS [kt].")
+@click.option("--out", type=click.Path(dir_okay=False, writable=True), default="plan.json", show_default=True,
+              help="Plan file to write.")
+def plan_ort(scenario_name, alt_ft, mach, climb_cas_kt, descent_cas_kt, out):
+    """The great-circle plan at one level and Mach (a baseline), validated
+    against the scenario's template.
+
+    Example: flightopt plan ort --scenario demo --alt-ft 35000 --mach 0.84 --out plan.json
+    """
+    from flightopt import aircraft as acmod
+    from flightopt.optimize.operators import orthodrome_plan
+    from flightopt.scenario import load_scenario
+    from flightopt.units import KT
+
+    sc = load_scenario(scenario_name, check_weather=False)
+    g = sc.grid_model()
+    p = orthodrome_plan(g, sc.vertical, alt_ft, mach, climb_cas_kt=climb_cas_kt, descent_cas_kt=descent_cas_kt)
+    ac = acmod.load(sc.aircraft.type, sc.aircraft.backend, path=sc.aircraft.path)
+    p.validate(g, sc.vertical, (ac.vmo_ms / KT, ac.mmo))
+    with open(out, "w") as fh:
+        fh.write(p.to_json())
+    console.print(f"wrote {out}: {p.route_string(g)} at {alt_ft:.0f} ft, M{mach:.3f}")
+
+
+@cli.command("simulate")
+@click.option("--scenario", "scenario_name", required=True, help=SCENARIO_HELP)
+@click.option("--plan", "plan_path", required=True, type=click.Path(dir_okay=False), help="Plan JSON file.")
+@click.option("--policy", type=click.Choice(["ncfp", "cfp"]), default="ncfp", show_default=True,
+              help="Envelope violations: ncfp = invalid plan; cfp = corrected plan.")
+@click.option("--ci", type=click.FloatRange(0, 999), default=None, help="Cost index [kg/min] (default: the scenario's).")
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Output folder.")
+def simulate_cmd(scenario_name, plan_path, policy, ci, out_dir):
+    """Fly one plan in the scenario's weather and write summary.json (fuel kg,
+    time s, total cost kg, validity, TOC/EOC/TOD), trajectory.csv (one row per
+    integration point: time, distance NM, lat, lon, ft, kt, Mach, kg, kg/h,
+    phase) and profile.png.
+
+    Example: flightopt simulate --scenario demo --plan plan.json --out sim/
+    """
+    import os
+
+    from flightopt import simulate as sim
+    from flightopt.plan import FlightPlan
+    from flightopt.report import profile_plot
+    from flightopt.scenario import load_scenario
+
+    sc = load_scenario(scenario_name)
+    p = FlightPlan.load(plan_path)
+    ctx = sim.context(sc, policy=policy, ci=ci)
+    r = sim.simulate(p, ctx, trajectory=True)
+    os.makedirs(out_dir, exist_ok=True)
+    summary = r.summary()
+    summary.update({"scenario": sc.name, "policy": policy, "route": r.plan.route_string(ctx.grid),
+                    "aircraft": ctx.aircraft.type, "backend": ctx.aircraft.backend,
+                    "backend_version": ctx.aircraft.backend_version, "start_mass_kg": ctx.mass_kg,
+                    "fuel_on_board_kg": ctx.fuel_kg})
+    with open(os.path.join(out_dir, "summary.json"), "w") as fh:
+        json.dump(summary, fh, indent=2, default=float)
+    if policy == "cfp":
+        with open(os.path.join(out_dir, "plan.json"), "w") as fh:
+            fh.write(r.plan.to_json())
+    if r.trajectory is not None and len(r.trajectory["time_s"]):
+        r.write_csv(os.path.join(out_dir, "trajectory.csv"), ctx.cf[2])
+        profile_plot(r, os.path.join(out_dir, "profile.png"),
+                     f"{sc.name}: {'valid' if r.valid else 'INVALID: ' + r.reason}")
+    table = Table(title=f"{sc.name}: {p.route_string(ctx.grid)[:60]}...", show_header=False)
+    table.add_row("valid", "yes" if r.valid else f"no: {r.reason}")
+    if r.valid:
+        table.add_row("fuel (kg)", f"{r.fuel_kg:,.0f}")
+        table.add_row("time", f"{r.time_s / 3600:.0f} h {r.time_s % 3600 / 60:04.1f} min ({r.time_s:,.0f} s)")
+        table.add_row(f"total cost (kg, CI {r.ci:g})", f"{r.total_cost_kg:,.0f}")
+        for k in ("toc", "eoc", "tod"):
+            table.add_row(k.upper(), f"{r.__dict__[k]['dist_nm']:,.1f} NM at {r.__dict__[k]['time_utc']}")
+    console.print(table)
+    console.print(f"wrote {out_dir}/summary.json, trajectory.csv, profile.png")
+
+
+@bench.command("simulate")
+@click.option("--scenario", "scenario_name", default="demo", show_default=True, help=SCENARIO_HELP)
+@click.option("--plans", default=10_000, show_default=True, type=click.IntRange(10, 1_000_000),
+              help="Random template plans drawn inside the envelope.")
+@click.option("--seed", default=0, show_default=True, type=int, help="Random seed for the plans.")
+def bench_simulate(scenario_name, plans, seed):
+    """Simulate random template plans in one compiled batch (one core, after
+    warm-up); also times the pure-Python reference path and the 4D-only path.
+
+    Example: flightopt bench simulate --scenario demo
+    """
+    from flightopt.bench import bench_simulate as run
+
+    d = run(scenario_name, plans=plans, seed=seed)
+    console.print(f"{d['scenario']}, {d['backend']}: {d['plans']:,} plans, {d['valid_share']:.1%} valid")
+    console.print(f"compiled : {d['us_per_plan']:.1f} us/plan ({d['plans_per_s']:,.0f} plans/s)")
+    console.print(f"reference: {d['reference_us_per_plan']:,.0f} us/plan (pure Python)")
+    console.print(f"4D-only weather path / ADM path time: {d['adm_speedup']:.2f}")
+    _result(d, ["plans_per_s", "valid_share", "us_per_plan", "reference_us_per_plan", "adm_speedup"])
+
+
 # ---------------------------------------------------------------- demo
 @cli.command("demo")
 def demo():

@@ -44,3 +44,35 @@ def envelope_plot(ac, mass_kg: float, path: str) -> None:
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
+
+
+def profile_plot(result, path: str, title: str = "") -> None:
+    """Altitude and speeds along the route (distance NM), TOC/EOC/TOD marked."""
+    plt = _plt()
+    tr = result.trajectory
+    d = np.asarray(tr["dist_nm"])
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(9, 6), dpi=110, sharex=True)
+    ax1.plot(d, tr["alt_ft"], "k-", lw=1.5)
+    ax1.set_ylabel("altitude (ft)")
+    for name, pt, col in (("TOC", result.toc, "tab:green"), ("EOC", result.eoc, "tab:orange"),
+                          ("TOD", result.tod, "tab:red")):
+        if pt.get("dist_nm"):
+            for ax in (ax1, ax2):
+                ax.axvline(pt["dist_nm"], color=col, ls="--", lw=1)
+            ax1.text(pt["dist_nm"], ax1.get_ylim()[1], name, color=col, ha="center", va="bottom", fontsize=8)
+    ax2.plot(d, tr["cas_kt"], label="CAS (kt)")
+    ax2.plot(d, tr["tas_kt"], label="TAS (kt)")
+    ax2.plot(d, tr["gs_kt"], label="ground speed (kt)", alpha=0.7)
+    ax2.set_ylabel("speed (kt)")
+    ax2.set_xlabel("distance from WPT_init (NM)")
+    ax3 = ax2.twinx()
+    ax3.plot(d, tr["mach"], "m:", label="Mach")
+    ax3.set_ylabel("Mach")
+    ax2.legend(loc="lower center", fontsize=8, ncol=3)
+    ax1.grid(alpha=0.3)
+    ax2.grid(alpha=0.3)
+    if title:
+        ax1.set_title(title)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

@@ -54,9 +54,15 @@ class ADM:
 
     @property
     def kernel_args(self):
-        """(d0, dm, t_edges, t_lo, t_hi) for :func:`adm_point`; t_edges = interval
-        starts followed by the end of the last interval."""
-        return (self.d0, self.dm, np.append(self.t_start, self.t_hi), self.t_lo, self.t_hi)
+        """(dd, t_edges, t_lo, t_hi) for :func:`adm_point`: dd (node, level,
+        interval, 6) interleaves D0 (T, U, V) and Dm (T, U, V) so one lookup
+        reads one cache line; t_edges = interval starts followed by the end of
+        the last interval."""
+        dd = self.__dict__.get("_dd")
+        if dd is None:
+            dd = np.ascontiguousarray(np.concatenate([self.d0, self.dm], axis=-1))
+            object.__setattr__(self, "_dd", dd)
+        return (dd, np.append(self.t_start, self.t_hi), self.t_lo, self.t_hi)
 
     def lookup(self, node, level, t):
         """T [K], U, V [m/s] at node index(es), level index(es) and time(s) [s since epoch]."""
@@ -212,23 +218,22 @@ def _build_4d(data, t_ax, p_ax, lat_ax, lon_ax, lat, lon, levels, idx):
 
 
 @njit(cache=True, nogil=True)
-def adm_point(d0, dm, t_edges, t_lo, t_hi, node, level, t):
+def adm_point(dd, t_edges, t_lo, t_hi, node, level, t):
     """T, U, V at (node, level, t) from the ADM: one interval search and a
     multiply-add per variable; NaNs outside the covered time range."""
     if t < t_lo or t > t_hi:
         return np.nan, np.nan, np.nan
     lo = cell(t_edges, t)
     dt = t - t_edges[lo]
-    return (d0[node, level, lo, 0] + dm[node, level, lo, 0] * dt,
-            d0[node, level, lo, 1] + dm[node, level, lo, 1] * dt,
-            d0[node, level, lo, 2] + dm[node, level, lo, 2] * dt)
+    c = dd[node, level, lo]
+    return c[0] + c[3] * dt, c[1] + c[4] * dt, c[2] + c[5] * dt
 
 
 @njit(cache=True, nogil=True)
-def adm_many(d0, dm, t_edges, t_lo, t_hi, node, level, t, out):
+def adm_many(dd, t_edges, t_lo, t_hi, node, level, t, out):
     """Compiled loop of :func:`adm_point` over 1-D arrays into out (3, N)."""
     for k in range(node.size):
-        a, b, c = adm_point(d0, dm, t_edges, t_lo, t_hi, node[k], level[k], t[k])
+        a, b, c = adm_point(dd, t_edges, t_lo, t_hi, node[k], level[k], t[k])
         out[0, k] = a
         out[1, k] = b
         out[2, k] = c

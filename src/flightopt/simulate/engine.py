@@ -1,0 +1,704 @@
+"""The accelerated flight simulation (METHOD.md section 5), as one kernel.
+
+``run(...)`` flies one plan through the routing grid: climb forward from
+WPT_init to the top of climb (TOC), cruise forward to the end of cruise (EOC),
+then the top-of-descent (TOD) loop: estimate mass and time at WPT_final,
+integrate the descent *backwards* from WPT_final to the cruise altitude (which
+fixes the TOD), cruise forward from EOC to the TOD, and correct the estimate by
+the mass and time differences at the TOD until they agree to 1 kg and 1 s.
+
+The same Python source is compiled with numba (the fast path, ``run``) and
+run as plain Python (the readable reference path, see
+``flightopt.simulate.simulate_reference``). The aircraft backend is chosen by
+its id ``b`` (:mod:`flightopt.aircraft.kernels`), so one compiled, disk-cached
+engine serves every backend.
+
+Units: SI. Distances along the route are sea-level distances [m] from
+WPT_init; the distance flown at altitude is (R + h) / R times longer.
+Integration: one evaluation point per step (weather, speeds, forces, fuel
+flow), rates multiplied by the step. Cruise steps end at every grid node and
+are at most ``MAX_DS`` long, evaluated at their start point (ADM weather at a
+node, 4D interpolation elsewhere); climbs and descents use altitude steps of
+at most ``CLIMB_DH`` / ``DESC_DH`` evaluated at the step's middle altitude;
+speed changes use TAS steps of ``DV_STEP``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from flightopt import atmosphere as isa
+from flightopt.aircraft import kernels as ak
+from flightopt.weather.adm import adm_point
+from flightopt.weather.interp import interp_point
+
+G = 9.80665
+R_EARTH = 3440.1 * 1852.0
+FPM = 0.3048 / 60.0
+
+# float configuration vector
+(M0, FUEL0, T0, H0, CAS0, H_END, CAS_END, CI, STEP_ROC, CLIMB_DH, DESC_DH, MAX_DS, ACCEL_ROC, DECEL_ROD, VMO,
+ MMO, MAX_ALT, LEVEL0_FT, DV_STEP, TOD_DM, TOD_DT, MAX_ITER, POLICY, MACH_LO, MACH_HI, N_CF) = range(26)
+# integer configuration vector
+(IC_N, IC_SIDE, IC_NW, IC_INIT_NODE, IC_EOC, IC_NCHANGE, IC_NLEVELS, N_IC) = range(8)
+# result vector
+(R_VALID, R_REASON, R_FUEL, R_TIME, R_TC, R_MASS, R_S_TOC, R_T_TOC, R_S_EOC, R_T_EOC, R_S_TOD, R_T_TOD, R_ITER,
+ R_H_TOC, R_WHERE, R_NREC, N_RESULT) = range(17)
+# trajectory columns
+(C_T, C_S, C_LAT, C_LON, C_H, C_CAS, C_TAS, C_MACH, C_GS, C_MASS, C_FF, C_PHASE, N_COLS) = range(13)
+PH_CLIMB, PH_CRUISE, PH_STEP, PH_ACCEL, PH_DECEL, PH_DESCENT = range(6)
+PHASES = ("climb", "cruise", "step_climb", "accel", "decel", "descent")
+
+REASONS = {
+    0: "valid",
+    1: "speed above MMO - 0.01 or VMO - 10 kt",
+    2: "no 300 ft/min climb margin at MCRZ thrust, load factor 1.2 (above the ceiling)",
+    3: "cannot climb or accelerate as planned with MCMB thrust",
+    4: "needs more fuel than on board",
+    5: "top of climb beyond the initial-cruise node",
+    6: "top of descent before the end of cruise",
+    7: "top-of-descent mass/time iteration did not converge",
+    8: "cross-wind exceeds the true airspeed",
+    9: "point outside the forecast coverage",
+    10: "cannot descend or decelerate at idle as planned",
+    11: "speed below the minimum-drag speed (unstable)",
+    12: "above the maximum operating altitude",
+}
+
+
+# ---------------------------------------------------------------- geometry
+@njit(cache=True)
+def path(offsets, seg_len, az_dep, az_arr, glat, glon, node_id, side, nw):
+    """Sea-level segment lengths, cumulative distance, azimuths, node ids and
+    positions of a lateral plan."""
+    n = offsets.size - 1
+    L = np.empty(n)
+    cum = np.zeros(n + 1)
+    azd = np.empty(n)
+    aza = np.empty(n)
+    nid = np.empty(n + 1, dtype=np.int64)
+    plat = np.empty(n + 1)
+    plon = np.empty(n + 1)
+    for k in range(n + 1):
+        j = offsets[k] + side
+        nid[k] = node_id[k, j]
+        plat[k] = glat[k, j]
+        plon[k] = glon[k, j]
+        if k < n:
+            s = offsets[k + 1] - offsets[k] + nw
+            L[k] = seg_len[k, j, s]
+            azd[k] = az_dep[k, j, s]
+            aza[k] = az_arr[k, j, s]
+            cum[k + 1] = cum[k] + L[k]
+    return L, cum, azd, aza, nid, plat, plon
+
+
+@njit(cache=True, inline='always')
+def _seg(s, cum):
+    n = cum.size - 1
+    if s <= 0.0:
+        return 0
+    if s >= cum[n]:
+        return n - 1
+    lo = 0
+    hi = n
+    while hi - lo > 1:
+        mid = (lo + hi) >> 1
+        if cum[mid] <= s:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+@njit(cache=True, inline='always')
+def position(s, cum, plat, plon, azd, aza):
+    """(lat, lon, track azimuth deg, segment index, fraction) at distance s."""
+    k = _seg(s, cum)
+    f = (s - cum[k]) / (cum[k + 1] - cum[k])
+    f = min(max(f, 0.0), 1.0)
+    d = ((aza[k] - azd[k] + 540.0) % 360.0) - 180.0
+    return (plat[k] + f * (plat[k + 1] - plat[k]), plon[k] + f * (plon[k + 1] - plon[k]),
+            azd[k] + f * d, k, f)
+
+
+@njit(cache=True, inline='always')
+def ground_speed(tas, track_deg, u, v):
+    """Ground speed [m/s] from the wind triangle; -1 when the cross-wind exceeds TAS."""
+    chi = math.radians(track_deg)
+    wx = u * math.cos(chi) - v * math.sin(chi)
+    wa = u * math.sin(chi) + v * math.cos(chi)
+    if wx * wx >= tas * tas:
+        return -1.0
+    return wa + math.sqrt(tas * tas - wx * wx)
+
+
+@njit(cache=True, inline='always')
+def _wx(w4, adm, s, h, p, t, cum, plat, plon, azd, aza, nid, level):
+    """Temperature, wind and track at (s, h, t): ADM at a grid node on a cruise
+    level, 4D interpolation elsewhere."""
+    k = _seg(s, cum)
+    if level >= 0 and abs(s - cum[k]) < 1e-3:          # at a grid node on a cruise level: ADM
+        T, U, V = adm_point(adm[0], adm[1], adm[2], adm[3], nid[k], level, t)
+        return T, U, V, plat[k], plon[k], azd[k]
+    lat, lon, trk, k, f = position(s, cum, plat, plon, azd, aza)
+    T, U, V = interp_point(w4[0], w4[1], w4[2], w4[3], w4[4], lat, lon, p, t)
+    return T, U, V, lat, lon, trk
+
+
+@njit(cache=True)
+def _rec(buf, n, t, s, lat, lon, h, cas, tas, mach, gs, m, ff, ph):
+    if n >= buf.shape[0]:
+        return n
+    buf[n, C_T] = t
+    buf[n, C_S] = s
+    buf[n, C_LAT] = lat
+    buf[n, C_LON] = lon
+    buf[n, C_H] = h
+    buf[n, C_CAS] = cas
+    buf[n, C_TAS] = tas
+    buf[n, C_MACH] = mach
+    buf[n, C_GS] = gs
+    buf[n, C_MASS] = m
+    buf[n, C_FF] = ff
+    buf[n, C_PHASE] = ph
+    return n + 1
+
+
+@njit(cache=True)
+def envelope_code(b, P, cf, m, h, p, tas, T, mach, d1=-1.0):
+    """0 if (m, h, Mach) at (p, T) is inside the envelope, else a reason code
+    (``d1``: the drag at load factor 1 if already known)."""
+    if mach > cf[MMO] - 0.01 + 1e-9 or isa.tas_to_cas(tas, p, T) > cf[VMO] - 10.0 * 0.514444 + 1e-6:
+        return 1
+    if h > cf[MAX_ALT] + 1e-6:
+        return 12
+    d12 = ak.drag(b, P, m, h, p, tas, T, 1.2)
+    if (ak.thrust(b, P, 1, h, p, tas, T) - d12) * tas / (m * G) < 300.0 * FPM:
+        return 2
+    tas_lo = tas * (mach - 0.005) / mach
+    if d1 < 0.0:
+        d1 = ak.drag(b, P, m, h, p, tas, T, 1.0)
+    if ak.drag(b, P, m, h, p, tas_lo, T, 1.0) > d1:
+        return 11
+    return 0
+
+
+# ---------------------------------------------------------------- the kernel
+@njit(cache=True)
+def run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
+    """Simulate one plan. ``vert`` (encode() row, int) may be corrected in place
+    under the CFP policy. Writes the result vector ``res`` and, if ``record``,
+    trajectory rows into ``buf`` (``dbuf`` is scratch for the descent)."""
+    for q in range(res.size):
+        res[q] = 0.0
+    L, cum, azd, aza, nid, plat, plon = path(offsets, grid[2], grid[3], grid[4], grid[0], grid[1], grid[5],
+                                             ic[IC_SIDE], ic[IC_NW])
+    K = ic[IC_NCHANGE] + 1
+    kt = 0.514444
+    climb_cas = vert[0] * kt
+    climb_mach = vert[1] / 1000.0
+    desc_mach = vert[3 + 2 * K] / 1000.0
+    desc_cas = vert[4 + 2 * K] * kt
+    final_mach = vert[2 + 2 * K] / 1000.0
+    s_total = cum[cum.size - 1]
+    m = cf[M0]
+    t = cf[T0]
+    s = 0.0
+    h = cf[H0]
+    nrec = 0
+    h_toc = vert[2] * 1000.0 * 0.3048
+
+    # ------------------------------------------------ climb: accelerating, constant CAS, constant Mach
+    p = isa.pressure_s(h)
+    T, U, V, lat, lon, trk = _wx(w4, adm, s, h, p, t, cum, plat, plon, azd, aza, nid, -1)
+    if T != T:
+        res[R_REASON] = 9
+        return
+    cas = cf[CAS0]
+    tas = isa.cas_to_tas(cas, p, T)
+    roc = cf[ACCEL_ROC]
+    while cas < climb_cas - 1e-6:
+        p = isa.pressure_s(h)
+        T, U, V, lat, lon, trk = _wx(w4, adm, s, h, p, t, cum, plat, plon, azd, aza, nid, -1)
+        if T != T:
+            res[R_REASON] = 9
+            return
+        F = ak.thrust(b, P, 0, h, p, tas, T)
+        D = ak.drag(b, P, m, h, p, tas, T, 1.0)
+        acc = (F - D - m * G * roc / tas) / m
+        if acc <= 1e-3:
+            res[R_REASON] = 3
+            return
+        dt = cf[DV_STEP] / acc
+        tas1 = tas + acc * dt
+        h1 = h + roc * dt
+        cas1 = isa.tas_to_cas(tas1, isa.pressure_s(h1), T + (isa.temperature_isa_s(h1) - isa.temperature_isa_s(h)))
+        if cas1 > climb_cas:
+            dt *= (climb_cas - cas) / (cas1 - cas)
+            h1 = h + roc * dt
+        gs = ground_speed(tas, trk, U, V)
+        if gs <= 0.0:
+            res[R_REASON] = 8
+            return
+        ff = ak.fuel_flow(b, P, F, h, p, tas, T)
+        if record:
+            nrec = _rec(buf, nrec, t, s, lat, lon, h, cas, tas, isa.tas_to_mach(tas, T), gs, m, ff, PH_CLIMB)
+        s += gs * dt * R_EARTH / (R_EARTH + h)
+        m -= ff * dt
+        t += dt
+        h = h1
+        if cas1 > climb_cas:
+            cas = climb_cas
+        else:
+            cas = cas1
+        p = isa.pressure_s(h)
+        tas = isa.cas_to_tas(cas, p, T)
+        if h >= h_toc:
+            break
+    h_x = min(isa.crossover_altitude_s(climb_cas, climb_mach), h_toc)
+    for mode in range(2):                   # 0: constant CAS to the crossover, 1: constant Mach to TOC
+        top = h_x if mode == 0 else h_toc
+        while h < top - 1e-6:
+            dh = min(cf[CLIMB_DH], top - h)
+            hm = h + 0.5 * dh
+            p = isa.pressure_s(hm)
+            T, U, V, lat, lon, trk = _wx(w4, adm, s, hm, p, t, cum, plat, plon, azd, aza, nid, -1)
+            if T != T:
+                res[R_REASON] = 9
+                return
+            if mode == 0:
+                tas = isa.cas_to_tas(climb_cas, p, T)
+                dT = isa.temperature_isa_s(h + dh) - isa.temperature_isa_s(h)
+                tas_a = isa.cas_to_tas(climb_cas, isa.pressure_s(h), T - 0.5 * dT)
+                tas_b = isa.cas_to_tas(climb_cas, isa.pressure_s(h + dh), T + 0.5 * dT)
+                dvdh = (tas_b - tas_a) / dh
+                mach = isa.tas_to_mach(tas, T)
+            else:
+                mach = climb_mach
+                tas = isa.mach_to_tas(mach, T)
+                dvdh = tas / (2.0 * T) * (isa.temperature_isa_s(h + dh) - isa.temperature_isa_s(h)) / dh
+            if mach > cf[MMO] - 0.01 + 1e-9:
+                res[R_REASON] = 1
+                return
+            F = ak.thrust(b, P, 0, hm, p, tas, T)
+            D = ak.drag(b, P, m, hm, p, tas, T, 1.0)
+            rate = (F - D) * tas / (m * G * (1.0 + tas * dvdh / G))
+            if rate < 100.0 * FPM:
+                res[R_REASON] = 3
+                return
+            dt = dh / rate
+            gs = ground_speed(tas, trk, U, V)
+            if gs <= 0.0:
+                res[R_REASON] = 8
+                return
+            ff = ak.fuel_flow(b, P, F, hm, p, tas, T)
+            if record:
+                nrec = _rec(buf, nrec, t, s, lat, lon, h, isa.tas_to_cas(tas, p, T), tas, mach, gs, m, ff, PH_CLIMB)
+            s += gs * dt * R_EARTH / (R_EARTH + hm)
+            m -= ff * dt
+            t += dt
+            h += dh
+    res[R_S_TOC] = s
+    res[R_T_TOC] = t
+    res[R_H_TOC] = h
+    if s >= cum[ic[IC_INIT_NODE]]:
+        res[R_REASON] = 5
+        return
+
+    # ------------------------------------------------ cruise sections up to EOC
+    cur_mach = climb_mach
+    cur_alt_ft = vert[2] * 1000.0
+    gs_last = 200.0
+    ff_last = 2.0
+    for sec in range(K):
+        alt_ft = vert[2 + sec] * 1000.0
+        mach = vert[2 + K + sec] / 1000.0
+        end_s = cum[ic[IC_EOC]] if sec == K - 1 else cum[cn[sec]]
+        if sec == 0:
+            h = alt_ft * 0.3048
+        # level speed change, then step climb
+        m, t, s, nrec, code = _speed_change(b, P, w4, adm, cf, cum, plat, plon, azd,
+                                            aza, nid, m, t, s, cur_alt_ft * 0.3048, cur_mach, mach, buf, nrec,
+                                            record)
+        if code:
+            res[R_REASON] = code
+            return
+        cur_mach = mach
+        if alt_ft > cur_alt_ft:
+            m, t, s, nrec, code = _step_climb(b, P, w4, adm, cf, cum, plat, plon, azd, aza,
+                                              nid, m, t, s, cur_alt_ft * 0.3048, alt_ft * 0.3048, mach, buf, nrec,
+                                              record)
+            if code:
+                res[R_REASON] = code
+                return
+        cur_alt_ft = alt_ft
+        h = alt_ft * 0.3048
+        level = int(round((alt_ft - cf[LEVEL0_FT]) / 1000.0))
+        if level < 0 or level >= ic[IC_NLEVELS]:
+            level = -1
+        # CFP: correct the section's level/speed at its start
+        if cf[POLICY] > 0.5 and s < end_s:
+            p = isa.pressure_s(h)
+            T, U, V, lat, lon, trk = _wx(w4, adm, s, h, p, t, cum, plat, plon, azd, aza, nid, level)
+            code = envelope_code(b, P, cf, m, h, p, isa.mach_to_tas(mach, T), T, mach)
+            if code:
+                floor_ft = vert[2 + sec - 1] * 1000.0 if sec > 0 else cf[LEVEL0_FT]
+                best_alt, best_mach = _cfp(b, P, w4, cf, m, lat, lon, t, alt_ft, mach, floor_ft)
+                if best_alt < 0:
+                    res[R_REASON] = code
+                    res[R_WHERE] = s
+                    return
+                mach = best_mach
+                vert[2 + K + sec] = int(round(mach * 1000.0))
+                if best_alt != alt_ft:
+                    vert[2 + sec] = int(round(best_alt / 1000.0))
+                    alt_ft = best_alt
+                    h = alt_ft * 0.3048
+                    cur_alt_ft = alt_ft
+                    level = int(round((alt_ft - cf[LEVEL0_FT]) / 1000.0))
+                    if level < 0 or level >= ic[IC_NLEVELS]:
+                        level = -1
+                cur_mach = mach
+        m, t, s, nrec, code, gs_last, ff_last = _cruise(b, P, w4, adm, cf, cum, plat, plon,
+                                                        azd, aza, nid, m, t, s, end_s, h, mach, level, buf, nrec,
+                                                        record, True)
+        if code:
+            res[R_REASON] = code
+            res[R_WHERE] = s
+            return
+    # speed change to the final-segment Mach at EOC
+    m, t, s, nrec, code = _speed_change(b, P, w4, adm, cf, cum, plat, plon, azd, aza,
+                                        nid, m, t, s, cur_alt_ft * 0.3048, cur_mach, final_mach, buf, nrec, record)
+    if code:
+        res[R_REASON] = code
+        return
+    s_eoc, t_eoc, m_eoc = s, t, m
+    res[R_S_EOC] = s_eoc
+    res[R_T_EOC] = t_eoc
+    h_c = cur_alt_ft * 0.3048
+    level = int(round((cur_alt_ft - cf[LEVEL0_FT]) / 1000.0))
+    if level < 0 or level >= ic[IC_NLEVELS]:
+        level = -1
+
+    # ------------------------------------------------ TOD loop
+    t_f = t_eoc + (s_total - s_eoc) / max(gs_last, 50.0)
+    m_f = m_eoc - 0.6 * ff_last * (t_f - t_eoc)
+    converged = False
+    nd = 0
+    it = 0
+    s_tod = s_eoc
+    t_tod = t_eoc
+    for it in range(int(cf[MAX_ITER])):
+        s_b, t_b, m_b, nd, code = _descent_back(b, P, w4, adm, cf, cum, plat, plon, azd,
+                                                aza, nid, s_total, t_f, m_f, h_c, final_mach, desc_mach, desc_cas,
+                                                dbuf, record)
+        if code:
+            res[R_REASON] = code
+            return
+        if s_b < s_eoc:
+            res[R_REASON] = 6
+            return
+        m_c, t_c, s_c, nr2, code, gs_l, ff_l = _cruise(b, P, w4, adm, cf, cum, plat, plon, azd,
+                                                       aza, nid, m_eoc, t_eoc, s_eoc, s_b, h_c, final_mach, level, buf,
+                                                       nrec, record, True)
+        if code:
+            res[R_REASON] = code
+            res[R_WHERE] = s_c
+            return
+        dm = m_c - m_b
+        dtt = t_c - t_b
+        s_tod = s_b
+        t_tod = t_c
+        if abs(dm) <= cf[TOD_DM] and abs(dtt) <= cf[TOD_DT]:
+            converged = True
+            if record:
+                nrec = nr2
+            break
+        m_f += dm
+        t_f += dtt
+    res[R_ITER] = it + 1
+    if not converged:
+        res[R_REASON] = 7
+        return
+    if record:
+        for q in range(nd - 1, -1, -1):
+            if nrec < buf.shape[0]:
+                buf[nrec, :] = dbuf[q, :]
+                nrec += 1
+    res[R_S_TOD] = s_tod
+    res[R_T_TOD] = t_tod
+    fuel = cf[M0] - m_f
+    res[R_FUEL] = fuel
+    res[R_TIME] = t_f - cf[T0]
+    res[R_MASS] = m_f
+    res[R_TC] = fuel + cf[CI] * (t_f - cf[T0]) / 60.0
+    res[R_NREC] = nrec
+    if fuel > cf[FUEL0]:
+        res[R_REASON] = 4
+        return
+    res[R_VALID] = 1.0
+
+
+@njit(cache=True)
+def _cruise(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, end_s, h, mach, level,
+            buf, nrec, record, check):
+    """Level flight at constant Mach from s to end_s; steps end at nodes."""
+    p = isa.pressure_s(h)
+    gs = 200.0
+    ff = 0.0
+    while s < end_s - 1e-3:
+        k = _seg(s, cum)
+        nxt = cum[k + 1]
+        if nxt <= s + 1e-3:
+            nxt = cum[min(k + 2, cum.size - 1)]
+        s1 = min(nxt, end_s, s + cf[MAX_DS])
+        T, U, V, lat, lon, trk = _wx(w4, adm, s, h, p, t, cum, plat, plon, azd, aza, nid, level)
+        if T != T:
+            return m, t, s, nrec, 9, gs, ff
+        tas = isa.mach_to_tas(mach, T)
+        D = ak.drag(b, P, m, h, p, tas, T, 1.0)
+        if check:
+            code = envelope_code(b, P, cf, m, h, p, tas, T, mach, D)
+            if code:
+                return m, t, s, nrec, code, gs, ff
+        ff = ak.fuel_flow(b, P, D, h, p, tas, T)
+        gs = ground_speed(tas, trk, U, V)
+        if gs <= 0.0:
+            return m, t, s, nrec, 8, gs, ff
+        if record:
+            nrec = _rec(buf, nrec, t, s, lat, lon, h, isa.tas_to_cas(tas, p, T), tas, mach, gs, m, ff, PH_CRUISE)
+        dt = (s1 - s) * (R_EARTH + h) / R_EARTH / gs
+        # fuel flow at the step's mid mass (same weather point): second order in the step
+        m_mid = m - 0.5 * ff * dt
+        ff = ak.fuel_flow(b, P, ak.drag(b, P, m_mid, h, p, tas, T, 1.0), h, p, tas, T)
+        m -= ff * dt
+        t += dt
+        s = s1
+    return m, t, s, nrec, 0, gs, ff
+
+
+@njit(cache=True)
+def _speed_change(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, h, mach0,
+                  mach1, buf, nrec, record):
+    """Level acceleration (MCRZ) or deceleration (idle) from mach0 to mach1."""
+    if abs(mach1 - mach0) < 1e-9:
+        return m, t, s, nrec, 0
+    p = isa.pressure_s(h)
+    T, U, V, lat, lon, trk = _wx(w4, adm, s, h, p, t, cum, plat, plon, azd, aza, nid, -1)
+    if T != T:
+        return m, t, s, nrec, 9
+    v = isa.mach_to_tas(mach0, T)
+    v1 = isa.mach_to_tas(mach1, T)
+    up = v1 > v
+    while (up and v < v1 - 1e-6) or (not up and v > v1 + 1e-6):
+        T, U, V, lat, lon, trk = _wx(w4, adm, s, h, p, t, cum, plat, plon, azd, aza, nid, -1)
+        if T != T:
+            return m, t, s, nrec, 9
+        D = ak.drag(b, P, m, h, p, v, T, 1.0)
+        if up:
+            F = ak.thrust(b, P, 1, h, p, v, T)
+            ff = ak.fuel_flow(b, P, F, h, p, v, T)
+        else:
+            F = ak.thrust(b, P, 2, h, p, v, T)
+            ff = ak.idle_fuel_flow(b, P, h, p, v, T)
+        acc = (F - D) / m
+        if (up and acc <= 1e-4) or (not up and acc >= -1e-4):
+            return m, t, s, nrec, 3 if up else 10
+        dv = min(cf[DV_STEP], abs(v1 - v))
+        dt = dv / abs(acc)
+        gs = ground_speed(v, trk, U, V)
+        if gs <= 0.0:
+            return m, t, s, nrec, 8
+        if record:
+            nrec = _rec(buf, nrec, t, s, lat, lon, h, isa.tas_to_cas(v, p, T), v, isa.tas_to_mach(v, T), gs, m, ff,
+                        PH_ACCEL if up else PH_DECEL)
+        s += gs * dt * R_EARTH / (R_EARTH + h)
+        m -= ff * dt
+        t += dt
+        v = v + dv if up else v - dv
+        # recompute the target TAS at the new position's temperature
+        T, U, V, lat, lon, trk = _wx(w4, adm, s, h, p, t, cum, plat, plon, azd, aza, nid, -1)
+        if T != T:
+            return m, t, s, nrec, 9
+        v1 = isa.mach_to_tas(mach1, T)
+    return m, t, s, nrec, 0
+
+
+@njit(cache=True)
+def _step_climb(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, h0, h1, mach, buf,
+                nrec, record):
+    """Step climb at constant Mach and a fixed rate (MCMB thrust available)."""
+    h = h0
+    roc = cf[STEP_ROC]
+    while h < h1 - 1e-6:
+        dh = min(cf[CLIMB_DH], h1 - h)
+        hm = h + 0.5 * dh
+        p = isa.pressure_s(hm)
+        T, U, V, lat, lon, trk = _wx(w4, adm, s, hm, p, t, cum, plat, plon, azd, aza, nid, -1)
+        if T != T:
+            return m, t, s, nrec, 9
+        tas = isa.mach_to_tas(mach, T)
+        dvdh = tas / (2.0 * T) * (isa.temperature_isa_s(h + dh) - isa.temperature_isa_s(h)) / dh
+        D = ak.drag(b, P, m, hm, p, tas, T, 1.0)
+        F = D + m * G * roc / tas * (1.0 + tas * dvdh / G)
+        if F > ak.thrust(b, P, 0, hm, p, tas, T):
+            return m, t, s, nrec, 3
+        ff = ak.fuel_flow(b, P, F, hm, p, tas, T)
+        dt = dh / roc
+        gs = ground_speed(tas, trk, U, V)
+        if gs <= 0.0:
+            return m, t, s, nrec, 8
+        if record:
+            nrec = _rec(buf, nrec, t, s, lat, lon, h, isa.tas_to_cas(tas, p, T), tas, mach, gs, m, ff, PH_STEP)
+        s += gs * dt * R_EARTH / (R_EARTH + hm)
+        m -= ff * dt
+        t += dt
+        h += dh
+    return m, t, s, nrec, 0
+
+
+@njit(cache=True)
+def _descent_back(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, s, t, m, h_c,
+                  final_mach, desc_mach, desc_cas, dbuf, record):
+    """Integrate the descent backwards from WPT_final (s, t, m at 10,000 ft /
+    250 kt) up to the TOD at cruise altitude h_c and the final cruise Mach.
+    Returns the TOD's distance, time and mass (and descent rows, reversed)."""
+    nd = 0
+    h = cf[H_END]
+    cas = cf[CAS_END]
+    rod = cf[DECEL_ROD]
+    # decelerating descent (backwards: the speed grows back to the descent CAS)
+    while cas < desc_cas - 1e-6:
+        p = isa.pressure_s(h)
+        T, U, V, lat, lon, trk = _wx(w4, adm, s, h, p, t, cum, plat, plon, azd, aza, nid, -1)
+        if T != T:
+            return s, t, m, nd, 9
+        tas = isa.cas_to_tas(cas, p, T)
+        F = ak.thrust(b, P, 2, h, p, tas, T)
+        D = ak.drag(b, P, m, h, p, tas, T, 1.0)
+        acc = (F - D + m * G * rod / tas) / m          # forward dV/dt, must be < 0
+        if acc >= -1e-3:
+            return s, t, m, nd, 10
+        dt = cf[DV_STEP] / -acc
+        tas0 = tas - acc * dt
+        h0 = h + rod * dt
+        cas0 = isa.tas_to_cas(tas0, isa.pressure_s(h0), T + isa.temperature_isa_s(h0) - isa.temperature_isa_s(h))
+        if cas0 > desc_cas:
+            dt *= (desc_cas - cas) / (cas0 - cas)
+            h0 = h + rod * dt
+            cas0 = desc_cas
+        gs = ground_speed(tas, trk, U, V)
+        if gs <= 0.0:
+            return s, t, m, nd, 8
+        ff = ak.idle_fuel_flow(b, P, h, p, tas, T)
+        if record and nd < dbuf.shape[0]:
+            nd = _rec(dbuf, nd, t, s, lat, lon, h, cas, tas, isa.tas_to_mach(tas, T), gs, m, ff, PH_DESCENT)
+        s -= gs * dt * R_EARTH / (R_EARTH + h)
+        m += ff * dt
+        t -= dt
+        h = h0
+        cas = cas0
+        if h >= h_c:
+            break
+    h_x = min(isa.crossover_altitude_s(desc_cas, desc_mach), h_c)
+    for mode in range(2):             # 0: constant CAS up to the crossover, 1: constant Mach up to cruise
+        top = h_x if mode == 0 else h_c
+        while h < top - 1e-6:
+            dh = min(cf[DESC_DH], top - h)
+            hm = h + 0.5 * dh
+            p = isa.pressure_s(hm)
+            T, U, V, lat, lon, trk = _wx(w4, adm, s, hm, p, t, cum, plat, plon, azd, aza, nid, -1)
+            if T != T:
+                return s, t, m, nd, 9
+            if mode == 0:
+                tas = isa.cas_to_tas(desc_cas, p, T)
+                dT = isa.temperature_isa_s(h + dh) - isa.temperature_isa_s(h)
+                dvdh = (isa.cas_to_tas(desc_cas, isa.pressure_s(h + dh), T + 0.5 * dT)
+                        - isa.cas_to_tas(desc_cas, isa.pressure_s(h), T - 0.5 * dT)) / dh
+                mach = isa.tas_to_mach(tas, T)
+            else:
+                mach = desc_mach
+                tas = isa.mach_to_tas(mach, T)
+                dvdh = tas / (2.0 * T) * (isa.temperature_isa_s(h + dh) - isa.temperature_isa_s(h)) / dh
+            if mach > cf[MMO] - 0.01 + 1e-9:
+                return s, t, m, nd, 1
+            F = ak.thrust(b, P, 2, hm, p, tas, T)
+            D = ak.drag(b, P, m, hm, p, tas, T, 1.0)
+            rate = (F - D) * tas / (m * G * (1.0 + tas * dvdh / G))    # forward dh/dt, < 0
+            if rate > -100.0 * FPM:
+                return s, t, m, nd, 10
+            dt = dh / -rate
+            gs = ground_speed(tas, trk, U, V)
+            if gs <= 0.0:
+                return s, t, m, nd, 8
+            ff = ak.idle_fuel_flow(b, P, hm, p, tas, T)
+            if record and nd < dbuf.shape[0]:
+                nd = _rec(dbuf, nd, t, s, lat, lon, h, isa.tas_to_cas(tas, p, T), tas, mach, gs, m, ff, PH_DESCENT)
+            s -= gs * dt * R_EARTH / (R_EARTH + hm)
+            m += ff * dt
+            t -= dt
+            h += dh
+    # level speed change at the TOD, backwards from the descent Mach to the final cruise Mach
+    if abs(final_mach - desc_mach) > 1e-9:
+        p = isa.pressure_s(h_c)
+        up = desc_mach > final_mach          # forward: accelerate (MCRZ) if the descent Mach is higher
+        T, U, V, lat, lon, trk = _wx(w4, adm, s, h_c, p, t, cum, plat, plon, azd, aza, nid, -1)
+        if T != T:
+            return s, t, m, nd, 9
+        v = isa.mach_to_tas(desc_mach, T)
+        v0 = isa.mach_to_tas(final_mach, T)
+        while abs(v - v0) > 1e-6:
+            T, U, V, lat, lon, trk = _wx(w4, adm, s, h_c, p, t, cum, plat, plon, azd, aza, nid, -1)
+            if T != T:
+                return s, t, m, nd, 9
+            D = ak.drag(b, P, m, h_c, p, v, T, 1.0)
+            if up:
+                F = ak.thrust(b, P, 1, h_c, p, v, T)
+                ff = ak.fuel_flow(b, P, F, h_c, p, v, T)
+            else:
+                F = ak.thrust(b, P, 2, h_c, p, v, T)
+                ff = ak.idle_fuel_flow(b, P, h_c, p, v, T)
+            acc = (F - D) / m
+            if (up and acc <= 1e-4) or (not up and acc >= -1e-4):
+                return s, t, m, nd, 3 if up else 10
+            dv = min(cf[DV_STEP], abs(v - v0))
+            dt = dv / abs(acc)
+            gs = ground_speed(v, trk, U, V)
+            if gs <= 0.0:
+                return s, t, m, nd, 8
+            if record and nd < dbuf.shape[0]:
+                nd = _rec(dbuf, nd, t, s, lat, lon, h_c, isa.tas_to_cas(v, p, T), v, isa.tas_to_mach(v, T), gs, m,
+                          ff, PH_ACCEL if up else PH_DECEL)
+            s -= gs * dt * R_EARTH / (R_EARTH + h_c)
+            m += ff * dt
+            t -= dt
+            v = v - dv if up else v + dv
+    return s, t, m, nd, 0
+
+
+@njit(cache=True)
+def _cfp(b, P, w4, cf, m, lat, lon, t, alt_ft, mach, floor_ft):
+    """Nearest valid (altitude ft, Mach): the planned altitude if any Mach is
+    valid there (closest Mach), else the highest valid altitude down to
+    ``floor_ft`` with the valid Mach closest to the planned one."""
+    a = alt_ft
+    while a >= floor_ft - 1e-6:
+        h = a * 0.3048
+        p = isa.pressure_s(h)
+        T, U, V = interp_point(w4[0], w4[1], w4[2], w4[3], w4[4], lat, lon, p, t)
+        if T == T:
+            best = -1.0
+            n = int(round((cf[MACH_HI] - cf[MACH_LO]) * 1000.0))
+            for q in range(n + 1):
+                mq = cf[MACH_LO] + q / 1000.0
+                if envelope_code(b, P, cf, m, h, p, isa.mach_to_tas(mq, T), T, mq) == 0:
+                    if best < 0 or abs(mq - mach) < abs(best - mach):
+                        best = mq
+            if best > 0:
+                return a, round(best * 1000.0) / 1000.0
+        a -= 1000.0
+    return -1.0, -1.0

@@ -1,0 +1,219 @@
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from flightopt import atmosphere as isa
+from flightopt import simulate
+from flightopt.optimize import operators as op
+from flightopt.plan import FlightPlan, LateralPlan, VerticalPlan, encode
+from flightopt.scenario import bundled_path, load_scenario
+from flightopt.simulate import engine as E
+from flightopt.units import FT, KT, NM
+from flightopt.weather.synthetic import write_grib2
+
+DEMO = bundled_path("demo").read_text()
+
+
+@pytest.fixture(scope="module")
+def ctx():
+    return simulate.context(load_scenario("demo"))
+
+
+@pytest.fixture(scope="module")
+def env(ctx):
+    return op.envelope_for(ctx)
+
+
+@pytest.fixture(scope="module")
+def plans(ctx, env):
+    return op.random_plans(np.random.default_rng(7), ctx, 40, env)
+
+
+def level_plan(alt_ft=33000, mach=0.84, n=10, **kw):
+    d = dict(climb_cas_kt=300, climb_mach=mach, cruise_alt_ft=[alt_ft] * n, cruise_mach=[mach] * n,
+             final_mach=mach, descent_mach=mach, descent_cas_kt=290)
+    d.update(kw)
+    return FlightPlan(LateralPlan([0] * 61), VerticalPlan(**d))
+
+
+def test_ort_plan_is_valid_and_plausible(ctx):
+    r = simulate.simulate(level_plan(), ctx, trajectory=True)
+    assert r.valid, r.reason
+    assert 45_000 < r.fuel_kg < 75_000                # B77W, 3,000 NM westbound into the jet
+    assert 6.0 * 3600 < r.time_s < 8.0 * 3600
+    assert r.total_cost_kg == pytest.approx(r.fuel_kg + 30.0 * r.time_s / 60.0)
+    assert 0 < r.toc["dist_nm"] < r.tod["dist_nm"] < 2990.6
+    tr = r.trajectory
+    assert set(tr["phase"]) >= {"climb", "cruise", "descent"}
+    assert tr["dist_nm"][-1] == pytest.approx(2990.618, abs=1e-3)
+    assert tr["alt_ft"][-1] == pytest.approx(10000.0)
+
+
+def test_fast_path_equals_reference_and_batch(ctx, plans):
+    lat, vert = encode(plans[:4])
+    fast = simulate.simulate_many(lat, vert, ctx)
+    ref = simulate.simulate_reference(lat, vert, ctx)
+    np.testing.assert_allclose(fast["raw"], ref, rtol=1e-12, atol=1e-9)
+    for k, p in enumerate(plans[:4]):
+        one = simulate.simulate(p, ctx)
+        assert one.valid == fast["valid"][k]
+        if one.valid:
+            assert one.fuel_kg == fast["fuel_kg"][k] and one.time_s == fast["time_s"][k]
+
+
+def test_random_template_plans_mostly_valid(ctx, plans):
+    for p in plans:
+        p.validate(ctx.grid, ctx.scenario.vertical, (ctx.aircraft.vmo_ms / KT, ctx.aircraft.mmo))
+    lat, vert = encode(plans)
+    r = simulate.simulate_many(lat, vert, ctx)
+    assert r["valid"].mean() >= 0.9
+
+
+def test_halving_every_step_changes_fuel_little(plans):
+    sc = load_scenario("demo")
+    base = simulate.context(sc)
+    fine = simulate.context(sc, climb_dh_ft=1000.0, descent_dh_ft=1000.0, max_ds_nm=25.0, dv_step_kt=5.0)
+    lat, vert = encode(plans[:10])
+    a = simulate.simulate_many(lat, vert, base)
+    b = simulate.simulate_many(lat, vert, fine)
+    ok = a["valid"] & b["valid"]
+    assert ok.sum() >= 8
+    rel = np.abs(a["fuel_kg"][ok] / b["fuel_kg"][ok] - 1.0)
+    assert rel.max() < 0.002, rel
+    assert np.abs(a["time_s"][ok] / b["time_s"][ok] - 1.0).max() < 0.002
+
+
+def test_envelope_violation_policies(ctx):
+    # 41,000 ft at the start mass is above the ceiling: NCFP marks it invalid, CFP corrects it
+    p = level_plan(alt_ft=41000, mach=0.84)
+    r = simulate.simulate(p, ctx, policy="ncfp")
+    assert not r.valid and ("ceiling" in r.reason or "climb" in r.reason)
+    r = simulate.simulate(p, ctx, policy="cfp")
+    if r.valid:
+        assert r.plan.vertical.cruise_alt_ft[0] <= 41000
+
+
+def test_too_little_fuel_is_invalid():
+    text = DEMO.replace("mass_kg = 301800", "mass_kg = 216800").replace("fuel_kg = 100000", "fuel_kg = 15000")
+    sc = load_scenario_text(text)
+    c = simulate.context(sc)
+    r = simulate.simulate(level_plan(), c)
+    assert not r.valid and r.reason == E.REASONS[4]
+
+
+def load_scenario_text(text, tmp=None):
+    import tempfile
+    import os
+
+    d = tmp or tempfile.mkdtemp()
+    path = os.path.join(d, "s.toml")
+    with open(path, "w") as fh:
+        fh.write(text)
+    return load_scenario(path)
+
+
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(seed=st.integers(0, 10_000))
+def test_trajectory_properties(ctx, env, seed):
+    p = op.random_plans(np.random.default_rng(seed), ctx, 1, env)[0]
+    r = simulate.simulate(p, ctx, trajectory=True)
+    if not r.valid:
+        return
+    tr = r.trajectory
+    assert np.all(np.diff(tr["time_s"]) > 0)
+    assert np.all(np.diff(tr["mass_kg"]) <= 0)
+    assert np.all(np.diff(tr["dist_nm"]) >= -1e-9)
+    assert r.tod["dist_nm"] < tr["dist_nm"][-1]
+    cruise = np.array([ph == "cruise" for ph in tr["phase"]])
+    plan_alts = set(p.vertical.cruise_alt_ft)
+    assert set(np.round(tr["alt_ft"][cruise]).astype(int)) <= plan_alts
+    # cruise points inside the envelope (300 ft/min MCRZ margin at n = 1.2, speed limits)
+    ac = ctx.aircraft
+    h = tr["alt_ft"][cruise] * FT
+    temp = (tr["tas_kt"][cruise] * KT / tr["mach"][cruise]) ** 2 / (1.4 * isa.R_AIR)
+    margin = ac.climb_margin_fpm(tr["mass_kg"][cruise], h, tr["mach"][cruise], temp)
+    assert np.all(margin >= 299.0)
+    assert np.all(tr["mach"][cruise] <= ac.mmo - 0.01 + 1e-9)
+
+
+# ---------------------------------------------------------------- against independent computations
+def _no_wind_isa(path, sc):
+    g = sc.grid_model()
+    la, lo = g.node_latlon()
+    lats = np.arange(np.ceil(la.max()) + 3, np.floor(la.min()) - 3.5, -1.0)
+    lons = np.arange(np.floor(lo.min()) - 3, np.ceil(lo.max()) + 3.5, 1.0)
+
+    def field(var, t_s, p_pa, lat, lon):
+        if var == "T":
+            return np.full(lat.shape, float(isa.temperature_isa(isa.altitude(p_pa))))
+        return np.zeros(lat.shape)
+
+    write_grib2(str(path), [np.datetime64("2011-01-15T12:00", "s")], [150, 200, 250, 264, 300, 400, 500, 600, 700, 750],
+                lats, lons, field)
+
+
+def test_cruise_equals_independent_openap_integration(tmp_path):
+    from geographiclib.geodesic import Geodesic
+    from openap import FuelFlow
+
+    sc0 = load_scenario("demo", check=False)
+    _no_wind_isa(tmp_path / "isa.grib2", sc0)
+    text = (DEMO.replace('files = ["embedded"]', 'files = ["isa.grib2"]')
+            .replace('type = "B77W"', 'type = "B77W"\nbackend = "openap"')
+            .replace("mass_kg = 301800", "mass_kg = 240000").replace("fuel_kg = 100000", "fuel_kg = 70000"))
+    sc = load_scenario_text(text, str(tmp_path))
+    c = simulate.context(sc)
+    alt_ft, mach = 33000, 0.84
+    r = simulate.simulate(level_plan(alt_ft, mach), c, trajectory=True)
+    assert r.valid, r.reason
+    tr = r.trajectory
+    ph = np.array(tr["phase"])
+    k_toc = int(np.argmax(ph == "cruise"))
+    k_tod = int(np.argmax(ph == "descent"))
+    m_toc, m_tod = tr["mass_kg"][k_toc], tr["mass_kg"][k_tod]
+    t_cruise = tr["time_s"][k_tod] - tr["time_s"][k_toc]
+    s_cruise = (tr["dist_nm"][k_tod] - tr["dist_nm"][k_toc]) * NM
+    # the orthodrome's length from geographiclib, independently of the grid
+    ort = Geodesic.WGS84.Inverse(51.5144, -1.0188, 40.3386, -73.8018)["s12"]
+    assert c.grid.ort_m == pytest.approx(ort, rel=1e-12)
+    h = alt_ft * FT
+    dist = s_cruise * (3440.1 * NM + h) / (3440.1 * NM)
+    T = float(c.weather.interp(50.0, -30.0, isa.pressure(h), 0.0)[0])
+    tas = mach * np.sqrt(1.4 * 287.05287 * T)
+    dT = T - float(isa.temperature_isa(h))
+    ff = FuelFlow("B77W")
+    # RK4 in distance, 0.5 NM steps: dm/ds = -ff(m) / TAS
+    n = int(dist / (0.5 * NM))
+    ds = dist / n
+    m = m_toc
+    f = lambda mm: -float(ff.enroute(mm, tas / 0.514444, alt_ft, 0, dT=dT)) / tas  # noqa: E731
+    for _ in range(n):
+        k1 = f(m)
+        k2 = f(m + 0.5 * ds * k1)
+        k3 = f(m + 0.5 * ds * k2)
+        k4 = f(m + ds * k3)
+        m += ds * (k1 + 2 * k2 + 2 * k3 + k4) / 6.0
+    assert (m_toc - m_tod) == pytest.approx(m_toc - m, rel=1e-3)
+    assert t_cruise == pytest.approx(dist / tas, rel=1e-3)
+
+
+def test_adm_and_4d_paths_give_the_same_totals(tmp_path):
+    from flightopt.bench import tsc601_forecast
+
+    sc = load_scenario("tsc601", check=False)
+    tsc601_forecast(str(tmp_path / "tsc.grib2"), sc)
+    text = (bundled_path("tsc601").read_text().replace('files = ["embedded"]', 'files = ["tsc.grib2"]')
+            .replace("time_utc = 2016-06-14T13:39:39Z", "time_utc = 2016-06-14T13:30:00Z"))
+    sc = load_scenario_text(text, str(tmp_path))
+    a = simulate.context(sc)
+    b = simulate.context(sc, use_adm=False)
+    assert a.weather.times.size == 5
+    for spec in sc.lateral_plans:
+        p = FlightPlan(LateralPlan(spec.offsets), VerticalPlan(
+            climb_cas_kt=280, climb_mach=0.80, cruise_alt_ft=(30000,), cruise_mach=(0.80,), final_mach=0.80,
+            descent_mach=0.80, descent_cas_kt=280))
+        ra, rb = simulate.simulate(p, a), simulate.simulate(p, b)
+        assert ra.valid and rb.valid, (ra.reason, rb.reason)
+        assert ra.fuel_kg == pytest.approx(rb.fuel_kg, rel=1e-9)
+        assert ra.time_s == pytest.approx(rb.time_s, rel=1e-9)
