@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 TSTAMP := $(VENV)/.installed-test
 
-.PHONY: demo test venv clean
+.PHONY: demo test venv clean clean-cache
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -29,3 +29,6 @@ test: $(TSTAMP)
 
 clean:
 	rm -rf $(VENV) demo-out .pytest_cache
+
+clean-cache:
+	find src -name '*.nbi' -delete -o -name '*.nbc' -delete

@@ -247,7 +247,7 @@ def _with_ci(cf, ci):
     return cf
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy', fastmath=E.FAST)
 def _batch(b, P, w4, adm, grid, lat, vert, cf, ic, cn, out):
     res = np.zeros(E.N_RESULT)
     buf = np.zeros((1, E.N_COLS))

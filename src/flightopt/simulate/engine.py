@@ -36,6 +36,10 @@ from flightopt.weather.adm import adm_point
 from flightopt.weather.interp import interp_point
 
 G = 9.80665
+# LLVM fast-math flags for the engine: reassociation and friends, but NOT
+# 'nnan'/'ninf' (NaN marks a point outside the forecast; +-inf bounds a
+# single-time forecast's time range)
+FAST = {"nsz", "arcp", "contract", "afn", "reassoc"}
 R_EARTH = 3440.1 * 1852.0
 FPM = 0.3048 / 60.0
 
@@ -70,7 +74,7 @@ REASONS = {
 
 
 # ---------------------------------------------------------------- geometry
-@njit(cache=True)
+@njit(cache=True, error_model='numpy', fastmath=FAST)
 def path(offsets, seg_len, az_dep, az_arr, glat, glon, node_id, side, nw):
     """Sea-level segment lengths, cumulative distance, azimuths, node ids and
     positions of a lateral plan."""
@@ -96,7 +100,7 @@ def path(offsets, seg_len, az_dep, az_arr, glat, glon, node_id, side, nw):
     return L, cum, azd, aza, nid, plat, plon
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True, inline='always', error_model='numpy', fastmath=FAST)
 def _seg(s, cum):
     n = cum.size - 1
     if s <= 0.0:
@@ -114,7 +118,7 @@ def _seg(s, cum):
     return lo
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True, inline='always', error_model='numpy', fastmath=FAST)
 def position(s, cum, plat, plon, azd, aza):
     """(lat, lon, track azimuth deg, segment index, fraction) at distance s."""
     k = _seg(s, cum)
@@ -125,7 +129,7 @@ def position(s, cum, plat, plon, azd, aza):
             azd[k] + f * d, k, f)
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True, inline='always', error_model='numpy', fastmath=FAST)
 def ground_speed(tas, track_deg, u, v):
     """Ground speed [m/s] from the wind triangle; -1 when the cross-wind exceeds TAS."""
     chi = math.radians(track_deg)
@@ -136,7 +140,7 @@ def ground_speed(tas, track_deg, u, v):
     return wa + math.sqrt(tas * tas - wx * wx)
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True, inline='always', error_model='numpy', fastmath=FAST)
 def _wx(w4, adm, s, h, p, t, cum, plat, plon, azd, aza, nid, level):
     """Temperature, wind and track at (s, h, t): ADM at a grid node on a cruise
     level, 4D interpolation elsewhere."""
@@ -149,7 +153,7 @@ def _wx(w4, adm, s, h, p, t, cum, plat, plon, azd, aza, nid, level):
     return T, U, V, lat, lon, trk
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy', fastmath=FAST)
 def _rec(buf, n, t, s, lat, lon, h, cas, tas, mach, gs, m, ff, ph):
     if n >= buf.shape[0]:
         return n
@@ -168,27 +172,52 @@ def _rec(buf, n, t, s, lat, lon, h, cas, tas, mach, gs, m, ff, ph):
     return n + 1
 
 
-@njit(cache=True)
-def envelope_code(b, P, cf, m, h, p, tas, T, mach, d1=-1.0):
-    """0 if (m, h, Mach) at (p, T) is inside the envelope, else a reason code
-    (``d1``: the drag at load factor 1 if already known)."""
-    if mach > cf[MMO] - 0.01 + 1e-9 or isa.tas_to_cas(tas, p, T) > cf[VMO] - 10.0 * 0.514444 + 1e-6:
+@njit(cache=True, error_model='numpy', fastmath=FAST)
+def limits_code(cf, h, p, mach):
+    """Speed and altitude limits: Mach <= MMO - 0.01, CAS <= VMO - 10 kt (CAS of
+    a Mach depends on pressure only), altitude <= the maximum."""
+    if mach > cf[MMO] - 0.01 + 1e-9 or isa.mach_to_cas(mach, p) > cf[VMO] - 10.0 * 0.514444 + 1e-6:
         return 1
     if h > cf[MAX_ALT] + 1e-6:
         return 12
+    return 0
+
+
+@njit(cache=True, error_model='numpy', fastmath=FAST)
+def margin_code(b, P, m, h, p, tas, T):
+    """The 300 ft/min climb margin with MCRZ thrust at load factor 1.2."""
     d12 = ak.drag(b, P, m, h, p, tas, T, 1.2)
     if (ak.thrust(b, P, 1, h, p, tas, T) - d12) * tas / (m * G) < 300.0 * FPM:
         return 2
-    tas_lo = tas * (mach - 0.005) / mach
-    if d1 < 0.0:
-        d1 = ak.drag(b, P, m, h, p, tas, T, 1.0)
-    if ak.drag(b, P, m, h, p, tas_lo, T, 1.0) > d1:
+    return 0
+
+
+@njit(cache=True, error_model='numpy', fastmath=FAST)
+def stability_code(b, P, m, h, p, tas, T, mach, d1):
+    """Speed stability: drag must not fall when Mach drops by 0.005 (above the
+    minimum-drag speed); ``d1`` = the drag at ``tas``."""
+    if ak.drag(b, P, m, h, p, tas * (mach - 0.005) / mach, T, 1.0) > d1:
         return 11
     return 0
 
 
+@njit(cache=True, error_model='numpy', fastmath=FAST)
+def envelope_code(b, P, cf, m, h, p, tas, T, mach, d1=-1.0):
+    """0 if (m, h, Mach) at (p, T) is inside the envelope, else a reason code
+    (``d1``: the drag at load factor 1 if already known)."""
+    code = limits_code(cf, h, p, mach)
+    if code:
+        return code
+    code = margin_code(b, P, m, h, p, tas, T)
+    if code:
+        return code
+    if d1 < 0.0:
+        d1 = ak.drag(b, P, m, h, p, tas, T, 1.0)
+    return stability_code(b, P, m, h, p, tas, T, mach, d1)
+
+
 # ---------------------------------------------------------------- the kernel
-@njit(cache=True)
+@njit(cache=True, error_model='numpy', fastmath=FAST)
 def run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
     """Simulate one plan. ``vert`` (encode() row, int) may be corrected in place
     under the CFP policy. Writes the result vector ``res`` and, if ``record``,
@@ -443,13 +472,24 @@ def run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
     res[R_VALID] = 1.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy', fastmath=FAST)
 def _cruise(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, end_s, h, mach, level,
             buf, nrec, record, check):
-    """Level flight at constant Mach from s to end_s; steps end at nodes."""
+    """Level flight at constant Mach from s to end_s; steps end at nodes.
+
+    Envelope: the speed and altitude limits are constant along a level,
+    constant-Mach section and are checked once; speed stability is checked at
+    the section's first step (the minimum-drag Mach only falls as the mass
+    falls); the climb margin, which depends on the temperature met, at every
+    step."""
     p = isa.pressure_s(h)
     gs = 200.0
     ff = 0.0
+    if check and s < end_s - 1e-3:
+        code = limits_code(cf, h, p, mach)
+        if code:
+            return m, t, s, nrec, code, gs, ff
+    first = True
     while s < end_s - 1e-3:
         k = _seg(s, cum)
         nxt = cum[k + 1]
@@ -462,9 +502,12 @@ def _cruise(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, end_s, h
         tas = isa.mach_to_tas(mach, T)
         D = ak.drag(b, P, m, h, p, tas, T, 1.0)
         if check:
-            code = envelope_code(b, P, cf, m, h, p, tas, T, mach, D)
+            code = margin_code(b, P, m, h, p, tas, T)
+            if code == 0 and first:
+                code = stability_code(b, P, m, h, p, tas, T, mach, D)
             if code:
                 return m, t, s, nrec, code, gs, ff
+        first = False
         ff = ak.fuel_flow(b, P, D, h, p, tas, T)
         gs = ground_speed(tas, trk, U, V)
         if gs <= 0.0:
@@ -481,7 +524,7 @@ def _cruise(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, end_s, h
     return m, t, s, nrec, 0, gs, ff
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy', fastmath=FAST)
 def _speed_change(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, h, mach0,
                   mach1, buf, nrec, record):
     """Level acceleration (MCRZ) or deceleration (idle) from mach0 to mach1."""
@@ -520,15 +563,10 @@ def _speed_change(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, h,
         m -= ff * dt
         t += dt
         v = v + dv if up else v - dv
-        # recompute the target TAS at the new position's temperature
-        T, U, V, lat, lon, trk = _wx(w4, adm, s, h, p, t, cum, plat, plon, azd, aza, nid, -1)
-        if T != T:
-            return m, t, s, nrec, 9
-        v1 = isa.mach_to_tas(mach1, T)
     return m, t, s, nrec, 0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy', fastmath=FAST)
 def _step_climb(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, h0, h1, mach, buf,
                 nrec, record):
     """Step climb at constant Mach and a fixed rate (MCMB thrust available)."""
@@ -561,7 +599,7 @@ def _step_climb(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, h0, 
     return m, t, s, nrec, 0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy', fastmath=FAST)
 def _descent_back(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, s, t, m, h_c,
                   final_mach, desc_mach, desc_cas, dbuf, record):
     """Integrate the descent backwards from WPT_final (s, t, m at 10,000 ft /
@@ -680,7 +718,7 @@ def _descent_back(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, s, t, m, h_
     return s, t, m, nd, 0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy', fastmath=FAST)
 def _cfp(b, P, w4, cf, m, lat, lon, t, alt_ft, mach, floor_ft):
     """Nearest valid (altitude ft, Mach): the planned altitude if any Mach is
     valid there (closest Mach), else the highest valid altitude down to
