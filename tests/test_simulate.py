@@ -217,3 +217,90 @@ def test_adm_and_4d_paths_give_the_same_totals(tmp_path):
         assert ra.valid and rb.valid, (ra.reason, rb.reason)
         assert ra.fuel_kg == pytest.approx(rb.fuel_kg, rel=1e-9)
         assert ra.time_s == pytest.approx(rb.time_s, rel=1e-9)
+
+
+def test_bada4_climb_and_descent_match_pybada(tmp_path):
+    pytest.importorskip("pyBADA")
+    from pyBADA import TCL
+    from pyBADA import myTypes as T
+    from pyBADA.bada4 import Bada4Aircraft
+
+    from flightopt import geo
+
+    start = (51.5, -1.0)
+    lat1, lon1, _ = geo.direct(start[0], start[1], 260.0, 1480 * NM)
+    g_levels = list(range(150, 751, 25))
+    path = tmp_path / "isa.grib2"
+    lats = np.arange(60.0, 39.0, -1.0)
+    lons = np.arange(-40.0, 4.0, 1.0)
+    write_grib2(str(path), [np.datetime64("2011-01-15T12:00", "s")], g_levels, lats, lons,
+                lambda var, t, p, la, lo: (np.full(la.shape, float(isa.temperature_isa(isa.altitude(p))))
+                                           if var == "T" else np.zeros(la.shape)))
+    text = f"""
+name = "bada"
+[aircraft]
+type = "Dummy-TWIN"
+backend = "bada4"
+[start]
+lat = {start[0]}
+lon = {start[1]}
+alt_ft = 10000
+cas_kt = 290
+time_utc = 2011-01-15T12:00:00Z
+mass_kg = 60000
+fuel_kg = 14000
+[end]
+lat = {float(lat1)}
+lon = {float(lon1)}
+alt_ft = 10000
+cas_kt = 290
+[weather]
+files = ["isa.grib2"]
+[grid]
+step_nm = 25
+max_dev_nm = 100
+[vertical]
+cruise_alt_ft = [28000, 37000]
+"""
+    sc = load_scenario_text(text, str(tmp_path))
+    c = simulate.context(sc)
+    r = simulate.simulate(level_plan(35000, 0.78, climb_cas_kt=290, descent_cas_kt=290), c, trajectory=True)
+    assert r.valid, r.reason
+    tr = r.trajectory
+    ph = np.array(tr["phase"])
+    k_toc = int(np.argmax(ph == "cruise"))
+    k_tod = int(np.argmax(ph == "descent"))
+    ours_climb = (60000 - tr["mass_kg"][k_toc], tr["time_s"][k_toc], tr["dist_nm"][k_toc])
+    m_tod = tr["mass_kg"][k_tod]
+    ours_desc = (m_tod - tr["mass_kg"][-1], tr["time_s"][-1] - tr["time_s"][k_tod],
+                 tr["dist_nm"][-1] - tr["dist_nm"][k_tod])
+    ac = Bada4Aircraft(badaVersion="DUMMY", acName="Dummy-TWIN")
+    sched = T.CASMACHSpeedSchedule(CASbelowFL100=290.0, CASaboveFL100=290.0, Mach=0.78)
+    cl = TCL.apcClimbCalculation(
+        climbType=T.ClimbType.CASMACH, AC=ac, pressureAltitude=T.PressureAltitude(10000.0, 35000.0, 1000.0),
+        speed=T.Speed(accelerationLevelKind=T.AccelerationLevelKind.AFTER), mass=60000.0, meteo=T.Meteo(),
+        CASMACHProfileConfiguration=T.ClimbCASMACHProfileConfiguration(casMachSpeedSchedule=sched)).getFT(AC=ac)
+    de = TCL.apcDescentCalculation(
+        descentType=T.DescentType.CASMACH, AC=ac, pressureAltitude=T.PressureAltitude(35000.0, 10000.0, 1000.0),
+        speed=T.Speed(accelerationLevelKind=T.AccelerationLevelKind.BEFORE), mass=float(m_tod), meteo=T.Meteo(),
+        CASMACHProfileConfiguration=T.DescentCASMACHProfileConfiguration(casMachSpeedSchedule=sched)).getFT(AC=ac)
+    for name, ours, ref in (("climb", ours_climb, cl), ("descent", ours_desc, de)):
+        fuel = ref["FUELCONSUMED"].iloc[-1] - ref["FUELCONSUMED"].iloc[0]
+        time_s = ref["time"].iloc[-1] - ref["time"].iloc[0]
+        dist = ref["dist"].iloc[-1] - ref["dist"].iloc[0]
+        print(name, "flightopt fuel/time/dist", np.round(ours, 2), "pyBADA", round(fuel, 2), round(time_s, 1),
+              round(dist, 2))
+        assert ours[0] == pytest.approx(fuel, rel=0.03)
+        assert ours[1] == pytest.approx(time_s, rel=0.03)
+        assert ours[2] == pytest.approx(dist, rel=0.03)
+
+
+def test_flight_outlasting_the_forecast_is_reported(tmp_path):
+    from flightopt.weather.synthetic import moving_jet
+
+    t0 = np.datetime64("2011-01-15T12:00", "s")
+    write_grib2(str(tmp_path / "short.grib2"), [t0, t0 + np.timedelta64(3, "h")], [150, 200, 250, 300, 400, 500, 700, 750],
+                np.arange(70.0, 29.0, -1.0), np.arange(-85.0, 10.0, 1.0), moving_jet(float(t0.astype(np.int64))))
+    sc = load_scenario_text(DEMO.replace('files = ["embedded"]', 'files = ["short.grib2"]'), str(tmp_path))
+    r = simulate.simulate(level_plan(), simulate.context(sc))
+    assert not r.valid and r.reason == E.REASONS[9]

@@ -59,13 +59,19 @@ class Aircraft(_Model):
     backend: Literal["ps", "openap", "bada4"] | None = None
     path: str | None = Field(None, description="BADA 4 data folder (backend bada4)")
 
-    @field_validator("type")
-    @classmethod
-    def _type(cls, v: str) -> str:
-        v = v.strip().upper()
-        if not (2 <= len(v) <= 4 and v.isalnum()):
-            raise ValueError(f"aircraft type {v!r} must be a 2-4 character ICAO designator like B77W")
-        return v
+    @model_validator(mode="after")
+    def _type(self):
+        t = self.type.strip()
+        if self.backend == "bada4":      # a BADA 4 aircraft name, e.g. Dummy-TWIN or A320-214
+            if not t:
+                raise ValueError("aircraft type must name the BADA 4 aircraft")
+            object.__setattr__(self, "type", t)
+            return self
+        t = t.upper()
+        if not (2 <= len(t) <= 4 and t.isalnum()):
+            raise ValueError(f"aircraft type {t!r} must be a 2-4 character ICAO designator like B77W")
+        object.__setattr__(self, "type", t)
+        return self
 
 
 class Point(_Model):
