@@ -53,11 +53,11 @@ def test_bench_weather_prints_result_line():
     assert last.startswith("RESULT interp_points_per_s=") and "scalar_points_per_s=" in last
 
 
-@pytest.mark.parametrize("cmd", [[], ["weather"], ["weather", "info"], ["bench"], ["bench", "weather"], ["bench", "adm"], ["demo"], ["grid"], ["scenario"], ["scenario", "list"], ["scenario", "show"], ["aircraft"], ["aircraft", "info"], ["aircraft", "point"], ["aircraft", "compare"], ["aircraft", "envelope"], ["bench", "aircraft"], ["plan"], ["plan", "ort"], ["simulate"], ["bench", "simulate"]])
+@pytest.mark.parametrize("cmd", [[], ["weather"], ["weather", "info"], ["bench"], ["bench", "weather"], ["bench", "adm"], ["demo"], ["grid"], ["scenario"], ["scenario", "list"], ["scenario", "show"], ["aircraft"], ["aircraft", "info"], ["aircraft", "point"], ["aircraft", "compare"], ["aircraft", "envelope"], ["bench", "aircraft"], ["plan"], ["plan", "ort"], ["simulate"], ["bench", "simulate"], ["optimize"], ["experiment"], ["experiment", "ga"]])
 def test_every_command_has_help(cmd):
     r = run(*cmd, "--help")
     assert r.exit_code == 0
-    if cmd and cmd[-1] not in ("weather", "bench", "scenario", "aircraft", "plan") or cmd[:1] == ["bench"] and len(cmd) == 2:
+    if cmd and cmd[-1] not in ("weather", "bench", "scenario", "aircraft", "plan", "experiment") or cmd[:1] == ["bench"] and len(cmd) == 2:
         assert "Example:" in r.output
 
 

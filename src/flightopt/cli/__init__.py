@@ -533,12 +533,180 @@ def bench_simulate(scenario_name, plans, seed):
     _result(d, ["plans_per_s", "valid_share", "us_per_plan", "reference_us_per_plan", "adm_speedup"])
 
 
+# ---------------------------------------------------------------- optimisation
+def _optimize(scenario_name, ci, seed, population, generations, policy, out_dir, quiet=False):
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from flightopt import simulate as sim
+    from flightopt.optimize import ga
+    from flightopt.optimize.outputs import write_optimum
+    from flightopt.scenario import load_scenario
+
+    sc = load_scenario(scenario_name)
+    ci = sc.cost.ci if ci is None else ci
+    settings = ga.GASettings(population=population, generations=generations, policy=policy,
+                             children=2 * ((population - 2 - 2 * (population // 5)) // 2),
+                             mutants=population // 5, randoms=population - 2 - population // 5
+                             - 2 * ((population - 2 - 2 * (population // 5)) // 2))
+    ctx = sim.context(sc, policy=policy)
+    with Progress(TextColumn("[bold]GA[/bold] gen {task.completed}/{task.total}"), BarColumn(),
+                  TextColumn("best TC {task.fields[best]:,.0f} kg  valid {task.fields[valid]:.0%}"),
+                  TimeElapsedColumn(), console=console, disable=quiet) as bar:
+        task = bar.add_task("ga", total=generations, best=float("nan"), valid=0.0)
+        res = ga.run(ctx, ci, settings, seed=seed,
+                     progress=lambda g, b, v: bar.update(task, completed=g, best=b, valid=v))
+    base = ga.baseline(ctx, ci)
+    summary = {"scenario": sc.name, "aircraft": ctx.aircraft.type, "backend": ctx.aircraft.backend,
+               "backend_version": ctx.aircraft.backend_version, "ci": ci, "seed": seed, "policy": policy,
+               "population": population, "generations": res.generations_done, "evaluations": res.evaluations,
+               "wall_s": round(res.wall_s, 3), "interrupted": res.interrupted, "valid": res.best_valid,
+               "start_mass_kg": ctx.mass_kg, "fuel_on_board_kg": ctx.fuel_kg}
+    from flightopt import simulate as sim2
+
+    best = sim2.simulate(res.plan(), ctx, ci=ci)
+    summary.update({"fuel_kg": best.fuel_kg, "time_s": best.time_s, "total_cost_kg": best.total_cost_kg})
+    if base is not None:
+        summary["baseline"] = {k: base[k] for k in ("alt_ft", "mach", "fuel_kg", "time_s", "total_cost_kg")}
+        summary["improvement_pct"] = (1.0 - best.total_cost_kg / base["total_cost_kg"]) * 100.0
+    else:
+        summary["baseline"] = None
+        summary["improvement_pct"] = None
+    summary = write_optimum(out_dir, ctx, res, summary, res.history)
+    return summary
+
+
+@cli.command("optimize")
+@click.option("--scenario", "scenario_name", required=True, help=SCENARIO_HELP)
+@click.option("--ci", type=click.FloatRange(0, 999), default=None, help="Cost index [kg/min] (default: the scenario's).")
+@click.option("--seed", type=int, default=1, show_default=True, help="Random seed (same seed, same result).")
+@click.option("--population", type=click.IntRange(6, 1000), default=30, show_default=True, help="GA population.")
+@click.option("--generations", type=click.IntRange(0, 100_000), default=500, show_default=True, help="GA generations.")
+@click.option("--policy", type=click.Choice(["ncfp", "cfp"]), default="ncfp", show_default=True,
+              help="Envelope violations: ncfp = penalty; cfp = corrected plans.")
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Output folder.")
+def optimize_cmd(scenario_name, ci, seed, population, generations, policy, out_dir):
+    """Find the flight plan (route through the grid and altitude/speed profile)
+    of minimum total cost = fuel [kg] + CI [kg/min] x time [min] with the
+    genetic algorithm, and compare it with the best great-circle plan at one
+    level and Mach. Writes summary.json, plan.json, trajectory.csv,
+    route.geojson, convergence.csv, map.png, profile.png. Ctrl-C stops and
+    still writes the best plan found so far.
+
+    Example: flightopt optimize --scenario demo --ci 30 --seed 1 --out opt/
+    """
+    s = _optimize(scenario_name, ci, seed, population, generations, policy, out_dir)
+    table = Table(title=f"{s['scenario']}: CI {s['ci']:g}, seed {s['seed']}, {s['policy']}", show_header=True)
+    for col in ("plan", "fuel kg", "time", "total cost kg"):
+        table.add_column(col, justify="right")
+    fmt_t = lambda x: f"{x // 3600:.0f} h {x % 3600 / 60:04.1f} min"  # noqa: E731
+    table.add_row("optimum", f"{s['fuel_kg']:,.0f}", fmt_t(s["time_s"]), f"{s['total_cost_kg']:,.0f}")
+    if s["baseline"]:
+        b = s["baseline"]
+        table.add_row(f"great circle FL{b['alt_ft'] // 100} M{b['mach']:.2f}", f"{b['fuel_kg']:,.0f}",
+                      fmt_t(b["time_s"]), f"{b['total_cost_kg']:,.0f}")
+    console.print(table)
+    if s["improvement_pct"] is not None:
+        console.print(f"improvement over the great-circle baseline: {s['improvement_pct']:.2f} %")
+    console.print(f"route: {s['route']}")
+    console.print(f"{s['evaluations']:,} plans evaluated in {s['wall_s']:.1f} s"
+                  + (" (interrupted: best so far written)" if s["interrupted"] else ""))
+    console.print(f"wrote {out_dir}/")
+
+
+@cli.group(cls=_Group)
+def experiment():
+    """Long experiments (many optimisations); tables in markdown and CSV."""
+
+
+@experiment.command("ga")
+@click.option("--scenario", "scenario_name", required=True, help=SCENARIO_HELP)
+@click.option("--cis", default="0,10,30,50,100,999", show_default=True, help="Cost indices [kg/min], comma-separated.")
+@click.option("--runs", type=click.IntRange(1, 1000), default=10, show_default=True, help="Runs (seeds 1..N) per CI.")
+@click.option("--policies", default="ncfp", show_default=True, help="Policies, comma-separated (ncfp,cfp).")
+@click.option("--generations", type=click.IntRange(1, 100_000), default=500, show_default=True, help="GA generations.")
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Output folder.")
+def experiment_ga(scenario_name, cis, runs, policies, generations, out_dir):
+    """The thesis' GA experiment: for each CI and policy, RUNS optimisations
+    with seeds 1..RUNS; per CI the optimum total costs, their spread
+    (max - min, % of min) and the mean wall time. Writes ga_experiment.csv and
+    ga_experiment.md.
+
+    Example: flightopt experiment ga --scenario demo --cis 0,30,999 --runs 10 --out exp/
+    """
+    import csv as _csv
+    import os
+
+    from flightopt import simulate as sim
+    from flightopt.optimize import ga
+    from flightopt.scenario import load_scenario
+
+    try:
+        ci_list = [float(x) for x in cis.split(",") if x.strip()]
+    except ValueError:
+        from flightopt.errors import ScenarioError
+
+        raise ScenarioError(f"--cis {cis!r}: need comma-separated numbers in 0..999") from None
+    pols = [p.strip() for p in policies.split(",") if p.strip()]
+    for p in pols:
+        if p not in ("ncfp", "cfp"):
+            from flightopt.errors import ScenarioError
+
+            raise ScenarioError(f"--policies: {p!r} is not one of ncfp, cfp")
+    sc = load_scenario(scenario_name)
+    os.makedirs(out_dir, exist_ok=True)
+    rows = []
+    from rich.progress import Progress
+
+    with Progress(console=console) as bar:
+        task = bar.add_task("experiment", total=len(ci_list) * len(pols) * runs)
+        for pol in pols:
+            ctx = sim.context(sc, policy=pol)
+            for ci in ci_list:
+                for seed in range(1, runs + 1):
+                    r = ga.run(ctx, ci, ga.GASettings(generations=generations, policy=pol), seed=seed)
+                    rows.append({"policy": pol, "ci": ci, "seed": seed, "total_cost_kg": r.best_cost,
+                                 "valid": r.best_valid, "wall_s": r.wall_s, "route": r.plan().route_string(ctx.grid)})
+                    bar.advance(task)
+    with open(os.path.join(out_dir, "ga_runs.csv"), "w", newline="") as fh:
+        w = _csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    summary = []
+    for pol in pols:
+        for ci in ci_list:
+            tc = np.array([r["total_cost_kg"] for r in rows if r["policy"] == pol and r["ci"] == ci])
+            wall = np.array([r["wall_s"] for r in rows if r["policy"] == pol and r["ci"] == ci])
+            summary.append({"policy": pol, "ci": ci, "runs": tc.size, "best_tc_kg": tc.min(), "worst_tc_kg": tc.max(),
+                            "mean_tc_kg": tc.mean(), "spread_pct": (tc.max() - tc.min()) / tc.min() * 100.0,
+                            "mean_wall_s": wall.mean()})
+    with open(os.path.join(out_dir, "ga_experiment.csv"), "w", newline="") as fh:
+        w = _csv.DictWriter(fh, fieldnames=list(summary[0]))
+        w.writeheader()
+        w.writerows(summary)
+    md = ["| policy | CI | runs | best TC (kg) | worst TC (kg) | spread (%) | mean wall (s) |",
+          "| --- | ---: | ---: | ---: | ---: | ---: | ---: |"]
+    for s_ in summary:
+        md.append(f"| {s_['policy']} | {s_['ci']:g} | {s_['runs']} | {s_['best_tc_kg']:,.0f} | {s_['worst_tc_kg']:,.0f} "
+                  f"| {s_['spread_pct']:.3f} | {s_['mean_wall_s']:.1f} |")
+    with open(os.path.join(out_dir, "ga_experiment.md"), "w") as fh:
+        fh.write("\n".join(md) + "\n")
+    table = Table(title=f"GA experiment: {sc.name}")
+    for col in ("policy", "CI", "runs", "best TC kg", "worst TC kg", "spread %", "mean wall s"):
+        table.add_column(col, justify="right")
+    for s_ in summary:
+        table.add_row(s_["policy"], f"{s_['ci']:g}", str(s_["runs"]), f"{s_['best_tc_kg']:,.0f}",
+                      f"{s_['worst_tc_kg']:,.0f}", f"{s_['spread_pct']:.3f}", f"{s_['mean_wall_s']:.1f}")
+    console.print(table)
+    console.print(f"wrote {out_dir}/ga_experiment.md, ga_experiment.csv, ga_runs.csv")
+
+
 # ---------------------------------------------------------------- demo
 @cli.command("demo")
 def demo():
     """Run the embedded offline demo on the `demo` scenario (London -> New York,
     B777-300ER, real GFS forecast): describe the forecast, build the routing
-    grid, compare the aircraft models at cruise, benchmark weather
+    grid, compare the aircraft models at cruise, optimise the CI = 30 plan with
+    the genetic algorithm (outputs in demo-out/optimize/), benchmark weather
     interpolation. No network needed.
 
     Example: flightopt demo
@@ -551,6 +719,9 @@ def demo():
                step_nm=None, earth=None, as_json=False, geojson=None)
     console.rule("B777-300ER at 290 t, FL350, M0.84: Poll-Schumann vs OpenAP")
     ctx.invoke(aircraft_compare, type_="B77W", mass_kg=290_000.0, alt_ft=35_000.0, mach=0.84, isa_dev=0.0)
+    console.rule("CI = 30 optimisation (genetic algorithm, 500 generations)")
+    ctx.invoke(optimize_cmd, scenario_name="demo", ci=30.0, seed=1, population=30, generations=500, policy="ncfp",
+               out_dir="demo-out/optimize")
     console.rule("weather interpolation benchmark")
     ctx.invoke(bench_weather, files=(), points=1_000_000, seed=0)
 

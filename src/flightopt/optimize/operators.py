@@ -60,7 +60,8 @@ def random_lateral(rng: np.random.Generator, grid) -> LateralPlan:
     number of along-track steps (up to the grid edge), repeat; the diamond is
     respected so the plan returns to 0 at the end."""
     n, nw = grid.n_seg, grid.nw
-    off = np.zeros(n + 1, dtype=np.int64)
+    lim = [int(x) for x in grid.max_offset(np.arange(n + 1))]
+    off = [0] * (n + 1)
     i = 0
     while i < n:
         step = int(rng.integers(-nw, nw + 1)) if nw > 0 else 0
@@ -68,14 +69,12 @@ def random_lateral(rng: np.random.Generator, grid) -> LateralPlan:
         for _ in range(keep):
             if i >= n:
                 break
-            nxt = off[i] + step
-            lim = int(grid.max_offset(i + 1))
-            nxt = int(np.clip(nxt, -lim, lim))
-            nxt = int(np.clip(nxt, off[i] - nw, off[i] + nw))
-            off[i + 1] = nxt
+            cur = off[i]
+            nxt = max(-lim[i + 1], min(lim[i + 1], cur + step))
+            off[i + 1] = max(cur - nw, min(cur + nw, nxt))
             i += 1
     off[-1] = 0
-    return LateralPlan(tuple(int(x) for x in off))
+    return LateralPlan(tuple(off))
 
 
 def _node_of_section(template, k: int) -> int:
@@ -142,3 +141,215 @@ def orthodrome_plan(grid, template, alt_ft: float, mach: float, climb_cas_kt=Non
 
 
 __all__ = ["Envelope", "envelope_for", "random_lateral", "random_vertical", "random_plans", "orthodrome_plan", "NM"]
+
+
+# ---------------------------------------------------------------- encoded-array operators (GA)
+def diamond(grid) -> np.ndarray:
+    """Largest |offset| at every along-track node."""
+    return np.asarray(grid.max_offset(np.arange(grid.n_seg + 1)), dtype=np.int64)
+
+
+def parallel_lateral(grid, offset: int) -> np.ndarray:
+    """A route parallel to the orthodrome at ``offset`` lateral steps, following
+    the diamond near both ends."""
+    lim = diamond(grid)
+    return np.clip(np.full(grid.n_seg + 1, offset, dtype=np.int64), -lim, lim)
+
+
+def lateral_crossover(rng, a: np.ndarray, b: np.ndarray, grid) -> np.ndarray:
+    """Child = ``a`` up to a random inner node, then a transition that moves each
+    step as far as allowed (Nw) towards ``b``'s offset at the next node, then ``b``."""
+    n = a.size - 1
+    c = int(rng.integers(1, n))
+    lim = diamond(grid)
+    child = a.copy()
+    for i in range(c + 1, n + 1):
+        prev = child[i - 1]
+        target = b[i]
+        step = int(np.clip(target - prev, -grid.nw, grid.nw))
+        child[i] = int(np.clip(prev + step, -lim[i], lim[i]))
+    return child
+
+
+def lateral_mutation(rng, a: np.ndarray, grid) -> np.ndarray:
+    """At a random inner node, change the offset by a step within Nw of the
+    previous node's and shift all later offsets by the same amount, clipped to the grid."""
+    n = a.size - 1
+    k = int(rng.integers(1, n))
+    lim = diamond(grid)
+    lo = max(a[k - 1] - grid.nw, -lim[k])
+    hi = min(a[k - 1] + grid.nw, lim[k])
+    new = int(rng.integers(lo, hi + 1))
+    child = a.copy()
+    child[k:] = np.clip(a[k:] + (new - a[k]), -lim[k:], lim[k:])
+    child[-1] = 0
+    return child
+
+
+def _raise_tail(alts: np.ndarray, start: int) -> None:
+    """No step descents: later altitudes below the one at ``start`` - 1 are raised."""
+    for j in range(max(start, 1), alts.size):
+        if alts[j] < alts[j - 1]:
+            alts[j] = alts[j - 1]
+
+
+def vertical_crossover(rng, a: np.ndarray, b: np.ndarray, K: int) -> np.ndarray:
+    """Swap the tails at a random cruise change node (sections c..K-1 of the
+    cruise, the final Mach and the descent from ``b``), then raise any later
+    altitude below the altitude at the crossover node."""
+    c = int(rng.integers(1, K)) if K > 1 else 1
+    child = a.copy()
+    child[2 + c:2 + K] = b[2 + c:2 + K]                 # altitudes (thousands of ft)
+    child[2 + K + c:2 + 2 * K] = b[2 + K + c:2 + 2 * K]  # Machs
+    child[2 + 2 * K:] = b[2 + 2 * K:]                    # final Mach, descent Mach, descent CAS
+    alts = child[2:2 + K]
+    _raise_tail(alts, c)
+    child[2:2 + K] = alts
+    return child
+
+
+@dataclass(frozen=True, eq=False)
+class Bounds:
+    """Ranges of the vertical genes for a scenario and aircraft (encoded units)."""
+
+    climb_cas: tuple      # kt
+    climb_mach: tuple     # thousandths
+    descent_cas: tuple
+    descent_mach: tuple
+    cruise_mach: tuple
+
+
+def bounds_for(ctx) -> Bounds:
+    sc, ac = ctx.scenario, ctx.aircraft
+    v = sc.vertical
+    vmo10 = int(np.floor(ac.vmo_ms / KT - 10.0))
+    mmo01 = int(round((ac.mmo - 0.01) * 1000))
+    m_start = float(isa.cas_to_mach(sc.start.cas_kt * KT, isa.pressure(sc.start.alt_ft * FT)))
+    c_mach_lo = int(round((v.climb_mach_min or m_start) * 1000))
+    d_mach_lo = int(round((v.descent_mach_min or m_start) * 1000))
+    return Bounds(climb_cas=(int(np.ceil(v.climb_cas_min_kt)), min(int(v.climb_cas_max_kt or vmo10), vmo10)),
+                  climb_mach=(c_mach_lo, int(round((v.climb_mach_max or ac.mmo - 0.01) * 1000))),
+                  descent_cas=(int(np.ceil(v.descent_cas_min_kt)), min(int(v.descent_cas_max_kt or vmo10), vmo10)),
+                  descent_mach=(d_mach_lo, int(round((v.descent_mach_max or ac.mmo - 0.01) * 1000))),
+                  cruise_mach=(int(round(v.cruise_mach_min * 1000)), int(round((v.cruise_mach_max or ac.mmo - 0.01)
+                                                                                * 1000)) if True else mmo01))
+
+
+def vertical_mutation(rng, a: np.ndarray, K: int, env: Envelope, bounds: Bounds, template) -> np.ndarray:
+    """Pick a phase (climb, cruise, descent), then one of its parameters, and
+    draw a new value in its range (cruise values inside the envelope at the
+    section's estimated mass); later altitudes are raised if needed."""
+    child = a.copy()
+    phase = int(rng.integers(0, 3))
+    lv0 = int(env.levels_ft[0] // 1000)
+    if phase == 0:
+        which = int(rng.integers(0, 3))
+        if which == 0:
+            child[0] = int(rng.integers(bounds.climb_cas[0], bounds.climb_cas[1] + 1))
+        elif which == 1:
+            child[1] = int(rng.integers(bounds.climb_mach[0], bounds.climb_mach[1] + 1))
+        else:
+            _mutate_section(rng, child, 0, K, env, bounds, template, lv0, alt=True)
+    elif phase == 1:
+        k = int(rng.integers(0, K + 1))              # K = the final (EOC -> TOD) Mach
+        if k == K:
+            child[2 + 2 * K] = int(rng.integers(bounds.cruise_mach[0], bounds.cruise_mach[1] + 1))
+        else:
+            _mutate_section(rng, child, k, K, env, bounds, template, lv0, alt=bool(rng.integers(0, 2)))
+    else:
+        if rng.integers(0, 2):
+            child[4 + 2 * K] = int(rng.integers(bounds.descent_cas[0], bounds.descent_cas[1] + 1))
+        else:
+            child[3 + 2 * K] = int(rng.integers(bounds.descent_mach[0], bounds.descent_mach[1] + 1))
+    return child
+
+
+def _mutate_section(rng, child, k, K, env, bounds, template, lv0, alt: bool):
+    m = env.mass_at_node[_node_of_section(template, k)]
+    if alt:
+        lo_level = 0 if k == 0 else int(child[2 + k - 1]) - lv0
+        cand = [j for j in range(max(lo_level, 0), env.levels_ft.size) if np.isfinite(env.mach_range(j, m)[0])]
+        if not cand:
+            cand = list(range(max(lo_level, 0), env.levels_ft.size))
+        j = int(rng.choice(cand))
+        child[2 + k] = lv0 + j
+        alts = child[2:2 + K]
+        _raise_tail(alts, k + 1)
+        child[2:2 + K] = alts
+        lo, hi = env.mach_range(j, m)
+        if np.isfinite(lo):
+            mach = int(round(child[2 + K + k]))
+            if not lo * 1000 - 1e-9 <= mach <= hi * 1000 + 1e-9:
+                child[2 + K + k] = int(rng.integers(int(np.ceil(lo * 1000 - 1e-9)), int(np.floor(hi * 1000 + 1e-9)) + 1))
+    else:
+        j = int(child[2 + k]) - lv0
+        lo, hi = env.mach_range(j, m) if 0 <= j < env.levels_ft.size else (np.nan, np.nan)
+        if np.isfinite(lo):
+            a, b = int(np.ceil(lo * 1000 - 1e-9)), int(np.floor(hi * 1000 + 1e-9))
+        else:
+            a, b = bounds.cruise_mach
+        child[2 + K + k] = int(rng.integers(a, max(a, b) + 1))
+
+
+@dataclass(frozen=True, eq=False)
+class SectionTable:
+    """Per cruise section: which template levels have a valid speed at the
+    section's estimated mass, and the valid Mach range (thousandths)."""
+
+    lv0: int                # lowest level, thousands of ft
+    valid: np.ndarray       # (K, L) bool
+    lo: np.ndarray          # (K, L) int, Mach x 1000
+    hi: np.ndarray
+
+
+def section_table(ctx, env: Envelope) -> SectionTable:
+    v = ctx.scenario.vertical
+    K = 1 + len(v.change_nodes)
+    L = env.levels_ft.size
+    lo = np.zeros((K, L), dtype=np.int64)
+    hi = np.zeros((K, L), dtype=np.int64)
+    valid = np.zeros((K, L), dtype=bool)
+    for k in range(K):
+        m = env.mass_at_node[_node_of_section(v, k)]
+        for j in range(L):
+            a, b = env.mach_range(j, m)
+            if np.isfinite(a):
+                valid[k, j] = True
+                lo[k, j] = int(np.ceil(a * 1000 - 1e-9))
+                hi[k, j] = int(np.floor(b * 1000 + 1e-9))
+    return SectionTable(int(env.levels_ft[0] // 1000), valid, lo, hi)
+
+
+def random_vertical_row(rng, tab: SectionTable, bounds: Bounds) -> np.ndarray:
+    """Encoded random vertical plan (see :func:`flightopt.plan.encode`) drawn
+    inside the envelope: the initial level among those valid for the mass after
+    the climb, then per section stay or climb one or two levels where valid."""
+    K, L = tab.valid.shape
+    row = np.empty(5 + 2 * K, dtype=np.int64)
+    li = -1
+    for k in range(K):
+        ok = np.flatnonzero(tab.valid[k, max(li, 0):]) + max(li, 0)
+        if li < 0:
+            j = int(rng.choice(ok)) if ok.size else 0
+        else:
+            up = ok[ok <= li + 2]
+            if (tab.valid[k, li] and rng.random() < 0.6) or up.size == 0:
+                j = li
+            else:
+                j = int(rng.choice(up))
+        li = j
+        row[2 + k] = tab.lv0 + j
+        if tab.valid[k, j]:
+            row[2 + K + k] = int(rng.integers(tab.lo[k, j], tab.hi[k, j] + 1))
+        else:
+            row[2 + K + k] = int(rng.integers(bounds.cruise_mach[0], bounds.cruise_mach[1] + 1))
+    row[0] = int(rng.integers(bounds.climb_cas[0], bounds.climb_cas[1] + 1))
+    row[1] = int(rng.integers(max(bounds.climb_mach[0], 700), bounds.climb_mach[1] + 1))
+    row[2 + 2 * K] = row[1 + 2 * K]                     # final Mach = last section's
+    row[3 + 2 * K] = int(rng.integers(max(bounds.descent_mach[0], 700), bounds.descent_mach[1] + 1))
+    row[4 + 2 * K] = int(rng.integers(bounds.descent_cas[0], bounds.descent_cas[1] + 1))
+    return row
+
+
+def random_lateral_row(rng, grid) -> np.ndarray:
+    return np.asarray(random_lateral(rng, grid).offsets, dtype=np.int64)

@@ -76,3 +76,78 @@ def profile_plot(result, path: str, title: str = "") -> None:
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
+
+
+def _cartopy():
+    """cartopy, pointed at the Natural Earth shapefiles shipped with flightopt (no download)."""
+    from importlib import resources
+
+    import cartopy
+
+    cartopy.config["pre_existing_data_dir"] = str(resources.files("flightopt") / "data" / "cartopy")
+    import cartopy.crs as ccrs
+    import cartopy.feature as cfeature
+
+    return ccrs, cfeature
+
+
+def route_map(grid, routes, path: str, *, wind=None, title: str = "") -> None:
+    """Map of the routing grid's outline, the orthodrome and ``routes``
+    ([(label, lat array, lon array, style dict)]), with coastlines and borders
+    (offline), and optionally the wind at cruise level ``wind`` = (lat2d, lon2d,
+    u, v) in m/s drawn as speed (kt) shading and arrows."""
+    plt = _plt()
+    ccrs, cfeature = _cartopy()
+    c = grid.side
+    lon_c = float(np.mean(grid.lon[:, c]))
+    proj = ccrs.LambertConformal(central_longitude=lon_c, central_latitude=float(np.mean(grid.lat[:, c])))
+    pc = ccrs.PlateCarree()
+    fig = plt.figure(figsize=(10, 6.2), dpi=110)
+    ax = fig.add_subplot(1, 1, 1, projection=proj)
+    i = np.arange(grid.n_seg + 1)
+    jmax = grid.max_offset(i)
+    out_lat = np.concatenate([grid.lat[i, c + jmax], grid.lat[i[::-1], c - jmax[::-1]], grid.lat[:1, c]])
+    out_lon = np.concatenate([grid.lon[i, c + jmax], grid.lon[i[::-1], c - jmax[::-1]], grid.lon[:1, c]])
+    pad = 4.0
+    ax.set_extent([out_lon.min() - pad, out_lon.max() + pad, out_lat.min() - pad, out_lat.max() + pad], crs=pc)
+    if wind is not None:
+        la, lo, u, v = wind
+        spd = np.hypot(u, v) / 0.514444
+        cs = ax.contourf(lo, la, spd, levels=np.arange(0, 221, 20), cmap="Blues", alpha=0.75, transform=pc)
+        fig.colorbar(cs, ax=ax, shrink=0.7, label="wind speed at cruise level (kt)")
+        step = max(1, la.shape[0] // 12)
+        ax.quiver(lo[::step, ::step], la[::step, ::step], u[::step, ::step], v[::step, ::step], transform=pc,
+                  color="0.3", width=0.0025, scale=2500)
+    ax.add_feature(cfeature.NaturalEarthFeature("physical", "coastline", "50m"), facecolor="none",
+                   edgecolor="0.2", linewidth=0.6)
+    ax.add_feature(cfeature.NaturalEarthFeature("cultural", "admin_0_boundary_lines_land", "50m"),
+                   facecolor="none", edgecolor="0.5", linewidth=0.4)
+    ax.plot(out_lon, out_lat, color="0.4", lw=0.8, ls="--", transform=pc, label="routing grid")
+    ax.plot(grid.lon[:, c], grid.lat[:, c], color="k", lw=1.2, transform=pc, label="orthodrome")
+    for label, la, lo, style in routes:
+        ax.plot(lo, la, transform=pc, label=label, **({"color": "tab:red", "lw": 2.0} | (style or {})))
+    ax.gridlines(draw_labels=True, linewidth=0.3, alpha=0.5)
+    ax.legend(loc="lower left", fontsize=8)
+    if title:
+        ax.set_title(title)
+    fig.savefig(path, bbox_inches="tight")
+    plt.close(fig)
+
+
+def convergence_plot(history, path: str, title: str = "") -> None:
+    plt = _plt()
+    h = np.asarray(history, dtype=float)
+    fig, ax = plt.subplots(figsize=(7, 4), dpi=110)
+    ax.plot(h[:, 0], h[:, 1], label="best total cost")
+    ax.plot(h[:, 0], h[:, 2], label="median total cost", alpha=0.6)
+    lo, hi = h[:, 1].min(), np.percentile(h[:, 2], 90)
+    ax.set_ylim(lo - 0.002 * lo, hi)
+    ax.set_xlabel("generation")
+    ax.set_ylabel("total cost (kg)")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    if title:
+        ax.set_title(title)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

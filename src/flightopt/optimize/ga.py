@@ -1,0 +1,185 @@
+"""The total-cost genetic algorithm (METHOD.md section 6).
+
+The problem (a batch of encoded plans -> total costs, through
+``simulate_many``), the algorithm (selection, crossover, mutation, elitism)
+and the stopping rule (a generation count, or Ctrl-C) are separate; one
+``numpy.random.Generator`` made from the seed drives every operator.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from flightopt import simulate
+from flightopt.errors import FlightoptError
+from flightopt.optimize import operators as op
+from flightopt.plan import decode, encode
+
+
+@dataclass(frozen=True)
+class GASettings:
+    population: int = 30
+    generations: int = 500
+    elites: int = 2
+    children: int = 16
+    mutants: int = 6
+    randoms: int = 6
+    policy: str = "ncfp"
+    penalty_fuel_factor: float = 2.0        # x fuel on board
+    penalty_time_h: float = 48.0
+
+    def __post_init__(self):
+        if self.population < 4 or self.generations < 0:
+            raise FlightoptError(f"population {self.population} must be >= 4 and generations {self.generations} >= 0")
+        if self.elites + self.children + self.mutants + self.randoms != self.population:
+            raise FlightoptError(f"elites + children + mutants + randoms = "
+                                 f"{self.elites + self.children + self.mutants + self.randoms} must equal the "
+                                 f"population {self.population}")
+
+
+@dataclass
+class GAResult:
+    best_lat: np.ndarray
+    best_vert: np.ndarray
+    best_cost: float
+    best_valid: bool
+    history: list = field(default_factory=list)    # (generation, best TC, median TC, valid share)
+    evaluations: int = 0
+    wall_s: float = 0.0
+    interrupted: bool = False
+    generations_done: int = 0
+
+    def plan(self):
+        return decode(self.best_lat[None, :], self.best_vert[None, :].astype(np.int32))[0]
+
+
+class Problem:
+    """Total cost of a batch of plans, with the invalid-plan penalty."""
+
+    def __init__(self, ctx, ci: float, settings: GASettings):
+        self.ctx = ctx.with_policy(settings.policy)
+        self.ci = float(ci)
+        self.penalty = settings.penalty_fuel_factor * ctx.fuel_kg + self.ci * settings.penalty_time_h * 60.0
+        self.evaluations = 0
+
+    def evaluate(self, lat, vert):
+        r = simulate.simulate_many(lat, vert, self.ctx, ci=self.ci)
+        self.evaluations += lat.shape[0]
+        cost = np.where(r["valid"], r["total_cost_kg"], self.penalty)
+        return cost, r["valid"], r["vert"]
+
+
+def initial_population(rng, ctx, env, bounds, n: int):
+    """The orthodrome, the two maximum-offset routes, routes parallel to the
+    orthodrome at multiples of 3 lateral steps on both sides, then random
+    routes; vertical plans drawn inside the envelope."""
+    g = ctx.grid
+    lats = [op.parallel_lateral(g, 0), op.parallel_lateral(g, g.side), op.parallel_lateral(g, -g.side)]
+    k = 3
+    while len(lats) < n - 1 and k < g.side:
+        lats.append(op.parallel_lateral(g, k))
+        if len(lats) < n - 1:
+            lats.append(op.parallel_lateral(g, -k))
+        k += 3
+    while len(lats) < n:
+        lats.append(op.random_lateral_row(rng, g))
+    tab = op.section_table(ctx, env)
+    verts = [op.random_vertical_row(rng, tab, bounds) for _ in range(n)]
+    return np.array(lats[:n], dtype=np.int64), np.array(verts, dtype=np.int64)
+
+
+def _roulette(rng, cost, k):
+    """Indices drawn with probability favouring LOW cost."""
+    c = np.asarray(cost, dtype=float)
+    f = c.max() - c + 0.01 * max(c.max() - c.min(), 1e-9)
+    return rng.choice(c.size, size=k, p=f / f.sum())
+
+
+def run(ctx, ci: float, settings: GASettings = GASettings(), seed: int = 1, progress=None) -> GAResult:
+    """Optimise the scenario of ``ctx`` for total cost at cost index ``ci``.
+
+    ``progress(generation, best_cost, valid_share)`` is called after every
+    generation. Ctrl-C (KeyboardInterrupt) stops the run cleanly: the best plan
+    found so far is returned with ``interrupted=True``."""
+    t0 = time.perf_counter()
+    rng = np.random.default_rng(seed)
+    env = op.envelope_for(ctx)
+    bounds = op.bounds_for(ctx)
+    K = 1 + len(ctx.scenario.vertical.change_nodes)
+    g = ctx.grid
+    prob = Problem(ctx, ci, settings)
+    tab = op.section_table(ctx, env)
+    lat, vert = initial_population(rng, ctx, env, bounds, settings.population)
+    cost, valid, vert = prob.evaluate(lat, vert)
+    res = GAResult(best_lat=lat[0], best_vert=vert[0], best_cost=np.inf, best_valid=False)
+    interrupted = False
+    gen = 0
+    try:
+        for gen in range(settings.generations + 1):
+            order = np.argsort(cost, kind="stable")
+            lat, vert, cost, valid = lat[order], vert[order], cost[order], valid[order]
+            if cost[0] < res.best_cost:
+                res.best_lat, res.best_vert, res.best_cost, res.best_valid = lat[0].copy(), vert[0].copy(), \
+                    float(cost[0]), bool(valid[0])
+            res.history.append((gen, float(cost[0]), float(np.median(cost)), float(valid.mean())))
+            if progress is not None:
+                progress(gen, float(cost[0]), float(valid.mean()))
+            if gen == settings.generations:
+                break
+            new_lat, new_vert = [], []
+            for _ in range(settings.children // 2):
+                i, j = _roulette(rng, cost, 2)
+                if rng.integers(0, 2):          # lateral crossover
+                    new_lat += [op.lateral_crossover(rng, lat[i], lat[j], g), op.lateral_crossover(rng, lat[j], lat[i], g)]
+                    new_vert += [vert[i].copy(), vert[j].copy()]
+                else:                           # vertical crossover
+                    new_lat += [lat[i].copy(), lat[j].copy()]
+                    new_vert += [op.vertical_crossover(rng, vert[i], vert[j], K),
+                                 op.vertical_crossover(rng, vert[j], vert[i], K)]
+            for _ in range(settings.mutants):
+                i = int(rng.integers(0, lat.shape[0]))
+                if rng.integers(0, 2):
+                    new_lat.append(op.lateral_mutation(rng, lat[i], g))
+                    new_vert.append(vert[i].copy())
+                else:
+                    new_lat.append(lat[i].copy())
+                    new_vert.append(op.vertical_mutation(rng, vert[i], K, env, bounds, ctx.scenario.vertical))
+            for _ in range(settings.randoms):
+                new_lat.append(op.random_lateral_row(rng, g))
+                new_vert.append(op.random_vertical_row(rng, tab, bounds))
+            nl, nv = np.array(new_lat, dtype=np.int64), np.array(new_vert, dtype=np.int64)
+            c_new, v_new, nv = prob.evaluate(nl, nv)
+            e = settings.elites
+            lat = np.concatenate([lat[:e], nl])
+            vert = np.concatenate([vert[:e], nv])
+            cost = np.concatenate([cost[:e], c_new])
+            valid = np.concatenate([valid[:e], v_new])
+    except KeyboardInterrupt:
+        interrupted = True
+    res.evaluations = prob.evaluations
+    res.wall_s = time.perf_counter() - t0
+    res.interrupted = interrupted
+    res.generations_done = gen
+    return res
+
+
+def baseline(ctx, ci: float, machs=None):
+    """The best great-circle plan at one constant level and Mach (scan of every
+    template level and Machs 0.76 .. MMO - 0.01 in 0.01): (alt_ft, mach, result)."""
+    sc, ac = ctx.scenario, ctx.aircraft
+    levels = sc.vertical.cruise_levels_ft()
+    hi = sc.vertical.cruise_mach_max or ac.mmo - 0.01
+    machs = np.round(np.arange(max(0.76, sc.vertical.cruise_mach_min), hi + 1e-9, 0.01), 3) if machs is None else machs
+    plans = [op.orthodrome_plan(ctx.grid, sc.vertical, a, m, climb_cas_kt=300, descent_cas_kt=290)
+             for a in levels for m in machs]
+    lat, vert = encode(plans)
+    r = simulate.simulate_many(lat, vert, ctx.with_policy("ncfp"), ci=ci)
+    if not r["valid"].any():
+        return None
+    k = int(np.argmin(np.where(r["valid"], r["total_cost_kg"], np.inf)))
+    return {"alt_ft": int(levels[k // len(machs)]), "mach": float(machs[k % len(machs)]),
+            "fuel_kg": float(r["fuel_kg"][k]), "time_s": float(r["time_s"][k]),
+            "total_cost_kg": float(r["total_cost_kg"][k]), "plan": plans[k]}

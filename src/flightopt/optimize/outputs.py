@@ -1,0 +1,63 @@
+"""Write an optimisation's results: summary.json, plan.json, trajectory.csv,
+route.geojson, convergence.csv, map.png, profile.png."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+
+import numpy as np
+
+from flightopt import atmosphere as isa
+from flightopt import simulate
+from flightopt.units import FT
+
+
+def cruise_wind(ctx, alt_ft: float):
+    """(lat2d, lon2d, u, v) of the forecast at ``alt_ft`` over the grid's area."""
+    wx = ctx.weather
+    lat = wx.lat
+    lon = wx.lon_axis
+    lon2, lat2 = np.meshgrid(lon, lat)
+    _, u, v = wx.interp(lat2, lon2, isa.pressure(alt_ft * FT), ctx.cf[2])
+    return lat2, lon2, u, v
+
+
+def write_optimum(out_dir: str, ctx, result, summary: dict, history, baseline_plan=None) -> dict:
+    """Simulate the optimum with its trajectory and write every output file."""
+    from flightopt.report import convergence_plot, profile_plot, route_map
+
+    os.makedirs(out_dir, exist_ok=True)
+    plan = result.plan()
+    sim = simulate.simulate(plan, ctx, trajectory=True, ci=summary["ci"])
+    g = ctx.grid
+    summary = dict(summary, route=plan.route_string(g), toc=sim.toc, eoc=sim.eoc, tod=sim.tod)
+    with open(os.path.join(out_dir, "summary.json"), "w") as fh:
+        json.dump(summary, fh, indent=2, default=float)
+    with open(os.path.join(out_dir, "plan.json"), "w") as fh:
+        fh.write(plan.to_json())
+    with open(os.path.join(out_dir, "route.geojson"), "w") as fh:
+        json.dump({"type": "FeatureCollection", "features": [
+            plan.to_geojson(g, {"name": "optimum", "total_cost_kg": summary["total_cost_kg"]}),
+            {"type": "Feature", "properties": {"name": "orthodrome"},
+             "geometry": {"type": "LineString",
+                          "coordinates": [[float(x), float(y)] for x, y in zip(g.lon[:, g.side], g.lat[:, g.side])]}},
+        ]}, fh)
+    with open(os.path.join(out_dir, "convergence.csv"), "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["generation", "best_total_cost_kg", "median_total_cost_kg", "valid_share"])
+        for row in history:
+            w.writerow([int(row[0]), f"{row[1]:.3f}", f"{row[2]:.3f}", f"{row[3]:.3f}"])
+    if sim.trajectory is not None and len(sim.trajectory["time_s"]):
+        sim.write_csv(os.path.join(out_dir, "trajectory.csv"), ctx.cf[2])
+        profile_plot(sim, os.path.join(out_dir, "profile.png"),
+                     f"{ctx.scenario.name}: optimum at CI {summary['ci']:g}")
+    la, lo = plan.lateral.latlon(g)
+    alts = plan.vertical.cruise_alt_ft
+    main_alt = max(set(alts), key=alts.count)
+    routes = [("optimum", la, lo, {"color": "tab:red", "lw": 2.2})]
+    route_map(g, routes, os.path.join(out_dir, "map.png"), wind=cruise_wind(ctx, main_alt),
+              title=f"{ctx.scenario.name}: optimum route (CI {summary['ci']:g}), wind at FL{main_alt // 100}")
+    convergence_plot(history, os.path.join(out_dir, "convergence.png"), "GA convergence")
+    return summary

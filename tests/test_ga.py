@@ -1,0 +1,136 @@
+import json
+
+import numpy as np
+import pytest
+
+from flightopt import simulate
+from flightopt.errors import FlightoptError
+from flightopt.optimize import ga
+from flightopt.optimize import operators as op
+from flightopt.plan import decode
+from flightopt.scenario import load_scenario
+from flightopt.units import KT
+
+
+@pytest.fixture(scope="module")
+def ctx():
+    return simulate.context(load_scenario("demo"))
+
+
+SMALL = ga.GASettings(generations=25)
+
+
+def _check_member(ctx, lat, vert):
+    for p in decode(lat, vert.astype(np.int32)):
+        p.validate(ctx.grid, ctx.scenario.vertical, (ctx.aircraft.vmo_ms / KT, ctx.aircraft.mmo))
+
+
+def test_operators_keep_plans_in_the_template(ctx):
+    rng = np.random.default_rng(5)
+    env = op.envelope_for(ctx)
+    bounds = op.bounds_for(ctx)
+    tab = op.section_table(ctx, env)
+    K = 1 + len(ctx.scenario.vertical.change_nodes)
+    g = ctx.grid
+    lat, vert = ga.initial_population(rng, ctx, env, bounds, 30)
+    _check_member(ctx, lat, vert)
+    assert (lat[0] == 0).all() and lat[1].max() == g.side and lat[2].min() == -g.side
+    kids_l, kids_v = [], []
+    for _ in range(300):
+        i, j = rng.integers(0, 30, 2)
+        kids_l += [op.lateral_crossover(rng, lat[i], lat[j], g), op.lateral_mutation(rng, lat[i], g),
+                   op.random_lateral_row(rng, g)]
+        kids_v += [op.vertical_crossover(rng, vert[i], vert[j], K),
+                   op.vertical_mutation(rng, vert[i], K, env, bounds, ctx.scenario.vertical),
+                   op.random_vertical_row(rng, tab, bounds)]
+    _check_member(ctx, np.array(kids_l), np.array(kids_v))
+
+
+def test_lateral_crossover_transition(ctx):
+    g = ctx.grid
+    a = op.parallel_lateral(g, 30)
+    b = op.parallel_lateral(g, -30)
+    rng = np.random.default_rng(0)
+    moved = 0
+    for _ in range(50):
+        child = op.lateral_crossover(rng, a, b, g)
+        assert np.abs(np.diff(child)).max() <= g.nw and child[0] == 0 and child[-1] == 0
+        if (child == a).all():
+            continue
+        moved += 1
+        k = int(np.argmax(child != a))
+        assert (child[:k] == a[:k]).all()
+        # after the crossover node the child moves towards b by Nw per step until it meets it
+        dist = np.abs(child[k - 1:] - b[k - 1:])
+        assert (np.diff(dist) <= 0).all()
+        if dist[0] > 2 * g.nw:
+            assert child[k] == child[k - 1] - g.nw
+    assert moved > 30
+
+
+def test_ga_beats_the_baseline_and_is_deterministic(ctx):
+    a = ga.run(ctx, 30.0, SMALL, seed=3)
+    b = ga.run(ctx, 30.0, SMALL, seed=3)
+    c = ga.run(ctx, 30.0, SMALL, seed=4)
+    assert a.best_cost == b.best_cost and (a.best_lat == b.best_lat).all() and (a.best_vert == b.best_vert).all()
+    assert a.history == b.history
+    assert c.best_cost != a.best_cost or (c.best_lat != a.best_lat).any()
+    base = ga.baseline(ctx, 30.0)
+    assert a.best_valid and a.best_cost < base["total_cost_kg"]
+    # the elites make the best cost non-increasing
+    best = [h[1] for h in a.history]
+    assert all(x >= y for x, y in zip(best, best[1:]))
+    assert a.evaluations == 30 + 25 * 28
+
+
+def test_ga_cfp_policy_runs(ctx):
+    r = ga.run(ctx, 30.0, ga.GASettings(generations=5, policy="cfp"), seed=1)
+    assert r.best_valid
+
+
+def test_ctrl_c_returns_the_best_so_far(ctx):
+    def stop(gen, best, valid):
+        if gen == 3:
+            raise KeyboardInterrupt
+
+    r = ga.run(ctx, 30.0, SMALL, seed=1, progress=stop)
+    assert r.interrupted and r.generations_done == 3 and np.isfinite(r.best_cost)
+
+
+def test_bad_settings():
+    with pytest.raises(FlightoptError, match="must equal the population 30"):
+        ga.GASettings(children=10)
+
+
+def test_optimize_cli_writes_everything(tmp_path):
+    from click.testing import CliRunner
+
+    from flightopt.cli import cli
+
+    out = tmp_path / "opt"
+    r = CliRunner().invoke(cli, ["optimize", "--scenario", "demo", "--generations", "15", "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    s = json.loads((out / "summary.json").read_text())
+    for k in ("fuel_kg", "time_s", "total_cost_kg", "ci", "seed", "policy", "generations", "evaluations", "wall_s",
+              "valid", "route", "baseline", "improvement_pct"):
+        assert k in s
+    assert s["valid"] and set(s["baseline"]) == {"alt_ft", "mach", "fuel_kg", "time_s", "total_cost_kg"}
+    for f in ("plan.json", "trajectory.csv", "route.geojson", "convergence.csv", "map.png", "profile.png"):
+        assert (out / f).exists(), f
+    gj = json.loads((out / "route.geojson").read_text())
+    assert gj["features"][0]["geometry"]["type"] == "LineString"
+    assert (out / "convergence.csv").read_text().splitlines()[0].startswith("generation,best_total_cost_kg")
+
+
+def test_experiment_cli(tmp_path):
+    from click.testing import CliRunner
+
+    from flightopt.cli import cli
+
+    r = CliRunner().invoke(cli, ["experiment", "ga", "--scenario", "demo", "--cis", "0,999", "--runs", "2",
+                                 "--generations", "3", "--out", str(tmp_path)])
+    assert r.exit_code == 0, r.output
+    md = (tmp_path / "ga_experiment.md").read_text()
+    assert md.startswith("| policy | CI |") and len(md.strip().splitlines()) == 4
+    r = CliRunner().invoke(cli, ["experiment", "ga", "--scenario", "demo", "--cis", "zero", "--out", str(tmp_path)])
+    assert r.exit_code == 2 and "--cis" in r.stderr
