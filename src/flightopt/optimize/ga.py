@@ -91,10 +91,23 @@ def initial_population(rng, ctx, env, bounds, n: int):
     return np.array(lats[:n], dtype=np.int64), np.array(verts, dtype=np.int64)
 
 
-def _roulette(rng, cost, k):
-    """Indices drawn with probability favouring LOW cost."""
+ROULETTE_POWER = 4.0
+
+
+def _roulette(rng, cost, k, penalty):
+    """Indices drawn with probability proportional to a fitness favouring LOW
+    cost: ((worst valid cost - cost) + 1 % of the valid range) ** ROULETTE_POWER;
+    penalised (invalid) members get a tiny fitness, so that one invalid plan's
+    huge cost does not flatten the wheel. The power 4 sharpens the selection:
+    with the plain linear fitness the population's costs differ by well under
+    1 % and the wheel is almost uniform (measured: best costs 0.1-0.3 % higher)."""
     c = np.asarray(cost, dtype=float)
-    f = c.max() - c + 0.01 * max(c.max() - c.min(), 1e-9)
+    ok = c < penalty
+    if not ok.any():
+        return rng.choice(c.size, size=k)
+    hi, lo = c[ok].max(), c[ok].min()
+    span = max(hi - lo, 1e-9)
+    f = np.where(ok, (hi - c + 0.01 * span) ** ROULETTE_POWER, (0.0001 * span) ** ROULETTE_POWER)
     return rng.choice(c.size, size=k, p=f / f.sum())
 
 
@@ -131,7 +144,7 @@ def run(ctx, ci: float, settings: GASettings = GASettings(), seed: int = 1, prog
                 break
             new_lat, new_vert = [], []
             for _ in range(settings.children // 2):
-                i, j = _roulette(rng, cost, 2)
+                i, j = _roulette(rng, cost, 2, prob.penalty)
                 if rng.integers(0, 2):          # lateral crossover
                     new_lat += [op.lateral_crossover(rng, lat[i], lat[j], g), op.lateral_crossover(rng, lat[j], lat[i], g)]
                     new_vert += [vert[i].copy(), vert[j].copy()]

@@ -235,6 +235,22 @@ def bounds_for(ctx) -> Bounds:
                                                                                 * 1000)) if True else mmo01))
 
 
+UNIFORM_SHARE = 0.5
+CREEP_MAX = 10
+
+
+def _draw(rng, old: int, lo: int, hi: int) -> int:
+    """A new value for a speed gene in [lo, hi]: half the time uniform over the
+    range, half the time a small creep step (1-10 units: kt or Mach / 1000)
+    from the old value, so that the search both explores and refines."""
+    if hi <= lo:
+        return int(lo)
+    if rng.random() < UNIFORM_SHARE:
+        return int(rng.integers(lo, hi + 1))
+    step = int(rng.integers(1, CREEP_MAX + 1)) * (1 if rng.random() < 0.5 else -1)
+    return int(min(max(old + step, lo), hi))
+
+
 def vertical_mutation(rng, a: np.ndarray, K: int, env: Envelope, bounds: Bounds, template) -> np.ndarray:
     """Pick a phase (climb, cruise, descent), then one of its parameters, and
     draw a new value in its range (cruise values inside the envelope at the
@@ -245,22 +261,22 @@ def vertical_mutation(rng, a: np.ndarray, K: int, env: Envelope, bounds: Bounds,
     if phase == 0:
         which = int(rng.integers(0, 3))
         if which == 0:
-            child[0] = int(rng.integers(bounds.climb_cas[0], bounds.climb_cas[1] + 1))
+            child[0] = _draw(rng, child[0], *bounds.climb_cas)
         elif which == 1:
-            child[1] = int(rng.integers(bounds.climb_mach[0], bounds.climb_mach[1] + 1))
+            child[1] = _draw(rng, child[1], *bounds.climb_mach)
         else:
             _mutate_section(rng, child, 0, K, env, bounds, template, lv0, alt=True)
     elif phase == 1:
         k = int(rng.integers(0, K + 1))              # K = the final (EOC -> TOD) Mach
         if k == K:
-            child[2 + 2 * K] = int(rng.integers(bounds.cruise_mach[0], bounds.cruise_mach[1] + 1))
+            child[2 + 2 * K] = _draw(rng, child[2 + 2 * K], *bounds.cruise_mach)
         else:
             _mutate_section(rng, child, k, K, env, bounds, template, lv0, alt=bool(rng.integers(0, 2)))
     else:
         if rng.integers(0, 2):
-            child[4 + 2 * K] = int(rng.integers(bounds.descent_cas[0], bounds.descent_cas[1] + 1))
+            child[4 + 2 * K] = _draw(rng, child[4 + 2 * K], *bounds.descent_cas)
         else:
-            child[3 + 2 * K] = int(rng.integers(bounds.descent_mach[0], bounds.descent_mach[1] + 1))
+            child[3 + 2 * K] = _draw(rng, child[3 + 2 * K], *bounds.descent_mach)
     return child
 
 
@@ -288,7 +304,7 @@ def _mutate_section(rng, child, k, K, env, bounds, template, lv0, alt: bool):
             a, b = int(np.ceil(lo * 1000 - 1e-9)), int(np.floor(hi * 1000 + 1e-9))
         else:
             a, b = bounds.cruise_mach
-        child[2 + K + k] = int(rng.integers(a, max(a, b) + 1))
+        child[2 + K + k] = _draw(rng, int(child[2 + K + k]), a, max(a, b))
 
 
 @dataclass(frozen=True, eq=False)
