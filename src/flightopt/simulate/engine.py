@@ -33,7 +33,7 @@ from numba import njit
 from flightopt import atmosphere as isa
 from flightopt.aircraft import kernels as ak
 from flightopt.weather.adm import adm_point
-from flightopt.weather.interp import interp_point
+from flightopt.weather.interp import cell, interp_point
 
 G = 9.80665
 # LLVM fast-math flags for the engine: reassociation and friends, but NOT
@@ -101,27 +101,9 @@ def path(offsets, seg_len, az_dep, az_arr, glat, glon, node_id, side, nw):
 
 
 @njit(cache=True, inline='always', error_model='numpy', fastmath=FAST)
-def _seg(s, cum):
-    n = cum.size - 1
-    if s <= 0.0:
-        return 0
-    if s >= cum[n]:
-        return n - 1
-    lo = 0
-    hi = n
-    while hi - lo > 1:
-        mid = (lo + hi) >> 1
-        if cum[mid] <= s:
-            lo = mid
-        else:
-            hi = mid
-    return lo
-
-
-@njit(cache=True, inline='always', error_model='numpy', fastmath=FAST)
 def position(s, cum, plat, plon, azd, aza):
     """(lat, lon, track azimuth deg, segment index, fraction) at distance s."""
-    k = _seg(s, cum)
+    k = cell(cum, s)
     f = (s - cum[k]) / (cum[k + 1] - cum[k])
     f = min(max(f, 0.0), 1.0)
     d = ((aza[k] - azd[k] + 540.0) % 360.0) - 180.0
@@ -144,7 +126,7 @@ def ground_speed(tas, track_deg, u, v):
 def _wx(w4, adm, s, h, p, t, cum, plat, plon, azd, aza, nid, level):
     """Temperature, wind and track at (s, h, t): ADM at a grid node on a cruise
     level, 4D interpolation elsewhere."""
-    k = _seg(s, cum)
+    k = cell(cum, s)
     if level >= 0 and abs(s - cum[k]) < 1e-3:          # at a grid node on a cruise level: ADM
         T, U, V = adm_point(adm[0], adm[1], adm[2], adm[3], nid[k], level, t)
         return T, U, V, plat[k], plon[k], azd[k]
@@ -491,7 +473,7 @@ def _cruise(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, end_s, h
             return m, t, s, nrec, code, gs, ff
     first = True
     while s < end_s - 1e-3:
-        k = _seg(s, cum)
+        k = cell(cum, s)
         nxt = cum[k + 1]
         if nxt <= s + 1e-3:
             nxt = cum[min(k + 2, cum.size - 1)]
@@ -525,19 +507,26 @@ def _cruise(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, end_s, h
 
 
 @njit(cache=True, error_model='numpy', fastmath=FAST)
-def _speed_change(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, h, mach0,
-                  mach1, buf, nrec, record):
-    """Level acceleration (MCRZ) or deceleration (idle) from mach0 to mach1."""
+def _speed_change(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, h, mach0, mach1, buf, nrec,
+                  record, backward=False):
+    """Level acceleration (MCRZ) or deceleration (idle) from mach0 to mach1.
+
+    Forward: the state (m, t, s) is at the start of the manoeuvre. Backward
+    (the descent pass): the state is at its end and is integrated back in time
+    to its start; the physics is the same forward manoeuvre."""
     if abs(mach1 - mach0) < 1e-9:
         return m, t, s, nrec, 0
     p = isa.pressure_s(h)
     T, U, V, lat, lon, trk = _wx(w4, adm, s, h, p, t, cum, plat, plon, azd, aza, nid, -1)
     if T != T:
         return m, t, s, nrec, 9
-    v = isa.mach_to_tas(mach0, T)
+    v0 = isa.mach_to_tas(mach0, T)
     v1 = isa.mach_to_tas(mach1, T)
-    up = v1 > v
-    while (up and v < v1 - 1e-6) or (not up and v > v1 + 1e-6):
+    up = v1 > v0                      # the forward manoeuvre accelerates
+    v = v1 if backward else v0
+    goal = v0 if backward else v1
+    sign = -1.0 if backward else 1.0
+    while abs(v - goal) > 1e-6:
         T, U, V, lat, lon, trk = _wx(w4, adm, s, h, p, t, cum, plat, plon, azd, aza, nid, -1)
         if T != T:
             return m, t, s, nrec, 9
@@ -551,18 +540,18 @@ def _speed_change(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, h,
         acc = (F - D) / m
         if (up and acc <= 1e-4) or (not up and acc >= -1e-4):
             return m, t, s, nrec, 3 if up else 10
-        dv = min(cf[DV_STEP], abs(v1 - v))
+        dv = min(cf[DV_STEP], abs(goal - v))
         dt = dv / abs(acc)
         gs = ground_speed(v, trk, U, V)
         if gs <= 0.0:
             return m, t, s, nrec, 8
-        if record:
+        if record and nrec < buf.shape[0]:
             nrec = _rec(buf, nrec, t, s, lat, lon, h, isa.tas_to_cas(v, p, T), v, isa.tas_to_mach(v, T), gs, m, ff,
                         PH_ACCEL if up else PH_DECEL)
-        s += gs * dt * R_EARTH / (R_EARTH + h)
-        m -= ff * dt
-        t += dt
-        v = v + dv if up else v - dv
+        s += sign * gs * dt * R_EARTH / (R_EARTH + h)
+        m -= sign * ff * dt
+        t += sign * dt
+        v = v + dv if goal > v else v - dv
     return m, t, s, nrec, 0
 
 
@@ -680,41 +669,11 @@ def _descent_back(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, s, t, m, h_
             m += ff * dt
             t -= dt
             h += dh
-    # level speed change at the TOD, backwards from the descent Mach to the final cruise Mach
-    if abs(final_mach - desc_mach) > 1e-9:
-        p = isa.pressure_s(h_c)
-        up = desc_mach > final_mach          # forward: accelerate (MCRZ) if the descent Mach is higher
-        T, U, V, lat, lon, trk = _wx(w4, adm, s, h_c, p, t, cum, plat, plon, azd, aza, nid, -1)
-        if T != T:
-            return s, t, m, nd, 9
-        v = isa.mach_to_tas(desc_mach, T)
-        v0 = isa.mach_to_tas(final_mach, T)
-        while abs(v - v0) > 1e-6:
-            T, U, V, lat, lon, trk = _wx(w4, adm, s, h_c, p, t, cum, plat, plon, azd, aza, nid, -1)
-            if T != T:
-                return s, t, m, nd, 9
-            D = ak.drag(b, P, m, h_c, p, v, T, 1.0)
-            if up:
-                F = ak.thrust(b, P, 1, h_c, p, v, T)
-                ff = ak.fuel_flow(b, P, F, h_c, p, v, T)
-            else:
-                F = ak.thrust(b, P, 2, h_c, p, v, T)
-                ff = ak.idle_fuel_flow(b, P, h_c, p, v, T)
-            acc = (F - D) / m
-            if (up and acc <= 1e-4) or (not up and acc >= -1e-4):
-                return s, t, m, nd, 3 if up else 10
-            dv = min(cf[DV_STEP], abs(v - v0))
-            dt = dv / abs(acc)
-            gs = ground_speed(v, trk, U, V)
-            if gs <= 0.0:
-                return s, t, m, nd, 8
-            if record and nd < dbuf.shape[0]:
-                nd = _rec(dbuf, nd, t, s, lat, lon, h_c, isa.tas_to_cas(v, p, T), v, isa.tas_to_mach(v, T), gs, m,
-                          ff, PH_ACCEL if up else PH_DECEL)
-            s -= gs * dt * R_EARTH / (R_EARTH + h_c)
-            m += ff * dt
-            t -= dt
-            v = v - dv if up else v + dv
+    # level speed change at the TOD (forward: final cruise Mach -> descent Mach), integrated backwards
+    m, t, s, nd, code = _speed_change(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, h_c, final_mach,
+                                      desc_mach, dbuf, nd, record, True)
+    if code:
+        return s, t, m, nd, code
     return s, t, m, nd, 0
 
 
