@@ -88,6 +88,10 @@ def initial_population(rng, ctx, env, bounds, n: int):
         lats.append(op.random_lateral_row(rng, g))
     tab = op.section_table(ctx, env)
     verts = [op.random_vertical_row(rng, tab, bounds) for _ in range(n)]
+    # a third of the members fly their levels at the fastest valid speeds, so that
+    # time-dominated costs (high CI) start near their optimum as low CI starts near its own
+    for k in range(1, n, 3):
+        verts[k] = op.fastest_row(verts[k], tab, bounds)
     return np.array(lats[:n], dtype=np.int64), np.array(verts, dtype=np.int64)
 
 

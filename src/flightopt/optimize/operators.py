@@ -369,3 +369,17 @@ def random_vertical_row(rng, tab: SectionTable, bounds: Bounds) -> np.ndarray:
 
 def random_lateral_row(rng, grid) -> np.ndarray:
     return np.asarray(random_lateral(rng, grid).offsets, dtype=np.int64)
+
+
+def fastest_row(row: np.ndarray, tab: SectionTable, bounds: Bounds) -> np.ndarray:
+    """The same levels at the fastest valid speeds: every cruise Mach at the top
+    of its valid range, climb and descent at the highest CAS and Mach allowed."""
+    K = tab.valid.shape[0]
+    out = row.copy()
+    for k in range(K):
+        j = int(out[2 + k]) - tab.lv0
+        out[2 + K + k] = tab.hi[k, j] if tab.valid[k, j] else bounds.cruise_mach[1]
+    out[2 + 2 * K] = out[1 + 2 * K]
+    out[0], out[1] = bounds.climb_cas[1], bounds.climb_mach[1]
+    out[3 + 2 * K], out[4 + 2 * K] = bounds.descent_mach[1], bounds.descent_cas[1]
+    return out
