@@ -33,15 +33,16 @@ class Envelope:
 
 def envelope_for(ctx) -> Envelope:
     """Envelope table of a simulation context: the template's cruise levels,
-    masses from the landing estimate to the start mass, temperature = the
-    forecast's mean along the orthodrome at each level."""
+    masses from the landing estimate to the mass after a 250 kt climb from the
+    start to the lowest cruise level (the initial cruise is drawn valid for
+    that mass), temperature = the forecast's mean along the orthodrome at each level."""
     sc, ac, g, wx = ctx.scenario, ctx.aircraft, ctx.grid, ctx.weather
     v = sc.vertical
     levels = v.cruise_levels_ft()
     c = g.side
     la, lo = g.lat[:, c], g.lon[:, c]
     temps = np.array([float(np.mean(wx.interp(la, lo, isa.pressure(a * FT), ctx.cf[E.T0])[0])) for a in levels])
-    m0 = ctx.mass_kg
+    m0 = _mass_after_climb(ctx, float(levels[0]))
     # trip-fuel estimate: level flight at mid-range conditions over the orthodrome, no wind
     h = 35_000 * FT
     t = float(isa.temperature_isa(h))
@@ -52,6 +53,20 @@ def envelope_for(ctx) -> Envelope:
     mach_hi = v.cruise_mach_max or ac.mmo - 0.01
     lo_, hi_ = ac.envelope_table(levels * FT, masses, temps, mach_lo=v.cruise_mach_min, mach_hi=mach_hi)
     return Envelope(levels, masses, lo_, hi_, mass_at_node)
+
+
+def _mass_after_climb(ctx, alt_ft: float) -> float:
+    """Mass [kg] at the top of a 250 kt climb from the start to ``alt_ft`` along
+    the orthodrome (the simulator's climb), or the start mass if that fails."""
+    from flightopt import simulate
+
+    v = ctx.scenario.vertical
+    cas = max(int(np.ceil(v.climb_cas_min_kt)), int(round(ctx.scenario.start.cas_kt)))
+    p = orthodrome_plan(ctx.grid, v, alt_ft, max(0.70, v.cruise_mach_min), climb_cas_kt=cas,
+                        climb_mach=0.84, descent_cas_kt=290)
+    r = simulate.simulate(p, ctx.with_policy("ncfp"))
+    m = r.toc.get("mass_kg") or 0.0
+    return float(m) if r.toc.get("alt_ft") == int(alt_ft) and 0.0 < m <= ctx.mass_kg else ctx.mass_kg
 
 
 def random_lateral(rng: np.random.Generator, grid) -> LateralPlan:
@@ -288,6 +303,10 @@ def _mutate_section(rng, child, k, K, env, bounds, template, lv0, alt: bool):
         if not cand:
             cand = list(range(max(lo_level, 0), env.levels_ft.size))
         j = int(rng.choice(cand))
+        j_old = int(child[2 + k]) - lv0
+        delta = lv0 + j - int(child[2 + k])
+        if rng.random() < 0.5:      # shift the whole tail by the same amount (like the lateral mutation)
+            child[2 + k:2 + K] = np.clip(child[2 + k:2 + K] + delta, lv0, lv0 + env.levels_ft.size - 1)
         child[2 + k] = lv0 + j
         alts = child[2:2 + K]
         _raise_tail(alts, k + 1)
@@ -295,7 +314,12 @@ def _mutate_section(rng, child, k, K, env, bounds, template, lv0, alt: bool):
         lo, hi = env.mach_range(j, m)
         if np.isfinite(lo):
             mach = int(round(child[2 + K + k]))
-            if not lo * 1000 - 1e-9 <= mach <= hi * 1000 + 1e-9:
+            lo0, hi0 = env.mach_range(j_old, m) if 0 <= j_old < env.levels_ft.size else (np.nan, np.nan)
+            if np.isfinite(lo0) and hi0 > lo0:
+                # keep the Mach's place in the valid range (a speed at the top stays at the top)
+                f = min(max((mach / 1000.0 - lo0) / (hi0 - lo0), 0.0), 1.0)
+                child[2 + K + k] = int(round((lo + f * (hi - lo)) * 1000))
+            elif not lo * 1000 - 1e-9 <= mach <= hi * 1000 + 1e-9:
                 child[2 + K + k] = int(rng.integers(int(np.ceil(lo * 1000 - 1e-9)), int(np.floor(hi * 1000 + 1e-9)) + 1))
     else:
         j = int(child[2 + k]) - lv0
@@ -304,7 +328,12 @@ def _mutate_section(rng, child, k, K, env, bounds, template, lv0, alt: bool):
             a, b = int(np.ceil(lo * 1000 - 1e-9)), int(np.floor(hi * 1000 + 1e-9))
         else:
             a, b = bounds.cruise_mach
-        child[2 + K + k] = _draw(rng, int(child[2 + K + k]), a, max(a, b))
+        old = int(child[2 + K + k])
+        child[2 + K + k] = _draw(rng, old, a, max(a, b))
+        if rng.random() < 0.5:      # the same speed change for every later section (and the final Mach)
+            delta = int(child[2 + K + k]) - old
+            lo_m, hi_m = bounds.cruise_mach
+            child[2 + K + k + 1:3 + 2 * K] = np.clip(child[2 + K + k + 1:3 + 2 * K] + delta, lo_m, hi_m)
 
 
 @dataclass(frozen=True, eq=False)

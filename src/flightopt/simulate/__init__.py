@@ -206,7 +206,7 @@ def _result(ctx, plan, res, buf=None) -> SimResult:
                 "phase": [E.PHASES[int(x)] for x in b[:, E.C_PHASE]]}
     return SimResult(valid=valid, reason=E.REASONS.get(code, "unknown") if not valid else "valid", fuel_kg=fuel,
                      time_s=time_s, total_cost_kg=tc, ci=sc_ci,
-                     toc=_point(ctx, res[E.R_S_TOC], res[E.R_T_TOC], h_m=res[E.R_H_TOC]),
+                     toc=dict(_point(ctx, res[E.R_S_TOC], res[E.R_T_TOC], h_m=res[E.R_H_TOC]), mass_kg=round(float(res[E.R_M_TOC]), 1)),
                      eoc=_point(ctx, res[E.R_S_EOC], res[E.R_T_EOC]),
                      tod=_point(ctx, res[E.R_S_TOD], res[E.R_T_TOD]), iterations=int(res[E.R_ITER]), plan=plan,
                      trajectory=traj)

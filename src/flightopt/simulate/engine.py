@@ -50,7 +50,7 @@ FPM = 0.3048 / 60.0
 (IC_N, IC_SIDE, IC_NW, IC_INIT_NODE, IC_EOC, IC_NCHANGE, IC_NLEVELS, N_IC) = range(8)
 # result vector
 (R_VALID, R_REASON, R_FUEL, R_TIME, R_TC, R_MASS, R_S_TOC, R_T_TOC, R_S_EOC, R_T_EOC, R_S_TOD, R_T_TOD, R_ITER,
- R_H_TOC, R_WHERE, R_NREC, N_RESULT) = range(17)
+ R_H_TOC, R_WHERE, R_NREC, R_M_TOC, N_RESULT) = range(18)
 # trajectory columns
 (C_T, C_S, C_LAT, C_LON, C_H, C_CAS, C_TAS, C_MACH, C_GS, C_MASS, C_FF, C_PHASE, N_COLS) = range(13)
 PH_CLIMB, PH_CRUISE, PH_STEP, PH_ACCEL, PH_DECEL, PH_DESCENT = range(6)
@@ -316,6 +316,7 @@ def run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
     res[R_S_TOC] = s
     res[R_T_TOC] = t
     res[R_H_TOC] = h
+    res[R_M_TOC] = m
     if s >= cum[ic[IC_INIT_NODE]]:
         res[R_REASON] = 5
         return
