@@ -134,3 +134,26 @@ def test_experiment_cli(tmp_path):
     assert md.startswith("| policy | CI |") and len(md.strip().splitlines()) == 4
     r = CliRunner().invoke(cli, ["experiment", "ga", "--scenario", "demo", "--cis", "zero", "--out", str(tmp_path)])
     assert r.exit_code == 2 and "--cis" in r.stderr
+
+
+def test_experiment_ctrl_c_keeps_the_runs_done(tmp_path, monkeypatch):
+    from click.testing import CliRunner
+
+    from flightopt.cli import cli
+
+    real = ga.run
+    calls = []
+
+    def fake(*args, **kwargs):
+        r = real(*args, **kwargs)
+        calls.append(1)
+        if len(calls) == 2:
+            r.interrupted = True
+        return r
+
+    monkeypatch.setattr(ga, "run", fake)
+    r = CliRunner().invoke(cli, ["experiment", "ga", "--scenario", "demo", "--cis", "0,999", "--runs", "3",
+                                 "--generations", "2", "--out", str(tmp_path)])
+    assert r.exit_code == 0, r.output
+    assert "interrupted" in r.output and len(calls) == 2
+    assert len((tmp_path / "ga_runs.csv").read_text().strip().splitlines()) == 3

@@ -657,6 +657,7 @@ def experiment_ga(scenario_name, cis, runs, policies, generations, out_dir):
     rows = []
     from rich.progress import Progress
 
+    stopped = False
     with Progress(console=console) as bar:
         task = bar.add_task("experiment", total=len(ci_list) * len(pols) * runs)
         for pol in pols:
@@ -665,8 +666,16 @@ def experiment_ga(scenario_name, cis, runs, policies, generations, out_dir):
                 for seed in range(1, runs + 1):
                     r = ga.run(ctx, ci, ga.GASettings(generations=generations, policy=pol), seed=seed)
                     rows.append({"policy": pol, "ci": ci, "seed": seed, "total_cost_kg": r.best_cost,
-                                 "valid": r.best_valid, "wall_s": r.wall_s, "route": r.plan().route_string(ctx.grid)})
+                                 "valid": r.best_valid, "wall_s": r.wall_s, "route": r.plan().route_string(ctx.grid),
+                                 "interrupted": r.interrupted})
                     bar.advance(task)
+                    if r.interrupted:       # Ctrl-C: keep what is done, write the tables, stop
+                        stopped = True
+                        break
+                if stopped:
+                    break
+            if stopped:
+                break
     with open(os.path.join(out_dir, "ga_runs.csv"), "w", newline="") as fh:
         w = _csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
@@ -676,6 +685,8 @@ def experiment_ga(scenario_name, cis, runs, policies, generations, out_dir):
         for ci in ci_list:
             tc = np.array([r["total_cost_kg"] for r in rows if r["policy"] == pol and r["ci"] == ci])
             wall = np.array([r["wall_s"] for r in rows if r["policy"] == pol and r["ci"] == ci])
+            if tc.size == 0:
+                continue
             summary.append({"policy": pol, "ci": ci, "runs": tc.size, "best_tc_kg": tc.min(), "worst_tc_kg": tc.max(),
                             "mean_tc_kg": tc.mean(), "spread_pct": (tc.max() - tc.min()) / tc.min() * 100.0,
                             "mean_wall_s": wall.mean()})
@@ -697,7 +708,8 @@ def experiment_ga(scenario_name, cis, runs, policies, generations, out_dir):
         table.add_row(s_["policy"], f"{s_['ci']:g}", str(s_["runs"]), f"{s_['best_tc_kg']:,.0f}",
                       f"{s_['worst_tc_kg']:,.0f}", f"{s_['spread_pct']:.3f}", f"{s_['mean_wall_s']:.1f}")
     console.print(table)
-    console.print(f"wrote {out_dir}/ga_experiment.md, ga_experiment.csv, ga_runs.csv")
+    console.print(f"wrote {out_dir}/ga_experiment.md, ga_experiment.csv, ga_runs.csv"
+                  + (" (interrupted: the runs done so far)" if stopped else ""))
 
 
 # ---------------------------------------------------------------- demo
