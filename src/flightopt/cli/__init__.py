@@ -613,6 +613,130 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, out_d
     console.print(f"wrote {out_dir}/")
 
 
+def _utc(s: str, what: str) -> float:
+    from flightopt.errors import ScenarioError
+    from flightopt.weather import to_epoch_s
+
+    try:
+        return float(to_epoch_s(s))
+    except Exception:
+        raise ScenarioError(f"{what} {s!r} is not a UTC time like 2011-01-15T19:05:00Z") from None
+
+
+@cli.command("rta")
+@click.option("--scenario", "scenario_name", required=True, help=SCENARIO_HELP)
+@click.option("--windows", type=click.IntRange(1, 1001), default=None, help="Number of windows (odd; default: the scenario's).")
+@click.option("--window-s", type=click.FloatRange(1, 3600), default=None, help="Window width [s] (default: the scenario's).")
+@click.option("--rta0", default=None, help="Centre arrival time (UTC, e.g. 2011-01-15T19:05:00Z) or 'auto' = the "
+              "arrival of the scenario's CI-optimal plan (default: the scenario's).")
+@click.option("--window-list", default=None, help="Explicit windows instead: START/END pairs in UTC, comma-separated.")
+@click.option("--variant", type=click.IntRange(1, 7), default=1, show_default=True, help="Thesis variant 1..7.")
+@click.option("--seed", type=int, default=1, show_default=True, help="Random seed (same seed, same result).")
+@click.option("--population", type=click.IntRange(8, 2000), default=62, show_default=True, help="Population.")
+@click.option("--generations", type=click.IntRange(1, 100_000), default=None, help="Generations (default 300; variant 7: 1000).")
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Output folder.")
+def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, population, generations, out_dir):
+    """One minimum-fuel plan per Required-Time-of-Arrival window at WPT_final
+    (the thesis' NSGA-II variant): a dispatcher can pick the next window's plan
+    when ATC refuses one. Writes rta_options.csv (window, arrival UTC, fuel kg,
+    flight time s, total cost kg, plan file), plans/, objective_space.png,
+    evolution.png and summary.json; windows outside the achievable flight
+    times are reported unreachable with that range.
+
+    Example: flightopt rta --scenario demo --windows 31 --window-s 20 --rta0 auto --out rta/
+    """
+    import csv as _csv
+    import datetime as _dt
+    import os
+
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from flightopt import simulate as sim
+    from flightopt.optimize import ga, rta
+    from flightopt.report import rta_plots
+    from flightopt.scenario import load_scenario
+
+    t_wall = __import__("time").perf_counter()
+    sc = load_scenario(scenario_name)
+    ctx = sim.context(sc)
+    t0 = sc.start.time_s
+    n_win = windows or sc.rta.windows
+    width = window_s or sc.rta.window_s
+    rta0_s = rta0 if rta0 is not None else ("auto" if sc.rta.rta0 == "auto" else sc.rta.rta0.timestamp())
+    if rta0_s == "auto":
+        opt = ga.run(ctx, sc.cost.ci, seed=seed)
+        ft0 = sim.simulate(opt.plan(), ctx).time_s
+    else:
+        ft0 = (_utc(rta0_s, "--rta0") if isinstance(rta0_s, str) else float(rta0_s)) - t0
+    if window_list:
+        pairs = []
+        for item in window_list.split(","):
+            a, _, b = item.strip().partition("/")
+            pairs.append((_utc(a, "--window-list start") - t0, _utc(b, "--window-list end") - t0))
+        W = rta.Windows.explicit(pairs)
+    else:
+        W = rta.Windows.contiguous(ft0, n_win, width)
+    st = rta.RTASettings.variant(variant, population=population,
+                                 **({"generations": generations} if generations else {}))
+    reach = rta.reachable_range(ctx, seed)
+    with Progress(TextColumn("[bold]RTA[/bold] gen {task.completed}/{task.total}"), BarColumn(),
+                  TextColumn("windows filled {task.fields[filled]}/{task.fields[n]}  mean TS fuel {task.fields[fuel]:,.0f} kg"),
+                  TimeElapsedColumn(), console=console) as bar:
+        task = bar.add_task("rta", total=st.generations, filled=0, n=W.n, fuel=float("nan"))
+        res = rta.run(ctx, W, ft0, st, seed=seed, reach=reach,
+                      progress=lambda g, f, m: bar.update(task, completed=g, filled=f, fuel=m))
+    os.makedirs(os.path.join(out_dir, "plans"), exist_ok=True)
+    utc = lambda s: _dt.datetime.fromtimestamp(t0 + s, _dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")  # noqa: E731
+    rows = []
+    for k in range(W.n):
+        row = {"k": k, "window_start_utc": utc(W.lo[k]), "window_end_utc": utc(W.hi[k])}
+        if res.filled[k]:
+            plan = res.plan(k)
+            name = f"plans/window_{k:03d}"
+            with open(os.path.join(out_dir, name + ".plan.json"), "w") as fh:
+                fh.write(plan.to_json())
+            with open(os.path.join(out_dir, name + ".route.geojson"), "w") as fh:
+                json.dump(plan.to_geojson(ctx.grid, {"window": k, "fuel_kg": float(res.ts_fuel[k])}), fh)
+            row.update(status="filled", fuel_kg=round(float(res.ts_fuel[k]), 1),
+                       flight_time_s=round(float(res.ts_time[k]), 1), arrival_utc=utc(res.ts_time[k]),
+                       total_cost_kg=round(float(res.ts_fuel[k] + sc.cost.ci * res.ts_time[k] / 60.0), 1),
+                       plan_file=name + ".plan.json")
+        else:
+            row.update(status="unreachable" if not res.reachable[k] else "not found",
+                       fuel_kg="", flight_time_s="", arrival_utc="", total_cost_kg="", plan_file="")
+        rows.append(row)
+    with open(os.path.join(out_dir, "rta_options.csv"), "w", newline="") as fh:
+        w = _csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    rta_plots(res, ft0, os.path.join(out_dir, "objective_space.png"), os.path.join(out_dir, "evolution.png"))
+    summary = {"scenario": sc.name, "windows": W.n, "filled": int(res.filled.sum()),
+               "unreachable": int((~res.reachable).sum()), "not_found": int((res.reachable & ~res.filled).sum()),
+               "reachable_flight_time_s": [round(res.reach_range[0], 1), round(res.reach_range[1], 1)],
+               "ft_rta0_s": round(ft0, 1), "rta0_utc": utc(ft0), "wall_s": round(__import__("time").perf_counter() - t_wall, 3),
+               "search_wall_s": round(res.wall_s, 3), "evaluations": res.evaluations, "seed": seed, "variant": variant,
+               "interrupted": res.interrupted, "aircraft": ctx.aircraft.type, "backend": ctx.aircraft.backend,
+               "backend_version": ctx.aircraft.backend_version}
+    with open(os.path.join(out_dir, "summary.json"), "w") as fh:
+        json.dump(summary, fh, indent=2)
+    table = Table(title=f"{sc.name}: RTA options (RTA0 {summary['rta0_utc']}, variant {variant}, seed {seed})")
+    for col in ("k", "window (UTC)", "status", "arrival", "fuel kg", "TC kg"):
+        table.add_column(col, justify="right")
+    for r_ in rows:
+        table.add_row(str(r_["k"]), f"{r_['window_start_utc'][11:19]}-{r_['window_end_utc'][11:19]}", r_["status"],
+                      r_["arrival_utc"][11:19] if r_["arrival_utc"] else "",
+                      f"{r_['fuel_kg']:,.0f}" if r_["fuel_kg"] != "" else "",
+                      f"{r_['total_cost_kg']:,.0f}" if r_["total_cost_kg"] != "" else "")
+    console.print(table)
+    lo_r, hi_r = summary["reachable_flight_time_s"]
+    if summary["unreachable"]:
+        console.print(f"{summary['unreachable']} window(s) unreachable: achievable flight times "
+                      f"{lo_r:,.0f}-{hi_r:,.0f} s (arrival {utc(lo_r)} .. {utc(hi_r)})")
+    console.print(f"{summary['filled']}/{W.n} windows filled; {res.evaluations:,} plans in {summary['wall_s']:.1f} s"
+                  + (" (interrupted: the TS so far is written)" if res.interrupted else ""))
+    console.print(f"wrote {out_dir}/")
+
+
 @cli.group(cls=_Group)
 def experiment():
     """Long experiments (many optimisations); tables in markdown and CSV."""

@@ -62,7 +62,8 @@ class Problem:
     def __init__(self, ctx, ci: float, settings: GASettings):
         self.ctx = ctx.with_policy(settings.policy)
         self.ci = float(ci)
-        self.penalty = settings.penalty_fuel_factor * ctx.fuel_kg + self.ci * settings.penalty_time_h * 60.0
+        # (a negative CI maximises flight time: the penalty stays a large cost)
+        self.penalty = settings.penalty_fuel_factor * ctx.fuel_kg + abs(self.ci) * settings.penalty_time_h * 60.0
         self.evaluations = 0
 
     def evaluate(self, lat, vert):

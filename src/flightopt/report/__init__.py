@@ -151,3 +151,41 @@ def convergence_plot(history, path: str, title: str = "") -> None:
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
+
+
+def rta_plots(result, ft0: float, objective_path: str, evolution_path: str) -> None:
+    """Objective space (fuel vs flight time of the last population, window
+    bands, TS highlighted) and the evolution of the TS fuel per window."""
+    plt = _plt()
+    w = result.windows
+    fig, ax = plt.subplots(figsize=(8, 4.8), dpi=110)
+    for k in range(w.n):
+        ax.axvspan((w.lo[k] - ft0) / 60, (w.hi[k] - ft0) / 60, color="tab:blue" if k % 2 else "tab:cyan",
+                   alpha=0.12 if result.reachable[k] else 0.04, lw=0)
+    if result.last_fuel is not None:
+        ok = result.last_fuel < np.nanmax(result.last_fuel)
+        ax.scatter((result.last_time[ok] - ft0) / 60, result.last_fuel[ok], s=8, color="0.5", label="last population")
+    f = result.filled
+    ax.scatter((result.ts_time[f] - ft0) / 60, result.ts_fuel[f], s=22, color="tab:red", label="tentative solutions")
+    ax.set_xlim((w.lo.min() - ft0) / 60 - 0.5, (w.hi.max() - ft0) / 60 + 0.5)
+    if f.any():
+        lo, hi = np.min(result.ts_fuel[f]), np.max(result.ts_fuel[f])
+        ax.set_ylim(lo - 0.3 * (hi - lo + 50), hi + 0.8 * (hi - lo + 50))
+    ax.set_xlabel("flight time - ft_RTA0 (min)")
+    ax.set_ylabel("fuel (kg)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(objective_path)
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(8, 4.8), dpi=110)
+    h = np.array(result.history) if result.history else np.zeros((0, w.n))
+    for k in range(w.n):
+        if h.size and np.isfinite(h[:, k]).any():
+            ax.plot(np.arange(1, h.shape[0] + 1), h[:, k], lw=0.8)
+    ax.set_xlabel("generation")
+    ax.set_ylabel("TS fuel per window (kg)")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(evolution_path)
+    plt.close(fig)

@@ -1,0 +1,304 @@
+"""The RTA-window optimiser (METHOD.md section 7), an NSGA-II variant.
+
+For N contiguous arrival windows (or any list of windows) it keeps a
+tentative-solution set (TS): per window the lowest-fuel valid plan seen so far
+whose flight time falls inside it. Ranking is per window (rank r = the r-th
+lowest fuel in its window); plans outside every window or invalid form the
+last front. Parents come from 4-member tournaments with the thesis'
+tie-breaks; the extended population adds N_pop children and one mutated copy
+of every TS member (local search); the best N_pop by fronts survive.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from flightopt import simulate
+from flightopt.errors import FlightoptError
+from flightopt.optimize import ga
+from flightopt.optimize import operators as op
+from flightopt.plan import decode
+
+VARIANTS = {
+    1: {},
+    2: {"time_fitness": True},
+    3: {"local_search": False},
+    4: {"local_search": False, "time_fitness": True},
+    5: {"both_components": True},
+    6: {"correct_initial": False},
+    7: {"generations": 1000},
+}
+
+
+@dataclass(frozen=True)
+class RTASettings:
+    population: int = 62
+    generations: int = 300
+    mutation_rate: float = 0.1
+    local_search: bool = True           # one mutated copy of every TS member per generation
+    time_fitness: bool = False          # last-front fitness |ft - ft_RTA0| instead of the distance
+    both_components: bool = False       # crossover on lateral and vertical at once
+    correct_initial: bool = True        # CFP on the initial population only
+    penalty_time_factor: float = 3.0    # x ft_RTA0
+    penalty_fuel_factor: float = 1.5    # x fuel on board
+
+    @classmethod
+    def variant(cls, v: int, **overrides) -> "RTASettings":
+        if v not in VARIANTS:
+            raise FlightoptError(f"variant {v} is not one of 1..7")
+        return cls(**{**VARIANTS[v], **overrides})
+
+
+@dataclass(frozen=True)
+class Windows:
+    """Arrival windows as flight-time bounds [s] relative to the start time."""
+
+    lo: np.ndarray
+    hi: np.ndarray
+    lo_closed: np.ndarray
+    hi_closed: np.ndarray
+
+    @property
+    def n(self) -> int:
+        return self.lo.size
+
+    @property
+    def centre(self) -> np.ndarray:
+        return 0.5 * (self.lo + self.hi)
+
+    @classmethod
+    def contiguous(cls, ft0: float, n: int = 31, width_s: float = 20.0) -> "Windows":
+        """N windows of ``width_s`` centred on ft0 + k width, k = -(N-1)/2 .. (N-1)/2:
+        [c - d/2, c + d/2) below the centre window, closed at both ends for it,
+        (c - d/2, c + d/2] above it."""
+        if n < 1 or n % 2 == 0:
+            raise FlightoptError(f"windows = {n} must be odd and >= 1")
+        k = np.arange(n) - (n - 1) // 2
+        c = ft0 + k * width_s
+        return cls(lo=c - width_s / 2, hi=c + width_s / 2, lo_closed=k <= 0, hi_closed=k >= 0)
+
+    @classmethod
+    def explicit(cls, pairs) -> "Windows":
+        """Any list of (start, end) flight-time windows [s], closed at both ends."""
+        a = np.asarray(pairs, dtype=float).reshape(-1, 2)
+        if np.any(a[:, 1] <= a[:, 0]):
+            raise FlightoptError("every window needs start < end")
+        return cls(lo=a[:, 0], hi=a[:, 1], lo_closed=np.ones(len(a), bool), hi_closed=np.ones(len(a), bool))
+
+    def index(self, ft: np.ndarray) -> np.ndarray:
+        """Window of each flight time (-1 when in none; the first match if windows overlap)."""
+        ft = np.asarray(ft, dtype=float)[:, None]
+        inside = (((ft > self.lo) | (self.lo_closed & (ft == self.lo)))
+                  & ((ft < self.hi) | (self.hi_closed & (ft == self.hi))))
+        k = np.argmax(inside, axis=1)
+        return np.where(inside.any(axis=1), k, -1)
+
+
+@dataclass
+class RTAResult:
+    windows: Windows
+    ts_fuel: np.ndarray
+    ts_time: np.ndarray
+    ts_lat: np.ndarray
+    ts_vert: np.ndarray
+    reachable: np.ndarray
+    reach_range: tuple
+    first_found: np.ndarray            # generation of the first solution per window (-1 never)
+    history: list = field(default_factory=list)     # per generation: TS fuel per window
+    evaluations: int = 0
+    wall_s: float = 0.0
+    interrupted: bool = False
+    last_fuel: np.ndarray | None = None
+    last_time: np.ndarray | None = None
+
+    @property
+    def filled(self) -> np.ndarray:
+        return np.isfinite(self.ts_fuel)
+
+    def plan(self, k: int):
+        return decode(self.ts_lat[k:k + 1], self.ts_vert[k:k + 1].astype(np.int32))[0]
+
+
+def reachable_range(ctx, seed: int = 1, generations: int = 100) -> tuple:
+    """(earliest, latest) achievable flight time [s]: short GA runs that minimise
+    and maximise the flight time (CI = +999 and -999)."""
+    out = []
+    for ci in (999.0, -999.0):
+        r = ga.run(ctx, ci, ga.GASettings(generations=generations), seed=seed)
+        if not r.best_valid:
+            raise FlightoptError("no valid plan found for the reachability search")
+        out.append(simulate.simulate(r.plan(), ctx, ci=0.0).time_s)
+    return out[0], out[1]
+
+
+class _Evaluator:
+    def __init__(self, ctx, settings, ft0):
+        self.ctx_ncfp = ctx.with_policy("ncfp")
+        self.ctx_cfp = ctx.with_policy("cfp")
+        self.pen_time = settings.penalty_time_factor * ft0
+        self.pen_fuel = settings.penalty_fuel_factor * ctx.fuel_kg
+        self.evaluations = 0
+
+    def __call__(self, lat, vert, cfp=False):
+        r = simulate.simulate_many(lat, vert, self.ctx_cfp if cfp else self.ctx_ncfp, ci=0.0)
+        self.evaluations += lat.shape[0]
+        fuel = np.where(r["valid"], r["fuel_kg"], self.pen_fuel)
+        ft = np.where(r["valid"], r["time_s"], self.pen_time)
+        return fuel, ft, r["valid"], r["vert"]
+
+
+def _rank(win, fuel, valid, n_windows):
+    """Per-window fuel ranks (1 = best); -1 window or invalid -> the last front."""
+    rank = np.full(win.size, 10 ** 6, dtype=np.int64)
+    ok = valid & (win >= 0)
+    order = np.lexsort((fuel, win))
+    prev, r = -2, 0
+    for i in order:
+        if not ok[i]:
+            continue
+        if win[i] != prev:
+            prev, r = win[i], 0
+        r += 1
+        rank[i] = r
+    last = rank.max(initial=0) if ok.any() else 0
+    last = int(rank[ok].max()) + 1 if ok.any() else 1
+    rank[~ok] = last
+    return rank
+
+
+def _last_front_fitness(fuel, ft, ft0, time_fitness):
+    """Smaller is better: normalised distance to (min fuel, ft_RTA0), or |ft - ft_RTA0|."""
+    if time_fitness:
+        return np.abs(ft - ft0)
+    fr = max(fuel.max() - fuel.min(), 1e-9)
+    tr = max(ft.max() - ft.min(), 1e-9)
+    return np.hypot((fuel - fuel.min()) / fr, (ft - ft0) / tr)
+
+
+def _keys(rank, win, fuel, ft, windows, ft0, time_fitness):
+    """Sort keys (lower = better) reproducing the tournament's comparisons."""
+    counts = np.bincount(win[win >= 0], minlength=windows.n)
+    in_win = rank < rank.max() if (rank < rank.max()).any() else np.zeros(rank.size, bool)
+    crowd = np.where(win >= 0, counts[np.maximum(win, 0)], 0)
+    centre_dist = np.where(win >= 0, np.abs(ft - windows.centre[np.maximum(win, 0)]), 0.0)
+    last_fit = _last_front_fitness(fuel, ft, ft0, time_fitness)
+    k2 = np.where(in_win, crowd, 0)
+    k3 = np.where(in_win, 0.0, last_fit)
+    return rank, k2, k3, fuel, centre_dist
+
+
+def _better(i, j, keys, rng):
+    for k in keys:
+        if k[i] < k[j]:
+            return i
+        if k[j] < k[i]:
+            return j
+    return i if rng.random() < 0.5 else j
+
+
+def _tournament(rng, keys, n):
+    a, b, c, d = rng.choice(n, 4, replace=False)
+    return _better(a, b, keys, rng), _better(c, d, keys, rng)
+
+
+def run(ctx, windows: Windows, ft0: float, settings: RTASettings = RTASettings(), seed: int = 1,
+        reach: tuple | None = None, progress=None) -> RTAResult:
+    """Fill the windows with minimum-fuel plans. ``ft0`` is ft_RTA0 [s] (for the
+    penalty and the last-front fitness); ``reach`` = (earliest, latest)
+    achievable flight time (default: estimated with :func:`reachable_range`).
+    Ctrl-C stops cleanly and returns the TS found so far."""
+    t0 = time.perf_counter()
+    rng = np.random.default_rng(seed)
+    if reach is None:
+        reach = reachable_range(ctx, seed)
+    reachable = (windows.hi >= reach[0]) & (windows.lo <= reach[1])
+    env = op.envelope_for(ctx)
+    bounds = op.bounds_for(ctx)
+    tab = op.section_table(ctx, env)
+    K = 1 + len(ctx.scenario.vertical.change_nodes)
+    g = ctx.grid
+    ev = _Evaluator(ctx, settings, ft0)
+    n = settings.population
+    nw = windows.n
+    ts_fuel = np.full(nw, np.inf)
+    ts_time = np.full(nw, np.nan)
+    ts_lat = np.zeros((nw, g.n_seg + 1), dtype=np.int64)
+    ts_vert = np.zeros((nw, 5 + 2 * K), dtype=np.int64)
+    first = np.full(nw, -1, dtype=np.int64)
+    res = RTAResult(windows, ts_fuel, ts_time, ts_lat, ts_vert, reachable, reach, first)
+
+    def update_ts(lat, vert, fuel, ft, valid, gen):
+        win = windows.index(ft)
+        win = np.where(valid & (win >= 0) & reachable[np.maximum(win, 0)], win, -1)
+        for i in np.flatnonzero(win >= 0):
+            k = win[i]
+            if fuel[i] < ts_fuel[k]:
+                ts_fuel[k], ts_time[k] = fuel[i], ft[i]
+                ts_lat[k], ts_vert[k] = lat[i], vert[i]
+                if first[k] < 0:
+                    first[k] = gen
+        return win
+
+    lat = np.array([op.random_lateral_row(rng, g) for _ in range(n)], dtype=np.int64)
+    vert = np.array([op.random_vertical_row(rng, tab, bounds) for _ in range(n)], dtype=np.int64)
+    fuel, ft, valid, vert = ev(lat, vert, cfp=settings.correct_initial)
+    win = update_ts(lat, vert, fuel, ft, valid, 0)
+    gen = 0
+    try:
+        for gen in range(1, settings.generations + 1):
+            rank = _rank(win, fuel, valid, nw)
+            keys = _keys(rank, win, fuel, ft, windows, ft0, settings.time_fitness)
+            kids_l, kids_v = [], []
+            for _ in range(n // 2):
+                i, j = _tournament(rng, keys, lat.shape[0])
+                lat_cross = settings.both_components or rng.random() < 0.5
+                vert_cross = settings.both_components or not lat_cross
+                la1, la2 = lat[i].copy(), lat[j].copy()
+                ve1, ve2 = vert[i].copy(), vert[j].copy()
+                if lat_cross:
+                    la1, la2 = op.lateral_crossover(rng, lat[i], lat[j], g), op.lateral_crossover(rng, lat[j], lat[i], g)
+                if vert_cross:
+                    ve1, ve2 = op.vertical_crossover(rng, vert[i], vert[j], K), op.vertical_crossover(rng, vert[j], vert[i], K)
+                for la, ve in ((la1, ve1), (la2, ve2)):
+                    if rng.random() < settings.mutation_rate:
+                        if rng.random() < 0.5:
+                            la = op.lateral_mutation(rng, la, g)
+                        else:
+                            ve = op.vertical_mutation(rng, ve, K, env, bounds, ctx.scenario.vertical)
+                    kids_l.append(la)
+                    kids_v.append(ve)
+            if settings.local_search:
+                for k in np.flatnonzero(np.isfinite(ts_fuel)):
+                    if rng.random() < 0.5:
+                        kids_l.append(op.lateral_mutation(rng, ts_lat[k], g))
+                        kids_v.append(ts_vert[k].copy())
+                    else:
+                        kids_l.append(ts_lat[k].copy())
+                        kids_v.append(op.vertical_mutation(rng, ts_vert[k], K, env, bounds, ctx.scenario.vertical))
+            kl, kv = np.array(kids_l, dtype=np.int64), np.array(kids_v, dtype=np.int64)
+            kf, kt, kval, kv = ev(kl, kv)
+            kwin = update_ts(kl, kv, kf, kt, kval, gen)
+            # extended population -> the best n by fronts
+            lat = np.concatenate([lat, kl])
+            vert = np.concatenate([vert, kv])
+            fuel = np.concatenate([fuel, kf])
+            ft = np.concatenate([ft, kt])
+            valid = np.concatenate([valid, kval])
+            win = np.concatenate([win, kwin])
+            rank = _rank(win, fuel, valid, nw)
+            keys = _keys(rank, win, fuel, ft, windows, ft0, settings.time_fitness)
+            keep = np.lexsort(tuple(reversed(keys)))[:n]
+            lat, vert, fuel, ft, valid, win = lat[keep], vert[keep], fuel[keep], ft[keep], valid[keep], win[keep]
+            res.history.append(ts_fuel.copy())
+            if progress is not None:
+                progress(gen, int(np.isfinite(ts_fuel).sum()),
+                         float(np.mean(ts_fuel[np.isfinite(ts_fuel)])) if np.isfinite(ts_fuel).any() else float("nan"))
+    except KeyboardInterrupt:
+        res.interrupted = True
+    res.evaluations = ev.evaluations
+    res.wall_s = time.perf_counter() - t0
+    res.last_fuel, res.last_time = fuel, ft
+    return res
