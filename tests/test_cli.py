@@ -53,7 +53,7 @@ def test_bench_weather_prints_result_line():
     assert last.startswith("RESULT interp_points_per_s=") and "scalar_points_per_s=" in last
 
 
-@pytest.mark.parametrize("cmd", [[], ["weather"], ["weather", "info"], ["bench"], ["bench", "weather"], ["bench", "adm"], ["demo"], ["grid"], ["scenario"], ["scenario", "list"], ["scenario", "show"], ["aircraft"], ["aircraft", "info"], ["aircraft", "point"], ["aircraft", "compare"], ["aircraft", "envelope"], ["bench", "aircraft"], ["plan"], ["plan", "ort"], ["simulate"], ["bench", "simulate"], ["optimize"], ["experiment"], ["experiment", "ga"], ["rta"]])
+@pytest.mark.parametrize("cmd", [[], ["weather"], ["weather", "info"], ["bench"], ["bench", "weather"], ["bench", "adm"], ["demo"], ["grid"], ["scenario"], ["scenario", "list"], ["scenario", "show"], ["aircraft"], ["aircraft", "info"], ["aircraft", "point"], ["aircraft", "compare"], ["aircraft", "envelope"], ["bench", "aircraft"], ["plan"], ["plan", "ort"], ["simulate"], ["bench", "simulate"], ["optimize"], ["experiment"], ["experiment", "ga"], ["rta"], ["experiment", "rta"]])
 def test_every_command_has_help(cmd):
     r = run(*cmd, "--help")
     assert r.exit_code == 0

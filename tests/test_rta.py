@@ -82,3 +82,13 @@ def test_rta_cli_with_unreachable_windows(tmp_path):
     assert (out / "objective_space.png").exists() and (out / "evolution.png").exists()
     bad = CliRunner().invoke(cli, ["rta", "--scenario", "demo", "--rta0", "tomorrow", "--out", str(out)])
     assert bad.exit_code == 2 and "--rta0 'tomorrow' is not a UTC time" in bad.stderr
+
+
+def test_experiment_rta_cli(tmp_path):
+    r = CliRunner().invoke(cli, ["experiment", "rta", "--scenario", "demo", "--variants", "1,3", "--runs", "2",
+                                 "--generations", "5", "--out", str(tmp_path)])
+    assert r.exit_code == 0, r.output
+    md = (tmp_path / "rta_experiment.md").read_text().strip().splitlines()
+    assert md[0].startswith("| variant |") and len(md) == 4
+    bad = CliRunner().invoke(cli, ["experiment", "rta", "--scenario", "demo", "--variants", "8", "--out", str(tmp_path)])
+    assert bad.exit_code == 2 and "not one of 1..7" in bad.stderr

@@ -836,6 +836,141 @@ def experiment_ga(scenario_name, cis, runs, policies, generations, out_dir):
                   + (" (interrupted: the runs done so far)" if stopped else ""))
 
 
+def _mean_pos(a) -> float:
+    a = np.asarray(a, dtype=float)
+    a = a[a > 0]
+    return float(a.mean()) if a.size else float("nan")
+
+
+@experiment.command("rta")
+@click.option("--scenario", "scenario_name", required=True, help=SCENARIO_HELP)
+@click.option("--variants", default="1-7", show_default=True, help="Variants: a range 1-7 or a list 1,3.")
+@click.option("--runs", type=click.IntRange(1, 1000), default=10, show_default=True, help="Runs (seeds 1..N) per variant.")
+@click.option("--generations", type=click.IntRange(1, 100_000), default=None, help="Generations (default: the variant's).")
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Output folder.")
+def experiment_rta(scenario_name, variants, runs, generations, out_dir):
+    """The thesis' RTA experiment: for each variant, RUNS runs (seeds 1..RUNS)
+    on the scenario's windows around the CI-optimal arrival; per variant the
+    generation of the first solution per window, the fuel gap of the final
+    plans to the best plan found for the window over all runs (kg and %), the
+    generations needed to come within 1 %, 0.1 %, 100 kg and 50 kg of the final
+    fuel, and the wall time. Writes rta_experiment.md/.csv and rta_runs.csv.
+
+    Example: flightopt experiment rta --scenario demo --variants 1,3 --runs 10 --out exp/
+    """
+    import csv as _csv
+    import os
+
+    from rich.progress import Progress
+
+    from flightopt import simulate as sim
+    from flightopt.errors import ScenarioError
+    from flightopt.optimize import ga, rta
+    from flightopt.scenario import load_scenario
+
+    try:
+        if "-" in variants:
+            a, b = variants.split("-")
+            vlist = list(range(int(a), int(b) + 1))
+        else:
+            vlist = [int(x) for x in variants.split(",") if x.strip()]
+    except ValueError:
+        raise ScenarioError(f"--variants {variants!r}: need a range like 1-7 or a list like 1,3") from None
+    for v in vlist:
+        if v not in rta.VARIANTS:
+            raise ScenarioError(f"--variants: {v} is not one of 1..7")
+    sc = load_scenario(scenario_name)
+    ctx = sim.context(sc)
+    ft0 = sim.simulate(ga.run(ctx, sc.cost.ci, seed=1).plan(), ctx).time_s
+    W = rta.Windows.contiguous(ft0, sc.rta.windows, sc.rta.window_s)
+    reach = rta.reachable_range(ctx, 1)
+    os.makedirs(out_dir, exist_ok=True)
+    results = {}
+    stopped = False
+    with Progress(console=console) as bar:
+        task = bar.add_task("experiment", total=len(vlist) * runs)
+        for v in vlist:
+            st = rta.RTASettings.variant(v, **({"generations": generations} if generations else {}))
+            results[v] = []
+            for seed in range(1, runs + 1):
+                r = rta.run(ctx, W, ft0, st, seed=seed, reach=reach)
+                results[v].append(r)
+                bar.advance(task)
+                if r.interrupted:
+                    stopped = True
+                    break
+            if stopped:
+                break
+    allf = np.array([r.ts_fuel for rs in results.values() for r in rs])
+    best = np.min(allf, axis=0)
+    run_rows, rows = [], []
+    for v, rs in results.items():
+        gaps, firsts, walls, g1, g01, g100, g50 = [], [], [], [], [], [], []
+        for seed, r in enumerate(rs, start=1):
+            with np.errstate(invalid="ignore"):
+                gap = r.ts_fuel - best
+            gaps.append(gap)
+            firsts.append(r.first_found)
+            walls.append(r.wall_s)
+            h = np.array(r.history) if r.history else np.full((1, W.n), np.inf)
+            final = r.ts_fuel
+            for thr, acc in ((lambda f: 0.01 * f, g1), (lambda f: 0.001 * f, g01), (lambda f: 100.0, g100),
+                             (lambda f: 50.0, g50)):
+                with np.errstate(invalid="ignore"):
+                    ok = (h <= (final + thr(final))[None, :]) & np.isfinite(final)[None, :]
+                acc.append(np.where(ok.any(axis=0), np.argmax(ok, axis=0) + 1, -1))
+            run_rows.append({"variant": v, "seed": seed, "filled": int(r.filled.sum()), "wall_s": round(r.wall_s, 3),
+                             "max_gap_kg": float(np.nanmax(np.where(np.isfinite(gap), gap, np.nan))),
+                             "mean_fuel_kg": float(np.mean(r.ts_fuel[r.filled]))})
+        gaps = np.array(gaps)
+        finite = np.isfinite(gaps)
+        if not finite.any():
+            finite = np.zeros_like(finite)
+            gaps = np.zeros_like(gaps)
+            finite[...] = True
+        with np.errstate(invalid="ignore"):
+            gpct = gaps / best * 100.0
+        fr = np.array(firsts, dtype=float)
+        fr[fr < 0] = np.nan
+        stat = lambda a: (float(np.nanmin(a)), float(np.nanmax(a)), float(np.nanmean(a)))  # noqa: E731
+        rows.append({"variant": v, "runs": len(rs), "filled_min": int(min(r.filled.sum() for r in rs)),
+                     "first_gen_min": stat(fr)[0], "first_gen_max": stat(fr)[1], "first_gen_mean": stat(fr)[2],
+                     "gap_kg_min": float(gaps[finite].min()), "gap_kg_max": float(gaps[finite].max()),
+                     "gap_kg_mean": float(gaps[finite].mean()), "gap_pct_max": float(gpct[finite].max()),
+                     "gap_pct_mean": float(gpct[finite].mean()),
+                     "gen_1pct_mean": _mean_pos(g1), "gen_0p1pct_mean": _mean_pos(g01),
+                     "gen_100kg_mean": _mean_pos(g100), "gen_50kg_mean": _mean_pos(g50),
+                     "wall_s_mean": float(np.mean(walls))})
+    with open(os.path.join(out_dir, "rta_runs.csv"), "w", newline="") as fh:
+        w = _csv.DictWriter(fh, fieldnames=list(run_rows[0]))
+        w.writeheader()
+        w.writerows(run_rows)
+    with open(os.path.join(out_dir, "rta_experiment.csv"), "w", newline="") as fh:
+        w = _csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    md = ["| variant | runs | min filled | first solution gen (min/max/mean) | gap to best kg (min/max/mean) "
+          "| gap max % | gen to 1 % / 0.1 % / +100 kg / +50 kg | wall s |",
+          "| ---: | ---: | ---: | --- | --- | ---: | --- | ---: |"]
+    for r_ in rows:
+        md.append(f"| {r_['variant']} | {r_['runs']} | {r_['filled_min']} | {r_['first_gen_min']:.0f} / "
+                  f"{r_['first_gen_max']:.0f} / {r_['first_gen_mean']:.1f} | {r_['gap_kg_min']:.0f} / "
+                  f"{r_['gap_kg_max']:.0f} / {r_['gap_kg_mean']:.1f} | {r_['gap_pct_max']:.3f} | "
+                  f"{r_['gen_1pct_mean']:.0f} / {r_['gen_0p1pct_mean']:.0f} / {r_['gen_100kg_mean']:.0f} / "
+                  f"{r_['gen_50kg_mean']:.0f} | {r_['wall_s_mean']:.1f} |")
+    with open(os.path.join(out_dir, "rta_experiment.md"), "w") as fh:
+        fh.write("\n".join(md) + "\n")
+    table = Table(title=f"RTA experiment: {sc.name}, {W.n} windows")
+    for col in ("variant", "runs", "first gen max", "gap max kg", "gap max %", "gap mean kg", "wall s"):
+        table.add_column(col, justify="right")
+    for r_ in rows:
+        table.add_row(str(r_["variant"]), str(r_["runs"]), f"{r_['first_gen_max']:.0f}", f"{r_['gap_kg_max']:.0f}",
+                      f"{r_['gap_pct_max']:.3f}", f"{r_['gap_kg_mean']:.1f}", f"{r_['wall_s_mean']:.1f}")
+    console.print(table)
+    console.print(f"wrote {out_dir}/rta_experiment.md, rta_experiment.csv, rta_runs.csv"
+                  + (" (interrupted: the runs done so far)" if stopped else ""))
+
+
 # ---------------------------------------------------------------- demo
 @cli.command("demo")
 def demo():

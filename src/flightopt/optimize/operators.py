@@ -254,48 +254,51 @@ UNIFORM_SHARE = 0.5
 CREEP_MAX = 10
 
 
-def _draw(rng, old: int, lo: int, hi: int) -> int:
+def _draw(rng, old: int, lo: int, hi: int, uniform_share: float | None = None) -> int:
     """A new value for a speed gene in [lo, hi]: half the time uniform over the
     range, half the time a small creep step (1-10 units: kt or Mach / 1000)
     from the old value, so that the search both explores and refines."""
     if hi <= lo:
         return int(lo)
-    if rng.random() < UNIFORM_SHARE:
+    if rng.random() < (UNIFORM_SHARE if uniform_share is None else uniform_share):
         return int(rng.integers(lo, hi + 1))
     step = int(rng.integers(1, CREEP_MAX + 1)) * (1 if rng.random() < 0.5 else -1)
     return int(min(max(old + step, lo), hi))
 
 
-def vertical_mutation(rng, a: np.ndarray, K: int, env: Envelope, bounds: Bounds, template) -> np.ndarray:
+def vertical_mutation(rng, a: np.ndarray, K: int, env: Envelope, bounds: Bounds, template,
+                      uniform_share: float | None = None) -> np.ndarray:
     """Pick a phase (climb, cruise, descent), then one of its parameters, and
     draw a new value in its range (cruise values inside the envelope at the
-    section's estimated mass); later altitudes are raised if needed."""
+    section's estimated mass); later altitudes are raised if needed.
+    ``uniform_share`` overrides the share of uniform (vs creep) value draws."""
+    u = uniform_share
     child = a.copy()
     phase = int(rng.integers(0, 3))
     lv0 = int(env.levels_ft[0] // 1000)
     if phase == 0:
         which = int(rng.integers(0, 3))
         if which == 0:
-            child[0] = _draw(rng, child[0], *bounds.climb_cas)
+            child[0] = _draw(rng, child[0], *bounds.climb_cas, uniform_share=u)
         elif which == 1:
-            child[1] = _draw(rng, child[1], *bounds.climb_mach)
+            child[1] = _draw(rng, child[1], *bounds.climb_mach, uniform_share=u)
         else:
-            _mutate_section(rng, child, 0, K, env, bounds, template, lv0, alt=True)
+            _mutate_section(rng, child, 0, K, env, bounds, template, lv0, alt=True, u=u)
     elif phase == 1:
         k = int(rng.integers(0, K + 1))              # K = the final (EOC -> TOD) Mach
         if k == K:
-            child[2 + 2 * K] = _draw(rng, child[2 + 2 * K], *bounds.cruise_mach)
+            child[2 + 2 * K] = _draw(rng, child[2 + 2 * K], *bounds.cruise_mach, uniform_share=u)
         else:
-            _mutate_section(rng, child, k, K, env, bounds, template, lv0, alt=bool(rng.integers(0, 2)))
+            _mutate_section(rng, child, k, K, env, bounds, template, lv0, alt=bool(rng.integers(0, 2)), u=u)
     else:
         if rng.integers(0, 2):
-            child[4 + 2 * K] = _draw(rng, child[4 + 2 * K], *bounds.descent_cas)
+            child[4 + 2 * K] = _draw(rng, child[4 + 2 * K], *bounds.descent_cas, uniform_share=u)
         else:
-            child[3 + 2 * K] = _draw(rng, child[3 + 2 * K], *bounds.descent_mach)
+            child[3 + 2 * K] = _draw(rng, child[3 + 2 * K], *bounds.descent_mach, uniform_share=u)
     return child
 
 
-def _mutate_section(rng, child, k, K, env, bounds, template, lv0, alt: bool):
+def _mutate_section(rng, child, k, K, env, bounds, template, lv0, alt: bool, u=None):
     m = env.mass_at_node[_node_of_section(template, k)]
     if alt:
         lo_level = 0 if k == 0 else int(child[2 + k - 1]) - lv0
@@ -329,7 +332,7 @@ def _mutate_section(rng, child, k, K, env, bounds, template, lv0, alt: bool):
         else:
             a, b = bounds.cruise_mach
         old = int(child[2 + K + k])
-        child[2 + K + k] = _draw(rng, old, a, max(a, b))
+        child[2 + K + k] = _draw(rng, old, a, max(a, b), uniform_share=u)
         if rng.random() < 0.5:      # the same speed change for every later section (and the final Mach)
             delta = int(child[2 + K + k]) - old
             lo_m, hi_m = bounds.cruise_mach

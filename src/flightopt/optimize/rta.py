@@ -42,6 +42,7 @@ class RTASettings:
     time_fitness: bool = False          # last-front fitness |ft - ft_RTA0| instead of the distance
     both_components: bool = False       # crossover on lateral and vertical at once
     correct_initial: bool = True        # CFP on the initial population only
+    local_uniform_share: float = 0.5    # local search: share of uniform (vs creep) value draws
     penalty_time_factor: float = 3.0    # x ft_RTA0
     penalty_fuel_factor: float = 1.5    # x fuel on board
 
@@ -277,7 +278,8 @@ def run(ctx, windows: Windows, ft0: float, settings: RTASettings = RTASettings()
                         kids_v.append(ts_vert[k].copy())
                     else:
                         kids_l.append(ts_lat[k].copy())
-                        kids_v.append(op.vertical_mutation(rng, ts_vert[k], K, env, bounds, ctx.scenario.vertical))
+                        kids_v.append(op.vertical_mutation(rng, ts_vert[k], K, env, bounds, ctx.scenario.vertical,
+                                                           uniform_share=settings.local_uniform_share))
             kl, kv = np.array(kids_l, dtype=np.int64), np.array(kids_v, dtype=np.int64)
             kf, kt, kval, kv = ev(kl, kv)
             kwin = update_ts(kl, kv, kf, kt, kval, gen)
