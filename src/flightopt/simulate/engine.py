@@ -154,6 +154,21 @@ def _rec(buf, n, t, s, lat, lon, h, cas, tas, mach, gs, m, ff, ph):
     return n + 1
 
 
+@njit(cache=True, inline='always', error_model='numpy', fastmath=FAST)
+def _schedule(mode, cas, mach, h, dh, p, T):
+    """TAS, Mach and dTAS/dh over an altitude step [h, h + dh] of a [CAS, Mach]
+    schedule: mode 0 constant CAS, mode 1 constant Mach (the temperature
+    follows the ISA lapse across the step)."""
+    dT = isa.temperature_isa_s(h + dh) - isa.temperature_isa_s(h)
+    if mode == 0:
+        tas = isa.cas_to_tas(cas, p, T)
+        dvdh = (isa.cas_to_tas(cas, isa.pressure_s(h + dh), T + 0.5 * dT)
+                - isa.cas_to_tas(cas, isa.pressure_s(h), T - 0.5 * dT)) / dh
+        return tas, isa.tas_to_mach(tas, T), dvdh
+    tas = isa.mach_to_tas(mach, T)
+    return tas, mach, tas / (2.0 * T) * dT / dh
+
+
 @njit(cache=True, error_model='numpy', fastmath=FAST)
 def limits_code(cf, h, p, mach):
     """Speed and altitude limits: Mach <= MMO - 0.01, CAS <= VMO - 10 kt (CAS of
@@ -281,17 +296,7 @@ def run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
             if T != T:
                 res[R_REASON] = 9
                 return
-            if mode == 0:
-                tas = isa.cas_to_tas(climb_cas, p, T)
-                dT = isa.temperature_isa_s(h + dh) - isa.temperature_isa_s(h)
-                tas_a = isa.cas_to_tas(climb_cas, isa.pressure_s(h), T - 0.5 * dT)
-                tas_b = isa.cas_to_tas(climb_cas, isa.pressure_s(h + dh), T + 0.5 * dT)
-                dvdh = (tas_b - tas_a) / dh
-                mach = isa.tas_to_mach(tas, T)
-            else:
-                mach = climb_mach
-                tas = isa.mach_to_tas(mach, T)
-                dvdh = tas / (2.0 * T) * (isa.temperature_isa_s(h + dh) - isa.temperature_isa_s(h)) / dh
+            tas, mach, dvdh = _schedule(mode, climb_cas, climb_mach, h, dh, p, T)
             if mach > cf[MMO] - 0.01 + 1e-9:
                 res[R_REASON] = 1
                 return
@@ -642,16 +647,7 @@ def _descent_back(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, s, t, m, h_
             T, U, V, lat, lon, trk = _wx(w4, adm, s, hm, p, t, cum, plat, plon, azd, aza, nid, -1)
             if T != T:
                 return s, t, m, nd, 9
-            if mode == 0:
-                tas = isa.cas_to_tas(desc_cas, p, T)
-                dT = isa.temperature_isa_s(h + dh) - isa.temperature_isa_s(h)
-                dvdh = (isa.cas_to_tas(desc_cas, isa.pressure_s(h + dh), T + 0.5 * dT)
-                        - isa.cas_to_tas(desc_cas, isa.pressure_s(h), T - 0.5 * dT)) / dh
-                mach = isa.tas_to_mach(tas, T)
-            else:
-                mach = desc_mach
-                tas = isa.mach_to_tas(mach, T)
-                dvdh = tas / (2.0 * T) * (isa.temperature_isa_s(h + dh) - isa.temperature_isa_s(h)) / dh
+            tas, mach, dvdh = _schedule(mode, desc_cas, desc_mach, h, dh, p, T)
             if mach > cf[MMO] - 0.01 + 1e-9:
                 return s, t, m, nd, 1
             F = ak.thrust(b, P, 2, hm, p, tas, T)
