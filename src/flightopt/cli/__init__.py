@@ -257,7 +257,7 @@ def _load_ac(type_, backend, bada_path, bada_version):
 
 @cli.group(cls=_Group)
 def aircraft():
-    """Aircraft performance models (Poll-Schumann, OpenAP) and the flight envelope."""
+    """Aircraft performance models (Poll-Schumann, OpenAP, BADA 4) and the flight envelope."""
 
 
 @aircraft.command("info")
