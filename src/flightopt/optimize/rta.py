@@ -164,7 +164,6 @@ def _rank(win, fuel, valid, n_windows):
             prev, r = win[i], 0
         r += 1
         rank[i] = r
-    last = rank.max(initial=0) if ok.any() else 0
     last = int(rank[ok].max()) + 1 if ok.any() else 1
     rank[~ok] = last
     return rank
@@ -182,7 +181,7 @@ def _last_front_fitness(fuel, ft, ft0, time_fitness):
 def _keys(rank, win, fuel, ft, windows, ft0, time_fitness):
     """Sort keys (lower = better) reproducing the tournament's comparisons."""
     counts = np.bincount(win[win >= 0], minlength=windows.n)
-    in_win = rank < rank.max() if (rank < rank.max()).any() else np.zeros(rank.size, bool)
+    in_win = win >= 0          # valid and inside a (reachable) window; the others form the last front
     crowd = np.where(win >= 0, counts[np.maximum(win, 0)], 0)
     centre_dist = np.where(win >= 0, np.abs(ft - windows.centre[np.maximum(win, 0)]), 0.0)
     last_fit = _last_front_fitness(fuel, ft, ft0, time_fitness)
