@@ -13,7 +13,7 @@ import numpy as np
 from flightopt import atmosphere as isa
 from flightopt.plan import FlightPlan, LateralPlan, VerticalPlan
 from flightopt.simulate import engine as E
-from flightopt.units import FT, KT, NM
+from flightopt.units import FT, KT
 
 
 @dataclass(frozen=True, eq=False)
@@ -97,52 +97,17 @@ def _node_of_section(template, k: int) -> int:
     return 0 if k == 0 else template.change_nodes[k - 1]
 
 
-def random_vertical(rng: np.random.Generator, ctx, env: Envelope) -> VerticalPlan:
-    """A random vertical plan of the template, drawn inside the envelope at the
-    estimated mass of each cruise section (altitudes never decrease)."""
-    sc, ac = ctx.scenario, ctx.aircraft
-    v = sc.vertical
-    vmo10 = ac.vmo_ms / KT - 10.0
-    mmo01 = ac.mmo - 0.01
-    K = 1 + len(v.change_nodes)
-    alts, machs = [], []
-    li = None
-    for k in range(K):
-        m = env.mass_at_node[_node_of_section(v, k)]
-        cand = [j for j in range(env.levels_ft.size) if (li is None or j >= li)
-                and np.isfinite(env.mach_range(j, m)[0])]
-        if not cand:
-            cand = [li if li is not None else 0]
-        if li is None:
-            j = int(rng.choice(cand))
-        else:
-            # mostly stay, sometimes climb 1-2 levels
-            up = [c for c in cand if c <= li + 2]
-            j = li if (li in cand and rng.random() < 0.6) or not up else int(rng.choice(up))
-        lo, hi = env.mach_range(j, m)
-        if not np.isfinite(lo):
-            lo, hi = v.cruise_mach_min, mmo01
-        machs.append(round(float(rng.uniform(lo, hi)), 3))
-        alts.append(int(env.levels_ft[j]))
-        li = j
-    c_lo = v.climb_cas_min_kt
-    c_hi = min(v.climb_cas_max_kt or vmo10, vmo10)
-    climb_cas = int(rng.integers(int(np.ceil(c_lo)), int(np.floor(c_hi)) + 1))
-    mach_min_climb = v.climb_mach_min or float(isa.cas_to_mach(sc.start.cas_kt * KT, isa.pressure(sc.start.alt_ft * FT)))
-    climb_mach = round(float(rng.uniform(max(mach_min_climb, 0.70), v.climb_mach_max or mmo01)), 3)
-    d_lo = v.descent_cas_min_kt
-    d_hi = min(v.descent_cas_max_kt or vmo10, vmo10)
-    descent_cas = int(rng.integers(int(np.ceil(d_lo)), int(np.floor(d_hi)) + 1))
-    descent_mach = round(float(rng.uniform(max(v.descent_mach_min or 0.70, 0.70), v.descent_mach_max or mmo01)), 3)
-    final_mach = machs[-1]
-    return VerticalPlan(climb_cas_kt=climb_cas, climb_mach=climb_mach, cruise_alt_ft=tuple(alts),
-                        cruise_mach=tuple(machs), final_mach=final_mach, descent_mach=descent_mach,
-                        descent_cas_kt=descent_cas)
-
-
 def random_plans(rng: np.random.Generator, ctx, n: int, env: Envelope | None = None) -> list[FlightPlan]:
+    """``n`` random template plans: lateral segment by segment, vertical drawn
+    inside the envelope (see :func:`random_vertical_row`)."""
+    from flightopt.plan import decode
+
     env = env or envelope_for(ctx)
-    return [FlightPlan(random_lateral(rng, ctx.grid), random_vertical(rng, ctx, env)) for _ in range(n)]
+    tab = section_table(ctx, env)
+    bounds = bounds_for(ctx)
+    lat = np.array([random_lateral_row(rng, ctx.grid) for _ in range(n)], dtype=np.int64)
+    vert = np.array([random_vertical_row(rng, tab, bounds) for _ in range(n)], dtype=np.int32)
+    return decode(lat, vert)
 
 
 def orthodrome_plan(grid, template, alt_ft: float, mach: float, climb_cas_kt=None, descent_cas_kt=None,
@@ -155,7 +120,6 @@ def orthodrome_plan(grid, template, alt_ft: float, mach: float, climb_cas_kt=Non
         descent_cas_kt=descent_cas_kt or 290))
 
 
-__all__ = ["Envelope", "envelope_for", "random_lateral", "random_vertical", "random_plans", "orthodrome_plan", "NM"]
 
 
 # ---------------------------------------------------------------- encoded-array operators (GA)
