@@ -73,15 +73,20 @@ def test_random_template_plans_mostly_valid(ctx, plans):
 def test_halving_every_step_changes_fuel_little(plans):
     sc = load_scenario("demo")
     base = simulate.context(sc)
-    fine = simulate.context(sc, climb_dh_ft=1000.0, descent_dh_ft=1000.0, max_ds_nm=25.0, dv_step_kt=5.0)
-    lat, vert = encode(plans[:10])
+    d = simulate.DEFAULTS
+    # every step halved: altitude steps, speed steps, and every grid segment in two cruise steps
+    fine = simulate.context(sc, climb_dh_ft=d["climb_dh_ft"] / 2, descent_dh_ft=d["descent_dh_ft"] / 2,
+                            max_ds_nm=0.5 * 50.0, dv_step_kt=d["dv_step_kt"] / 2)
+    lat, vert = encode(plans[:20])
     a = simulate.simulate_many(lat, vert, base)
     b = simulate.simulate_many(lat, vert, fine)
     ok = a["valid"] & b["valid"]
-    assert ok.sum() >= 8
+    assert ok.sum() >= 16
     rel = np.abs(a["fuel_kg"][ok] / b["fuel_kg"][ok] - 1.0)
-    assert rel.max() < 0.002, rel
-    assert np.abs(a["time_s"][ok] / b["time_s"][ok] - 1.0).max() < 0.002
+    assert rel.max() < 0.002, rel            # the bound; measured ~1.3e-4
+    # and the time to 10 s in ~8 h: a first-order error (e.g. the track of the
+    # wrong segment at a waypoint) shows up here as 20-40 s
+    assert np.abs(a["time_s"][ok] - b["time_s"][ok]).max() < 10.0
 
 
 def test_envelope_violation_policies(ctx):

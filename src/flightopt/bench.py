@@ -185,9 +185,11 @@ def bench_aircraft(type_: str = "B77W", backend: str | None = None, points: int 
             "max_rel_diff": float(np.max(np.abs(out[:1000] / ref - 1.0)))}
 
 
-def bench_simulate(scenario: str = "demo", plans: int = 10_000, seed: int = 0, reference_plans: int = 3) -> dict:
+def bench_simulate(scenario: str = "demo", plans: int = 10_000, seed: int = 0, reference_plans: int = 3,
+                   repeats: int = 3) -> dict:
     """Simulate ``plans`` random template plans drawn inside the envelope in one
-    compiled batch (one core, after warm-up); time the pure-Python reference on
+    compiled batch (one core, after warm-up, best of ``repeats`` timings: the
+    machine's other load only ever slows a pass down); time the pure-Python reference on
     a few of them; and the ratio of simulation time via 4D interpolation only
     to the ADM path."""
     from flightopt import simulate
@@ -201,14 +203,11 @@ def bench_simulate(scenario: str = "demo", plans: int = 10_000, seed: int = 0, r
     env = op.envelope_for(ctx)
     lat, vert = encode(op.random_plans(rng, ctx, plans, env))
     simulate.simulate_many(lat[:4], vert[:4], ctx)          # compile / load cache
-    t0 = time.perf_counter()
     r = simulate.simulate_many(lat, vert, ctx)
-    wall = time.perf_counter() - t0
+    wall = _best_of(lambda: simulate.simulate_many(lat, vert, ctx), repeats)
     ctx4 = simulate.context(sc, use_adm=False)
     simulate.simulate_many(lat[:4], vert[:4], ctx4)
-    t1 = time.perf_counter()
-    simulate.simulate_many(lat, vert, ctx4)
-    wall4 = time.perf_counter() - t1
+    wall4 = _best_of(lambda: simulate.simulate_many(lat, vert, ctx4), repeats)
     t2 = time.perf_counter()
     simulate.simulate_reference(lat[:reference_plans], vert[:reference_plans], ctx)
     ref = (time.perf_counter() - t2) / reference_plans

@@ -95,12 +95,12 @@ def version() -> str:
 
 
 # ---------------------------------------------------------------- aerodynamics
-@register_jitable
+@register_jitable(_nrt=False)
 def _t_isa(h):
     return where(h <= 11000.0, _T0 - 0.0065 * h, 216.65)
 
 
-@register_jitable
+@register_jitable(_nrt=False)
 def _cd_clean(P, c_l, mach):
     q = 1.0 - mach * mach
     d = P[D0:D0 + 15]
@@ -110,7 +110,7 @@ def _cd_clean(P, c_l, mach):
     return P[SCALAR] * (c0 + c2 * c_l * c_l + c6 * c_l ** 6)
 
 
-@register_jitable
+@register_jitable(_nrt=False)
 def drag(P, mass, h, p, tas, temp, n):
     """Clean drag [N] (BADA 4 ``CL`` and ``CD`` with HLid 0, LGUP)."""
     mach = tas / np.sqrt(_GAMMA * _R * temp)
@@ -126,7 +126,7 @@ def drag(P, mass, h, p, tas, temp, n):
 
 
 # ---------------------------------------------------------------- engines
-@register_jitable
+@register_jitable(_nrt=False)
 def _ct_idle(P, delta, mach):
     ct = 0.0 * mach
     for i in range(3):
@@ -135,7 +135,7 @@ def _ct_idle(P, delta, mach):
     return ct
 
 
-@register_jitable
+@register_jitable(_nrt=False)
 def _ct_rating(P, b0, c0, kink, delta, theta, mach, dtemp):
     flat = 0.0 * mach
     for i in range(6):
@@ -157,7 +157,7 @@ def _ct_rating(P, b0, c0, kink, delta, theta, mach, dtemp):
     return ct
 
 
-@register_jitable
+@register_jitable(_nrt=False)
 def thrust(P, rating, h, p, tas, temp):
     """Thrust [N] at a rating: 0 MCMB, 1 MCRZ, 2 IDLE (LIDL)."""
     mach = tas / np.sqrt(_GAMMA * _R * temp)
@@ -171,7 +171,7 @@ def thrust(P, rating, h, p, tas, temp):
     return delta * P[WREF] * ct
 
 
-@register_jitable
+@register_jitable(_nrt=False)
 def _cf_idle(P, delta, theta, mach):
     cf = 0.0 * mach
     for i in range(3):
@@ -180,12 +180,12 @@ def _cf_idle(P, delta, theta, mach):
     return where(P[BF_MDES] > 0.5, cf / delta / np.sqrt(theta), cf / delta)
 
 
-@register_jitable
+@register_jitable(_nrt=False)
 def _ff_of_cf(P, cf, delta, theta):
     return delta ** P[P_DELTA] * theta ** P[P_THETA] * P[WREF] * _A0 * cf / P[LHV]
 
 
-@register_jitable
+@register_jitable(_nrt=False)
 def fuel_flow(P, thrust_n, h, p, tas, temp):
     """Fuel flow [kg/s] at a thrust [N] (BADA 4 ``CF`` from ``CT``, not below idle)."""
     mach = tas / np.sqrt(_GAMMA * _R * temp)
@@ -199,7 +199,7 @@ def fuel_flow(P, thrust_n, h, p, tas, temp):
     return _ff_of_cf(P, np.maximum(cf, _cf_idle(P, delta, theta, mach)), delta, theta)
 
 
-@register_jitable
+@register_jitable(_nrt=False)
 def idle_fuel_flow(P, h, p, tas, temp):
     """Idle (LIDL) fuel flow [kg/s]."""
     mach = tas / np.sqrt(_GAMMA * _R * temp)
@@ -208,7 +208,7 @@ def idle_fuel_flow(P, h, p, tas, temp):
     return _ff_of_cf(P, _cf_idle(P, delta, theta, mach), delta, theta)
 
 
-@register_jitable
+@register_jitable(_nrt=False)
 def min_mach_by_lift(P, mass, p):
     """Smallest Mach whose clean-configuration lift coefficient stays below the
     BADA 4 buffet-onset CL_max(M) polynomial (load factor 1); 1.0 if none."""

@@ -18,7 +18,7 @@ from flightopt.aircraft import ps as _ps
 BACKEND_IDS = {"ps": 0, "openap": 1, "bada4": 2}
 
 
-@register_jitable
+@register_jitable(_nrt=False)
 def drag(b, P, mass, h, p, tas, temp, n):
     if b == 0:
         return _ps.drag(P, mass, h, p, tas, temp, n)
@@ -27,7 +27,15 @@ def drag(b, P, mass, h, p, tas, temp, n):
     return _b4.drag(P, mass, h, p, tas, temp, n)
 
 
-@register_jitable
+@register_jitable(_nrt=False)
+def drag_pair(b, P, w1, w2, h, p, tas, temp):
+    """Drag for two lifts w1 g, w2 g (w = load factor x mass) at one condition."""
+    if b == 0:
+        return _ps.drag_pair(P, w1, w2, h, p, tas, temp)
+    return drag(b, P, w1, h, p, tas, temp, 1.0), drag(b, P, w2, h, p, tas, temp, 1.0)
+
+
+@register_jitable(_nrt=False)
 def thrust(b, P, rating, h, p, tas, temp):
     if b == 0:
         return _ps.thrust(P, rating, h, p, tas, temp)
@@ -36,7 +44,7 @@ def thrust(b, P, rating, h, p, tas, temp):
     return _b4.thrust(P, rating, h, p, tas, temp)
 
 
-@register_jitable
+@register_jitable(_nrt=False)
 def fuel_flow(b, P, thrust_n, h, p, tas, temp):
     if b == 0:
         return _ps.fuel_flow(P, thrust_n, h, p, tas, temp)
@@ -45,7 +53,7 @@ def fuel_flow(b, P, thrust_n, h, p, tas, temp):
     return _b4.fuel_flow(P, thrust_n, h, p, tas, temp)
 
 
-@register_jitable
+@register_jitable(_nrt=False)
 def idle_fuel_flow(b, P, h, p, tas, temp):
     if b == 0:
         return _ps.idle_fuel_flow(P, h, p, tas, temp)

@@ -74,12 +74,12 @@ def version() -> str:
 
 
 # ---------------------------------------------------------------- OpenAP's atmosphere
-@register_jitable
+@register_jitable(_nrt=False)
 def _t_isa(h):
     return np.maximum(_T0 + _BETA * h, 216.65)
 
 
-@register_jitable
+@register_jitable(_nrt=False)
 def _atmos(h, dT):
     dT = np.minimum(np.maximum(dT, -25.0), 15.0)
     t0s = _T0 + dT
@@ -88,21 +88,21 @@ def _atmos(h, dT):
     return rho * _R * temp, rho, temp
 
 
-@register_jitable
+@register_jitable(_nrt=False)
 def _tas2cas(v, h, dT):
     p, rho, _ = _atmos(h, dT)
     qdyn = p * ((1.0 + rho * v * v / (7.0 * p)) ** 3.5 - 1.0)
     return np.sqrt(7.0 * _P0 / _RHO0 * ((qdyn / _P0 + 1.0) ** (2.0 / 7.0) - 1.0))
 
 
-@register_jitable
+@register_jitable(_nrt=False)
 def _mach2cas(mach, h, dT):
     _, _, temp = _atmos(h, dT)
     return _tas2cas(mach * np.sqrt(_GAMMA * _R * temp), h, dT)
 
 
 # ---------------------------------------------------------------- model
-@register_jitable
+@register_jitable(_nrt=False)
 def drag(P, mass, h, p, tas, temp, n):
     """Clean drag [N] (OpenAP ``Drag.clean`` with lift n m g)."""
     _, rho, _ = _atmos(h, temp - _t_isa(h))
@@ -111,7 +111,7 @@ def drag(P, mass, h, p, tas, temp, n):
     return (P[CD0] + P[K] * c_l * c_l) * qs
 
 
-@register_jitable
+@register_jitable(_nrt=False)
 def _climb_thrust(P, h, tas, temp, roc_fpm):
     dT = temp - _t_isa(h)
     alt_ft = h / _FT
@@ -136,7 +136,7 @@ def _climb_thrust(P, h, tas, temp, roc_fpm):
     return where(alt_ft > 30000.0, ratio3, where(alt_ft > 10000.0, ratio2, ratio1)) * fcr
 
 
-@register_jitable
+@register_jitable(_nrt=False)
 def _takeoff_thrust(P, h, tas, temp):
     dT = temp - _t_isa(h)
     _, _, t0 = _atmos(0.0 * h, dT)
@@ -153,7 +153,7 @@ def _takeoff_thrust(P, h, tas, temp):
     return ratio * P[ENG_MAX_THRUST] * P[N_ENG]
 
 
-@register_jitable
+@register_jitable(_nrt=False)
 def thrust(P, rating, h, p, tas, temp):
     """Thrust [N] at a rating: 0 MCMB, 1 MCRZ, 2 IDLE."""
     if rating == 2:
@@ -163,7 +163,7 @@ def thrust(P, rating, h, p, tas, temp):
     return _climb_thrust(P, h, tas, temp, MCMB_ROC_FPM)
 
 
-@register_jitable
+@register_jitable(_nrt=False)
 def fuel_flow(P, thrust_n, h, p, tas, temp):
     """Fuel flow [kg/s] at a total thrust [N] (OpenAP ``FuelFlow.at_thrust``)."""
     ratio = (thrust_n / P[N_ENG]) / P[ENG_MAX_THRUST]
@@ -173,7 +173,7 @@ def fuel_flow(P, thrust_n, h, p, tas, temp):
     return P[FF_SCALE] * (c1 - np.exp(-c2 * (ratio * np.exp(c3 * ratio) - np.log(c1) / c2))) * P[N_ENG]
 
 
-@register_jitable
+@register_jitable(_nrt=False)
 def idle_fuel_flow(P, h, p, tas, temp):
     """Fuel flow [kg/s] at idle thrust."""
     return fuel_flow(P, thrust(P, 2, h, p, tas, temp), h, p, tas, temp)

@@ -60,33 +60,46 @@ def version() -> str:
 
 
 # ---------------------------------------------------------------- aerodynamics
-@register_jitable
+@register_jitable(_nrt=False)
 def mach_of(tas, temp):
     return tas / np.sqrt(KAPPA * R_D * temp)
 
 
-@register_jitable
+@register_jitable(_nrt=False)
 def lift_coefficient(P, mass, p, mach, n):
     """Lift coefficient for lift = n m g (level flight; climb angle small)."""
     return n * mass * G / (0.5 * KAPPA * p * mach * mach * P[S])
 
 
-@register_jitable
-def drag_coefficient(P, c_l, p, temp, mach):
+@register_jitable(_nrt=False)
+def _profile_drag(P, p, temp, mach):
+    """Zero-lift drag coefficient and the induced-drag factor 1 / (pi AR e)."""
     mu = 1.458e-6 * temp ** 1.5 / (110.4 + temp)
     rn = np.sqrt(P[S]) * mach * (p / mu) * np.sqrt(KAPPA / (R_D * temp))
     c_d0 = 0.0269 / rn ** 0.14 * P[PSI_0]
     k_1 = 0.8 * (1.0 - 0.53 * P[COS_SWEEP]) * c_d0
     e_ls = (1.075 if P[WINGLETS] > 0.5 else 1.0) / (1.0 + 0.03 + P[DELTA_2] + k_1 * np.pi * P[AR])
+    return c_d0, 1.0 / (np.pi * P[AR] * e_ls)
+
+
+@register_jitable(_nrt=False)
+def _lift_dependent(P, c_l, mach, k_i):
+    """Induced and wave drag coefficients at lift coefficient c_l."""
     m_cc = P[WING_CONSTANT] - 0.10 * (c_l / P[COS_SWEEP] ** 2)
     x = mach * P[COS_SWEEP] / m_cc
     dx_j2 = np.maximum(x - P[J_2], 0.0)
     dx_ref = np.maximum(x - P[X_REF], 0.0)
     c_dw = P[COS_SWEEP] ** 3 * P[J_1] * dx_j2 * dx_j2 + P[J_3] * (dx_ref * dx_ref) ** 2
-    return c_d0 + c_l * c_l / (np.pi * P[AR] * e_ls) + c_dw
+    return c_l * c_l * k_i + c_dw
 
 
-@register_jitable
+@register_jitable(_nrt=False)
+def drag_coefficient(P, c_l, p, temp, mach):
+    c_d0, k_i = _profile_drag(P, p, temp, mach)
+    return c_d0 + _lift_dependent(P, c_l, mach, k_i)
+
+
+@register_jitable(_nrt=False)
 def drag(P, mass, h, p, tas, temp, n):
     """Clean drag [N] at mass [kg], pressure altitude h [m] (pressure p [Pa]),
     TAS [m/s], temperature [K] and load factor n."""
@@ -95,21 +108,32 @@ def drag(P, mass, h, p, tas, temp, n):
     return drag_coefficient(P, c_l, p, temp, mach) * 0.5 * KAPPA * p * mach * mach * P[S]
 
 
+@register_jitable(_nrt=False)
+def drag_pair(P, w1, w2, h, p, tas, temp):
+    """Drag [N] for two lifts w1 g and w2 g (w = load factor x mass [kg]) at
+    one flight condition; the Mach- and Reynolds-number parts computed once."""
+    mach = mach_of(tas, temp)
+    q_s = 0.5 * KAPPA * p * mach * mach * P[S]
+    c_d0, k_i = _profile_drag(P, p, temp, mach)
+    return ((c_d0 + _lift_dependent(P, w1 * G / q_s, mach, k_i)) * q_s,
+            (c_d0 + _lift_dependent(P, w2 * G / q_s, mach, k_i)) * q_s)
+
+
 # ---------------------------------------------------------------- engines
-@register_jitable
+@register_jitable(_nrt=False)
 def _ct_eta_b(P, mach):
     m_over = mach / P[M_DES]
     return ((1.0 + 0.55 * mach) / (1.0 + 0.55 * P[M_DES])) / (m_over * m_over) * P[C_T_DES]
 
 
-@register_jitable
+@register_jitable(_nrt=False)
 def _ct_available(P, temp, mach, ct_eta_b):
     tr_max = (P[TET_MCC] / temp) / (P[TR_EC] * (1.0 - 0.53 * (mach - P[M_EC]) ** 2)
                                     * (1.0 + 0.2 * mach * mach)) * 1.2
     return (1.0 + 2.5 * (tr_max - 1.0)) * ct_eta_b
 
 
-@register_jitable
+@register_jitable(_nrt=False)
 def _eta_ratio(mach, x):
     """Overall propulsion efficiency over its maximum, at thrust ratio x = c_t / c_t_eta_b."""
     s = -0.43
@@ -126,30 +150,30 @@ def _eta_ratio(mach, x):
     return np.maximum(where(mach < 0.4, r2, r), ETA_OVER_ETA_B_MIN)
 
 
-@register_jitable
+@register_jitable(_nrt=False)
 def _eta_b(P, mach):
     return P[ETA_1] / (1.0 + ENGINE_DETERIORATION) * mach ** P[ETA_2]
 
 
-@register_jitable
+@register_jitable(_nrt=False)
 def _q_s(P, p, mach):
     return 0.5 * KAPPA * p * mach * mach * P[S]
 
 
-@register_jitable
+@register_jitable(_nrt=False)
 def idle_fuel_flow(P, h, p, tas, temp):
     """Idle fuel flow [kg/s] (PS ``fuel_flow_idle``: sea-level idle flow reduced with altitude)."""
     x = h / FT / 10000.0
     return P[FF_IDLE_SLS] * (1.0 - 0.178 * x + 0.0085 * x * x)
 
 
-@register_jitable
+@register_jitable(_nrt=False)
 def _ff_raw(P, c_t, p, temp, mach, ct_eta_b):
     eta = _eta_ratio(mach, c_t / ct_eta_b) * _eta_b(P, mach)
     return (KAPPA / 2.0) * (c_t * mach * mach * mach / eta) * np.sqrt(KAPPA * R_D * temp) * p * P[S] / Q_FUEL
 
 
-@register_jitable
+@register_jitable(_nrt=False)
 def fuel_flow(P, thrust, h, p, tas, temp):
     """Fuel flow [kg/s] for a thrust [N] (climb/cruise), with PS's fuel-flow
     correction: thrust coefficient clipped to the maximum available, flow
@@ -163,7 +187,7 @@ def fuel_flow(P, thrust, h, p, tas, temp):
     return np.minimum(np.maximum(ff, ff_min), P[FF_MAX_SLS] / denom)
 
 
-@register_jitable
+@register_jitable(_nrt=False)
 def _idle_thrust(P, h, p, tas, temp):
     mach = mach_of(tas, temp)
     ct_eta_b = _ct_eta_b(P, mach)
@@ -172,20 +196,20 @@ def _idle_thrust(P, h, p, tas, temp):
     # in the clipped-efficiency region (eta = 0.5 eta_b) the flow is linear in c_t
     c_t = ff_idle * ETA_OVER_ETA_B_MIN * _eta_b(P, mach) / k
     # otherwise (rare: very low idle flow) solve ff(c_t) = ff_idle by bisection
+    clipped = _eta_ratio(mach, c_t / ct_eta_b) <= ETA_OVER_ETA_B_MIN
+    if all_(clipped):
+        return c_t * _q_s(P, p, mach)
     lo = 0.0 * c_t
     hi = _ct_available(P, temp, mach, ct_eta_b) + 0.0 * c_t
-    clipped = _eta_ratio(mach, c_t / ct_eta_b) <= ETA_OVER_ETA_B_MIN
     for _ in range(60):
         mid = 0.5 * (lo + hi)
         above = _ff_raw(P, mid, p, temp, mach, ct_eta_b) > ff_idle
         hi = where(above, mid, hi)
         lo = where(above, lo, mid)
-        if all_(clipped):
-            break
     return where(clipped, c_t, 0.5 * (lo + hi)) * _q_s(P, p, mach)
 
 
-@register_jitable
+@register_jitable(_nrt=False)
 def thrust(P, rating, h, p, tas, temp):
     """Thrust [N] at a rating: 0 MCMB (max climb), 1 MCRZ (max cruise), 2 IDLE."""
     if rating == 2:
@@ -197,7 +221,7 @@ def thrust(P, rating, h, p, tas, temp):
     return f
 
 
-@register_jitable
+@register_jitable(_nrt=False)
 def max_mach_by_pressure(P, p):
     """PS operational Mach limit at pressure p: MMO above the crossover, the
     VMO-equivalent (max impact pressure) below it."""
@@ -206,7 +230,7 @@ def max_mach_by_pressure(P, p):
                     P[MAX_MACH])
 
 
-@register_jitable
+@register_jitable(_nrt=False)
 def _lift_capacity(P, m, p):
     """Largest mass [kg] the wing carries at Mach m and pressure p (PS max usable lift)."""
     r = m / P[M_DES]
@@ -215,7 +239,7 @@ def _lift_capacity(P, m, p):
     return cl_max * 0.5 * KAPPA * p * m * m * P[S] / G
 
 
-@register_jitable
+@register_jitable(_nrt=False)
 def min_mach_by_lift(P, mass, p):
     """Smallest Mach at which the wing can still carry the mass (PS maximum usable
     lift coefficient, as ``ps_operational_limits.minimum_mach_num``); 1.0 when no

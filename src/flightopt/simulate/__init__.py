@@ -38,10 +38,10 @@ MAX_ROWS = 4000
 DEFAULTS = {
     "climb_dh_ft": 2000.0,      # altitude step in climb and step climb
     "descent_dh_ft": 2000.0,    # altitude step in descent
-    "max_ds_nm": 50.0,          # longest cruise step (steps also end at every grid node)
-    "dv_step_kt": 10.0,         # TAS step of speed changes
+    "max_ds_nm": 80.0,          # one cruise step per grid segment; legs longer than this (off-grid plans) split equally
+    "dv_step_kt": 20.0,         # speed step of speed changes (TAS level, CAS in climb/descent)
     "accel_roc_fpm": 1000.0,    # rate of climb while accelerating from 250 kt after WPT_init
-    "decel_rod_fpm": 1000.0,    # rate of descent while decelerating to 250 kt before WPT_final
+    "decel_rod_fpm": 500.0,     # rate of descent while decelerating to 250 kt before WPT_final
     "tod_dm_kg": 1.0,
     "tod_dt_s": 1.0,
     "max_iter": 12,

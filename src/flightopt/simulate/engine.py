@@ -76,13 +76,14 @@ REASONS = {
 # ---------------------------------------------------------------- geometry
 @njit(cache=True, error_model='numpy', fastmath=FAST)
 def path(offsets, seg_len, az_dep, az_arr, glat, glon, node_id, side, nw):
-    """Sea-level segment lengths, cumulative distance, azimuths, node ids and
-    positions of a lateral plan."""
+    """Sea-level segment lengths, cumulative distance, track directions at the
+    start and end of each segment (unit complex numbers cos + i sin of the
+    azimuth), node ids and positions of a lateral plan."""
     n = offsets.size - 1
     L = np.empty(n)
     cum = np.zeros(n + 1)
-    azd = np.empty(n)
-    aza = np.empty(n)
+    azd = np.empty(n, dtype=np.complex128)
+    aza = np.empty(n, dtype=np.complex128)
     nid = np.empty(n + 1, dtype=np.int64)
     plat = np.empty(n + 1)
     plon = np.empty(n + 1)
@@ -94,29 +95,35 @@ def path(offsets, seg_len, az_dep, az_arr, glat, glon, node_id, side, nw):
         if k < n:
             s = offsets[k + 1] - offsets[k] + nw
             L[k] = seg_len[k, j, s]
-            azd[k] = az_dep[k, j, s]
-            aza[k] = az_arr[k, j, s]
+            a = math.radians(az_dep[k, j, s])
+            azd[k] = complex(math.cos(a), math.sin(a))
+            a = math.radians(az_arr[k, j, s])
+            aza[k] = complex(math.cos(a), math.sin(a))
             cum[k + 1] = cum[k] + L[k]
     return L, cum, azd, aza, nid, plat, plon
 
 
 @njit(cache=True, inline='always', error_model='numpy', fastmath=FAST)
 def position(s, cum, plat, plon, azd, aza):
-    """(lat, lon, track azimuth deg, segment index, fraction) at distance s."""
+    """(lat, lon, track direction, segment index, fraction) at distance s; the
+    direction (cos + i sin of the azimuth) is interpolated between the
+    segment's start and end directions and normalised."""
     k = cell(cum, s)
     f = (s - cum[k]) / (cum[k + 1] - cum[k])
     f = min(max(f, 0.0), 1.0)
-    d = ((aza[k] - azd[k] + 540.0) % 360.0) - 180.0
+    d = azd[k] + f * (aza[k] - azd[k])
     return (plat[k] + f * (plat[k + 1] - plat[k]), plon[k] + f * (plon[k + 1] - plon[k]),
-            azd[k] + f * d, k, f)
+            d / abs(d), k, f)
 
 
 @njit(cache=True, inline='always', error_model='numpy', fastmath=FAST)
-def ground_speed(tas, track_deg, u, v):
-    """Ground speed [m/s] from the wind triangle; -1 when the cross-wind exceeds TAS."""
-    chi = math.radians(track_deg)
-    wx = u * math.cos(chi) - v * math.sin(chi)
-    wa = u * math.sin(chi) + v * math.cos(chi)
+def ground_speed(tas, track, u, v):
+    """Ground speed [m/s] from the wind triangle (``track``: cos + i sin of the
+    track azimuth); -1 when the cross-wind exceeds TAS."""
+    c = track.real
+    sn = track.imag
+    wx = u * c - v * sn
+    wa = u * sn + v * c
     if wx * wx >= tas * tas:
         return -1.0
     return wa + math.sqrt(tas * tas - wx * wx)
@@ -135,7 +142,7 @@ def _wx(w4, adm, s, h, p, t, cum, plat, plon, azd, aza, nid, level):
     return T, U, V, lat, lon, trk
 
 
-@njit(cache=True, error_model='numpy', fastmath=FAST)
+@njit(cache=True, error_model='numpy', fastmath=FAST, _nrt=False)
 def _rec(buf, n, t, s, lat, lon, h, cas, tas, mach, gs, m, ff, ph):
     if n >= buf.shape[0]:
         return n
@@ -169,7 +176,7 @@ def _schedule(mode, cas, mach, h, dh, p, T):
     return tas, mach, tas / (2.0 * T) * dT / dh
 
 
-@njit(cache=True, error_model='numpy', fastmath=FAST)
+@njit(cache=True, error_model='numpy', fastmath=FAST, _nrt=False)
 def limits_code(cf, h, p, mach):
     """Speed and altitude limits: Mach <= MMO - 0.01, CAS <= VMO - 10 kt (CAS of
     a Mach depends on pressure only), altitude <= the maximum."""
@@ -180,16 +187,18 @@ def limits_code(cf, h, p, mach):
     return 0
 
 
-@njit(cache=True, error_model='numpy', fastmath=FAST)
-def margin_code(b, P, m, h, p, tas, T):
-    """The 300 ft/min climb margin with MCRZ thrust at load factor 1.2."""
-    d12 = ak.drag(b, P, m, h, p, tas, T, 1.2)
+@njit(cache=True, error_model='numpy', fastmath=FAST, _nrt=False)
+def margin_code(b, P, m, h, p, tas, T, d12=-1.0):
+    """The 300 ft/min climb margin with MCRZ thrust at load factor 1.2 (``d12``:
+    the drag at load factor 1.2 if already known)."""
+    if d12 < 0.0:
+        d12 = ak.drag(b, P, m, h, p, tas, T, 1.2)
     if (ak.thrust(b, P, 1, h, p, tas, T) - d12) * tas / (m * G) < 300.0 * FPM:
         return 2
     return 0
 
 
-@njit(cache=True, error_model='numpy', fastmath=FAST)
+@njit(cache=True, error_model='numpy', fastmath=FAST, _nrt=False)
 def stability_code(b, P, m, h, p, tas, T, mach, d1):
     """Speed stability: drag must not fall when Mach drops by 0.005 (above the
     minimum-drag speed); ``d1`` = the drag at ``tas``."""
@@ -198,7 +207,7 @@ def stability_code(b, P, m, h, p, tas, T, mach, d1):
     return 0
 
 
-@njit(cache=True, error_model='numpy', fastmath=FAST)
+@njit(cache=True, error_model='numpy', fastmath=FAST, _nrt=False)
 def envelope_code(b, P, cf, m, h, p, tas, T, mach, d1=-1.0):
     """0 if (m, h, Mach) at (p, T) is inside the envelope, else a reason code
     (``d1``: the drag at load factor 1 if already known)."""
@@ -213,6 +222,44 @@ def envelope_code(b, P, cf, m, h, p, tas, T, mach, d1=-1.0):
     return stability_code(b, P, m, h, p, tas, T, mach, d1)
 
 
+@njit(cache=True, inline='always', error_model='numpy', fastmath=FAST)
+def _speed_step(b, P, w4, adm, cum, plat, plon, azd, aza, nid, m, t, s, h, cas, dcas, rate, dt, climb):
+    """One CAS step [cas, cas + dcas] of the accelerating climb (``climb``: MCMB
+    thrust, climbing at ``rate``) or, integrated backwards, of the decelerating
+    descent (idle thrust, descending at ``rate``): the altitude grows by
+    ``rate`` x dt in both. Forces at the step's middle CAS and altitude, the
+    altitude predicted from the step's duration: from ``dt`` (the previous
+    step's), or from a first evaluation when ``dt`` < 0. Returns the step's
+    duration and its middle-point evaluation, and a code."""
+    code = 0
+    tas = tas_a = hm = p = T = U = V = lat = lon = F = 0.0
+    trk = azd[0]
+    for rep in range(2 if dt < 0.0 else 1):
+        dh_step = rate * max(dt, 0.0)
+        hm = h + 0.5 * dh_step
+        he = h + dh_step
+        p = isa.pressure_s(hm)
+        T, U, V, lat, lon, trk = _wx(w4, adm, s, hm, p, t, cum, plat, plon, azd, aza, nid, -1)
+        if T != T:
+            return dt, tas, tas_a, hm, p, T, U, V, lat, lon, trk, F, 9
+        t_isa_m = isa.temperature_isa_s(hm)
+        tas_a = isa.cas_to_tas(cas, isa.pressure_s(h), T + isa.temperature_isa_s(h) - t_isa_m)
+        tas_b = isa.cas_to_tas(cas + dcas, isa.pressure_s(he), T + isa.temperature_isa_s(he) - t_isa_m)
+        tas = isa.cas_to_tas(cas + 0.5 * dcas, p, T)
+        F = ak.thrust(b, P, 0 if climb else 2, hm, p, tas, T)
+        D = ak.drag(b, P, m, hm, p, tas, T, 1.0)
+        if climb:
+            acc = (F - D - m * G * rate / tas) / m
+            if acc <= 1e-3:
+                return dt, tas, tas_a, hm, p, T, U, V, lat, lon, trk, F, 3
+        else:
+            acc = -(F - D + m * G * rate / tas) / m       # minus the forward dV/dt, must be > 0
+            if acc <= 1e-3:
+                return dt, tas, tas_a, hm, p, T, U, V, lat, lon, trk, F, 10
+        dt = (tas_b - tas_a) / acc
+    return dt, tas, tas_a, hm, p, T, U, V, lat, lon, trk, F, code
+
+
 # ---------------------------------------------------------------- the kernel
 @njit(cache=True, error_model='numpy', fastmath=FAST)
 def run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
@@ -221,6 +268,7 @@ def run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
     trajectory rows into ``buf`` (``dbuf`` is scratch for the descent)."""
     for q in range(res.size):
         res[q] = 0.0
+    nocache = np.empty((0, 5))
     L, cum, azd, aza, nid, plat, plon = path(offsets, grid[2], grid[3], grid[4], grid[0], grid[1], grid[5],
                                              ic[IC_SIDE], ic[IC_NW])
     K = ic[IC_NCHANGE] + 1
@@ -247,44 +295,33 @@ def run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
     cas = cf[CAS0]
     tas = isa.cas_to_tas(cas, p, T)
     roc = cf[ACCEL_ROC]
-    while cas < climb_cas - 1e-6:
-        p = isa.pressure_s(h)
-        T, U, V, lat, lon, trk = _wx(w4, adm, s, h, p, t, cum, plat, plon, azd, aza, nid, -1)
-        if T != T:
-            res[R_REASON] = 9
+    # accelerating climb at a fixed rate, CAS steps of at most DV_STEP; forces at
+    # each step's middle (CAS and altitude, the latter predicted from the step's
+    # duration: twice on the first step, then from the previous step)
+    n_acc = max(math.ceil((climb_cas - cas) / cf[DV_STEP] - 1e-9), 0)
+    dcas = (climb_cas - cas) / max(n_acc, 1)
+    dt = -1.0
+    for i in range(n_acc):
+        dt, tas, tas_a, hm, p, T, U, V, lat, lon, trk, F, code = _speed_step(
+            b, P, w4, adm, cum, plat, plon, azd, aza, nid, m, t, s, h, cas, dcas, roc, dt, True)
+        if code:
+            res[R_REASON] = code
             return
-        F = ak.thrust(b, P, 0, h, p, tas, T)
-        D = ak.drag(b, P, m, h, p, tas, T, 1.0)
-        acc = (F - D - m * G * roc / tas) / m
-        if acc <= 1e-3:
-            res[R_REASON] = 3
-            return
-        dt = cf[DV_STEP] / acc
-        tas1 = tas + acc * dt
-        h1 = h + roc * dt
-        cas1 = isa.tas_to_cas(tas1, isa.pressure_s(h1), T + (isa.temperature_isa_s(h1) - isa.temperature_isa_s(h)))
-        if cas1 > climb_cas:
-            dt *= (climb_cas - cas) / (cas1 - cas)
-            h1 = h + roc * dt
         gs = ground_speed(tas, trk, U, V)
         if gs <= 0.0:
             res[R_REASON] = 8
             return
-        ff = ak.fuel_flow(b, P, F, h, p, tas, T)
+        ff = ak.fuel_flow(b, P, F, hm, p, tas, T)
         if record:
-            nrec = _rec(buf, nrec, t, s, lat, lon, h, cas, tas, isa.tas_to_mach(tas, T), gs, m, ff, PH_CLIMB)
-        s += gs * dt * R_EARTH / (R_EARTH + h)
+            nrec = _rec(buf, nrec, t, s, lat, lon, h, cas, tas_a, isa.tas_to_mach(tas_a, T), gs, m, ff, PH_CLIMB)
+        s += gs * dt * R_EARTH / (R_EARTH + hm)
         m -= ff * dt
         t += dt
-        h = h1
-        if cas1 > climb_cas:
-            cas = climb_cas
-        else:
-            cas = cas1
-        p = isa.pressure_s(h)
-        tas = isa.cas_to_tas(cas, p, T)
+        h += roc * dt
+        cas += dcas
         if h >= h_toc:
             break
+    cas = min(cas, climb_cas)
     h_x = min(isa.crossover_altitude_s(climb_cas, climb_mach), h_toc)
     for mode in range(2):                   # 0: constant CAS to the crossover, 1: constant Mach to TOC
         top = h_x if mode == 0 else h_toc
@@ -382,7 +419,7 @@ def run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
                 cur_mach = mach
         m, t, s, nrec, code, gs_last, ff_last = _cruise(b, P, w4, adm, cf, cum, plat, plon,
                                                         azd, aza, nid, m, t, s, end_s, h, mach, level, buf, nrec,
-                                                        record, True)
+                                                        record, True, nocache)
         if code:
             res[R_REASON] = code
             res[R_WHERE] = s
@@ -402,8 +439,31 @@ def run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
         level = -1
 
     # ------------------------------------------------ TOD loop
-    t_f = t_eoc + (s_total - s_eoc) / max(gs_last, 50.0)
-    m_f = m_eoc - 0.6 * ff_last * (t_f - t_eoc)
+    # the final cruise is flown once from EOC to WPT_final, its step starts
+    # cached: each iteration then costs one descent and one partial step
+    cache = np.empty((cum.size * 4 + 8, 5))
+    m_x, t_x, fail_s, nc, fcode, gs_l, ff_l = _cruise(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m_eoc,
+                                                      t_eoc, s_eoc, s_total, h_c, final_mach, level, buf, 0, False,
+                                                      True, cache)
+    if fcode == 0:
+        fail_s = np.inf
+    elif nc == 0:
+        res[R_REASON] = fcode
+        res[R_WHERE] = s_eoc
+        return
+    # first estimate at WPT_final: the state there had the cruise gone on, plus
+    # the fuel a descent saves and the time it loses (empirical: for a descent
+    # of (h_c - h_end) the cruise fuel and time of 18 and 9 times that
+    # distance; a better first estimate only saves iterations)
+    t_f = t_x
+    m_f = m_x
+    if fcode == 0:
+        tau = (h_c - cf[H_END]) / max(gs_l, 50.0)
+        t_f = t_x + 9.0 * tau
+        m_f = m_x + 18.0 * ff_l * tau
+    else:
+        t_f = t_eoc + (s_total - s_eoc) / max(gs_last, 50.0)
+        m_f = m_eoc - 0.6 * ff_last * (t_f - t_eoc)
     converged = False
     nd = 0
     it = 0
@@ -419,12 +479,11 @@ def run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
         if s_b < s_eoc:
             res[R_REASON] = 6
             return
-        m_c, t_c, s_c, nr2, code, gs_l, ff_l = _cruise(b, P, w4, adm, cf, cum, plat, plon, azd,
-                                                       aza, nid, m_eoc, t_eoc, s_eoc, s_b, h_c, final_mach, level, buf,
-                                                       nrec, record, True)
+        m_c, t_c, code = _cruise_from_cache(b, P, w4, adm, cum, plat, plon, azd, aza, nid, cache, nc, fail_s, h_c,
+                                            final_mach, level, s_b)
         if code:
-            res[R_REASON] = code
-            res[R_WHERE] = s_c
+            res[R_REASON] = fcode if code < 0 else code
+            res[R_WHERE] = fail_s if code < 0 else s_b
             return
         dm = m_c - m_b
         dtt = t_c - t_b
@@ -432,8 +491,6 @@ def run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
         t_tod = t_c
         if abs(dm) <= cf[TOD_DM] and abs(dtt) <= cf[TOD_DT]:
             converged = True
-            if record:
-                nrec = nr2
             break
         m_f += dm
         t_f += dtt
@@ -442,6 +499,9 @@ def run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
         res[R_REASON] = 7
         return
     if record:
+        m_c, t_c, s_c, nrec, code, gs_l, ff_l = _cruise(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m_eoc,
+                                                        t_eoc, s_eoc, s_tod, h_c, final_mach, level, buf, nrec,
+                                                        record, False, nocache)
         for q in range(nd - 1, -1, -1):
             if nrec < buf.shape[0]:
                 buf[nrec, :] = dbuf[q, :]
@@ -460,66 +520,157 @@ def run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
     res[R_VALID] = 1.0
 
 
-@njit(cache=True, error_model='numpy', fastmath=FAST)
+@njit(cache=True, inline='always', error_model='numpy', fastmath=FAST)
+def _step_end(cum, s, end_s, max_ds):
+    """End of the cruise step starting at s: the next waypoint, or the next of
+    equal sub-steps of a leg longer than ``max_ds``; never beyond end_s."""
+    k = cell(cum, s)
+    if cum[k + 1] <= s + 1e-3 and k + 2 < cum.size:
+        k += 1
+    a = cum[k]
+    leg = cum[k + 1] - a
+    nxt = cum[k + 1]
+    n = math.ceil(leg / max_ds - 1e-9)
+    if n > 1:
+        d = leg / n
+        q = math.floor((s - a) / d + 1e-9) + 1.0
+        nxt = a + q * d
+        if nxt <= s + 1e-3:
+            nxt = a + (q + 1.0) * d
+        nxt = min(nxt, cum[k + 1])
+    return min(nxt, end_s)
+
+
+@njit(cache=True, inline='always', error_model='numpy', fastmath=FAST)
+def _advance(b, P, w4, adm, cum, plat, plon, azd, aza, nid, m, t, s, ff, gs, s1, h, p, mach, level):
+    """One level constant-Mach step from s (fuel flow ``ff`` and ground speed
+    ``gs`` evaluated there) to s1, trapezoidal in time and fuel: predict the
+    mass at s1, evaluate weather, drag, fuel flow and ground speed there, then
+    average the rates. Returns the state at s1, its evaluation (reused as the
+    next step's start: its fuel flow, and the drag at load factor 1.2 for the
+    climb-margin check, are at the predicted mass, which differs from the
+    corrected one by a second-order amount) and a code."""
+    dsa = (s1 - s) * (R_EARTH + h) / R_EARTH
+    dt0 = dsa / gs
+    m_p = m - ff * dt0
+    T, U, V, lat, lon, trk = _wx(w4, adm, s1, h, p, t + dt0, cum, plat, plon, azd, aza, nid, level)
+    if T != T:
+        return m, t, ff, gs, T, -1.0, 9
+    tas = isa.mach_to_tas(mach, T)
+    d1, d12 = ak.drag_pair(b, P, m_p, 1.2 * m_p, h, p, tas, T)
+    ff1 = ak.fuel_flow(b, P, d1, h, p, tas, T)
+    gs1 = ground_speed(tas, trk, U, V)           # along the track leaving s1
+    gs_end = gs1
+    k = cell(cum, s)
+    if abs(s1 - cum[k + 1]) < 1e-3:              # s1 is a waypoint: arrive on this leg's track
+        gs_end = ground_speed(tas, aza[k], U, V)
+    if gs1 <= 0.0 or gs_end <= 0.0:
+        return m, t, ff, gs, T, d12, 8
+    dt = 0.5 * dsa * (1.0 / gs + 1.0 / gs_end)
+    return m - 0.5 * (ff + ff1) * dt, t + dt, ff1, gs1, T, d12, 0
+
+
+@njit(cache=True, error_model='numpy', fastmath=FAST, _nrt=False)
 def _cruise(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, end_s, h, mach, level,
-            buf, nrec, record, check):
-    """Level flight at constant Mach from s to end_s; steps end at nodes.
+            buf, nrec, record, check, cache):
+    """Level flight at constant Mach from s to end_s; steps end at waypoints
+    (and split legs longer than MAX_DS), integrated by :func:`_advance`.
 
     Envelope: the speed and altitude limits are constant along a level,
     constant-Mach section and are checked once; speed stability is checked at
-    the section's first step (the minimum-drag Mach only falls as the mass
-    falls); the climb margin, which depends on the temperature met, at every
-    step."""
+    the section's first point (the minimum-drag Mach only falls as the mass
+    falls); the climb margin, which depends on the temperature met, at the
+    start of every step.
+
+    ``cache`` (rows s, m, t, ff, gs; or a 0-row array): the state at the start
+    of every step is stored there, for :func:`_cruise_from_cache`; the row
+    count is returned in place of ``nrec``. Returns (m, t, s, nrec, code, gs,
+    ff)."""
     p = isa.pressure_s(h)
     gs = 200.0
     ff = 0.0
-    if check and s < end_s - 1e-3:
+    if s >= end_s - 1e-3:
+        return m, t, s, nrec, 0, gs, ff
+    if check:
         code = limits_code(cf, h, p, mach)
         if code:
             return m, t, s, nrec, code, gs, ff
-    first = True
-    while s < end_s - 1e-3:
-        k = cell(cum, s)
-        nxt = cum[k + 1]
-        if nxt <= s + 1e-3:
-            nxt = cum[min(k + 2, cum.size - 1)]
-        s1 = min(nxt, end_s, s + cf[MAX_DS])
-        T, U, V, lat, lon, trk = _wx(w4, adm, s, h, p, t, cum, plat, plon, azd, aza, nid, level)
-        if T != T:
-            return m, t, s, nrec, 9, gs, ff
-        tas = isa.mach_to_tas(mach, T)
-        D = ak.drag(b, P, m, h, p, tas, T, 1.0)
+    T, U, V, lat, lon, trk = _wx(w4, adm, s, h, p, t, cum, plat, plon, azd, aza, nid, level)
+    if T != T:
+        return m, t, s, nrec, 9, gs, ff
+    tas = isa.mach_to_tas(mach, T)
+    D = ak.drag(b, P, m, h, p, tas, T, 1.0)
+    if check:
+        code = stability_code(b, P, m, h, p, tas, T, mach, D)
+        if code:
+            return m, t, s, nrec, code, gs, ff
+    ff = ak.fuel_flow(b, P, D, h, p, tas, T)
+    gs = ground_speed(tas, trk, U, V)
+    if gs <= 0.0:
+        return m, t, s, nrec, 8, gs, ff
+    nc = 0
+    d12 = -1.0
+    while True:
         if check:
-            code = margin_code(b, P, m, h, p, tas, T)
-            if code == 0 and first:
-                code = stability_code(b, P, m, h, p, tas, T, mach, D)
+            code = margin_code(b, P, m, h, p, tas, T, d12)
             if code:
-                return m, t, s, nrec, code, gs, ff
-        first = False
-        ff = ak.fuel_flow(b, P, D, h, p, tas, T)
-        gs = ground_speed(tas, trk, U, V)
-        if gs <= 0.0:
-            return m, t, s, nrec, 8, gs, ff
+                return m, t, s, nc if cache.shape[0] > 0 else nrec, code, gs, ff
+        if nc < cache.shape[0]:
+            cache[nc, 0] = s
+            cache[nc, 1] = m
+            cache[nc, 2] = t
+            cache[nc, 3] = ff
+            cache[nc, 4] = gs
+            nc += 1
         if record:
-            nrec = _rec(buf, nrec, t, s, lat, lon, h, isa.tas_to_cas(tas, p, T), tas, mach, gs, m, ff, PH_CRUISE)
-        dt = (s1 - s) * (R_EARTH + h) / R_EARTH / gs
-        # fuel flow at the step's mid mass (same weather point): second order in the step
-        m_mid = m - 0.5 * ff * dt
-        ff = ak.fuel_flow(b, P, ak.drag(b, P, m_mid, h, p, tas, T, 1.0), h, p, tas, T)
-        m -= ff * dt
-        t += dt
+            lat, lon, trk, k, f = position(s, cum, plat, plon, azd, aza)
+            nrec = _rec(buf, nrec, t, s, lat, lon, h, isa.mach_to_cas(mach, p), tas, mach, gs, m, ff, PH_CRUISE)
+        s1 = _step_end(cum, s, end_s, cf[MAX_DS])
+        m, t, ff, gs, T, d12, code = _advance(b, P, w4, adm, cum, plat, plon, azd, aza, nid, m, t, s, ff, gs,
+                                              s1, h, p, mach, level)
+        if code:
+            return m, t, s1, nc if cache.shape[0] > 0 else nrec, code, gs, ff
         s = s1
-    return m, t, s, nrec, 0, gs, ff
+        tas = isa.mach_to_tas(mach, T)
+        if s >= end_s - 1e-3:
+            break
+    return m, t, s, nc if cache.shape[0] > 0 else nrec, 0, gs, ff
 
 
-@njit(cache=True, error_model='numpy', fastmath=FAST)
+@njit(cache=True, error_model='numpy', fastmath=FAST, _nrt=False)
+def _cruise_from_cache(b, P, w4, adm, cum, plat, plon, azd, aza, nid, cache, nc, fail_s, h, mach, level, end_s):
+    """The state a :func:`_cruise` from the cache's first row to end_s would
+    reach, from the stored step starts: the last stored step start before
+    end_s, then one step to end_s. ``fail_s``: where the stored run stopped
+    with an error (its step-start margin check, or the evaluation at a step's
+    end); the error applies when the cruise to end_s would meet it."""
+    if end_s <= cache[0, 0] + 1e-3:
+        return cache[0, 1], cache[0, 2], 0
+    k = 0
+    while k + 1 < nc and cache[k + 1, 0] < end_s - 1e-3:
+        k += 1
+    if fail_s < end_s - 1e-3 and k + 1 >= nc:
+        return cache[k, 1], cache[k, 2], -1
+    s = cache[k, 0]
+    if k + 1 < nc and cache[k + 1, 0] <= end_s + 1e-3:
+        return cache[k + 1, 1], cache[k + 1, 2], 0
+    p = isa.pressure_s(h)
+    m, t, ff, gs, T, d12, code = _advance(b, P, w4, adm, cum, plat, plon, azd, aza, nid, cache[k, 1], cache[k, 2],
+                                          s, cache[k, 3], cache[k, 4], end_s, h, p, mach, level)
+    return m, t, code
+
+
+@njit(cache=True, error_model='numpy', fastmath=FAST, _nrt=False)
 def _speed_change(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, h, mach0, mach1, buf, nrec,
                   record, backward=False):
     """Level acceleration (MCRZ) or deceleration (idle) from mach0 to mach1.
 
     Forward: the state (m, t, s) is at the start of the manoeuvre. Backward
     (the descent pass): the state is at its end and is integrated back in time
-    to its start; the physics is the same forward manoeuvre."""
+    to its start; the physics is the same forward manoeuvre. The weather is
+    taken at the point where the integration starts (the manoeuvre lasts a
+    minute or two); TAS steps of at most DV_STEP, forces and fuel flow at each
+    step's middle speed."""
     if abs(mach1 - mach0) < 1e-9:
         return m, t, s, nrec, 0
     p = isa.pressure_s(h)
@@ -532,36 +683,36 @@ def _speed_change(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, h,
     v = v1 if backward else v0
     goal = v0 if backward else v1
     sign = -1.0 if backward else 1.0
-    while abs(v - goal) > 1e-6:
-        T, U, V, lat, lon, trk = _wx(w4, adm, s, h, p, t, cum, plat, plon, azd, aza, nid, -1)
-        if T != T:
-            return m, t, s, nrec, 9
-        D = ak.drag(b, P, m, h, p, v, T, 1.0)
+    n = max(math.ceil(abs(v1 - v0) / cf[DV_STEP] - 1e-9), 1)
+    dv = (goal - v) / n
+    for q in range(n):
+        vm = v + 0.5 * dv
+        D = ak.drag(b, P, m, h, p, vm, T, 1.0)
         if up:
-            F = ak.thrust(b, P, 1, h, p, v, T)
-            ff = ak.fuel_flow(b, P, F, h, p, v, T)
+            F = ak.thrust(b, P, 1, h, p, vm, T)
+            ff = ak.fuel_flow(b, P, F, h, p, vm, T)
         else:
-            F = ak.thrust(b, P, 2, h, p, v, T)
-            ff = ak.idle_fuel_flow(b, P, h, p, v, T)
+            F = ak.thrust(b, P, 2, h, p, vm, T)
+            ff = ak.idle_fuel_flow(b, P, h, p, vm, T)
         acc = (F - D) / m
         if (up and acc <= 1e-4) or (not up and acc >= -1e-4):
             return m, t, s, nrec, 3 if up else 10
-        dv = min(cf[DV_STEP], abs(goal - v))
-        dt = dv / abs(acc)
-        gs = ground_speed(v, trk, U, V)
+        dt = abs(dv) / abs(acc)
+        gs = ground_speed(vm, trk, U, V)
         if gs <= 0.0:
             return m, t, s, nrec, 8
         if record and nrec < buf.shape[0]:
+            lat, lon, trk_, k, f = position(s, cum, plat, plon, azd, aza)
             nrec = _rec(buf, nrec, t, s, lat, lon, h, isa.tas_to_cas(v, p, T), v, isa.tas_to_mach(v, T), gs, m, ff,
                         PH_ACCEL if up else PH_DECEL)
         s += sign * gs * dt * R_EARTH / (R_EARTH + h)
         m -= sign * ff * dt
         t += sign * dt
-        v = v + dv if goal > v else v - dv
+        v = v + dv
     return m, t, s, nrec, 0
 
 
-@njit(cache=True, error_model='numpy', fastmath=FAST)
+@njit(cache=True, error_model='numpy', fastmath=FAST, _nrt=False)
 def _step_climb(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, h0, h1, mach, buf,
                 nrec, record):
     """Step climb at constant Mach and a fixed rate (MCMB thrust available)."""
@@ -594,7 +745,7 @@ def _step_climb(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, h0, 
     return m, t, s, nrec, 0
 
 
-@njit(cache=True, error_model='numpy', fastmath=FAST)
+@njit(cache=True, error_model='numpy', fastmath=FAST, _nrt=False)
 def _descent_back(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, s, t, m, h_c,
                   final_mach, desc_mach, desc_cas, dbuf, record):
     """Integrate the descent backwards from WPT_final (s, t, m at 10,000 ft /
@@ -604,37 +755,27 @@ def _descent_back(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, s, t, m, h_
     h = cf[H_END]
     cas = cf[CAS_END]
     rod = cf[DECEL_ROD]
-    # decelerating descent (backwards: the speed grows back to the descent CAS)
-    while cas < desc_cas - 1e-6:
-        p = isa.pressure_s(h)
-        T, U, V, lat, lon, trk = _wx(w4, adm, s, h, p, t, cum, plat, plon, azd, aza, nid, -1)
-        if T != T:
-            return s, t, m, nd, 9
-        tas = isa.cas_to_tas(cas, p, T)
-        F = ak.thrust(b, P, 2, h, p, tas, T)
-        D = ak.drag(b, P, m, h, p, tas, T, 1.0)
-        acc = (F - D + m * G * rod / tas) / m          # forward dV/dt, must be < 0
-        if acc >= -1e-3:
-            return s, t, m, nd, 10
-        dt = cf[DV_STEP] / -acc
-        tas0 = tas - acc * dt
-        h0 = h + rod * dt
-        cas0 = isa.tas_to_cas(tas0, isa.pressure_s(h0), T + isa.temperature_isa_s(h0) - isa.temperature_isa_s(h))
-        if cas0 > desc_cas:
-            dt *= (desc_cas - cas) / (cas0 - cas)
-            h0 = h + rod * dt
-            cas0 = desc_cas
+    # decelerating descent at a fixed rate (backwards: the speed grows back to
+    # the descent CAS), CAS steps as in the accelerating climb
+    n_dec = max(math.ceil((desc_cas - cas) / cf[DV_STEP] - 1e-9), 0)
+    dcas = (desc_cas - cas) / max(n_dec, 1)
+    dt = -1.0
+    for i in range(n_dec):
+        dt, tas, tas_a, hm, p, T, U, V, lat, lon, trk, F, code = _speed_step(
+            b, P, w4, adm, cum, plat, plon, azd, aza, nid, m, t, s, h, cas, dcas, rod, dt, False)
+        if code:
+            return s, t, m, nd, code
         gs = ground_speed(tas, trk, U, V)
         if gs <= 0.0:
             return s, t, m, nd, 8
-        ff = ak.idle_fuel_flow(b, P, h, p, tas, T)
+        ff = ak.idle_fuel_flow(b, P, hm, p, tas, T)
         if record and nd < dbuf.shape[0]:
-            nd = _rec(dbuf, nd, t, s, lat, lon, h, cas, tas, isa.tas_to_mach(tas, T), gs, m, ff, PH_DESCENT)
-        s -= gs * dt * R_EARTH / (R_EARTH + h)
+            nd = _rec(dbuf, nd, t, s, lat, lon, h, cas, tas_a, isa.tas_to_mach(tas_a, T), gs, m, ff, PH_DESCENT)
+        s -= gs * dt * R_EARTH / (R_EARTH + hm)
         m += ff * dt
         t -= dt
-        h = h0
-        cas = cas0
+        h += rod * dt
+        cas += dcas
         if h >= h_c:
             break
     h_x = min(isa.crossover_altitude_s(desc_cas, desc_mach), h_c)
@@ -671,10 +812,22 @@ def _descent_back(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, s, t, m, h_
                                       desc_mach, dbuf, nd, record, True)
     if code:
         return s, t, m, nd, code
+    if record and nd < dbuf.shape[0]:           # the TOD itself: where the descent (or its speed change) starts
+        p = isa.pressure_s(h_c)
+        T, U, V, lat, lon, trk = _wx(w4, adm, s, h_c, p, t, cum, plat, plon, azd, aza, nid, -1)
+        tas = isa.mach_to_tas(final_mach, T)
+        up = desc_mach > final_mach
+        if up:
+            ff = ak.fuel_flow(b, P, ak.thrust(b, P, 1, h_c, p, tas, T), h_c, p, tas, T)
+        else:
+            ff = ak.idle_fuel_flow(b, P, h_c, p, tas, T)
+        ph = PH_DESCENT if abs(desc_mach - final_mach) < 1e-9 else (PH_ACCEL if up else PH_DECEL)
+        nd = _rec(dbuf, nd, t, s, lat, lon, h_c, isa.mach_to_cas(final_mach, p), tas, final_mach,
+                  ground_speed(tas, trk, U, V), m, ff, ph)
     return s, t, m, nd, 0
 
 
-@njit(cache=True, error_model='numpy', fastmath=FAST)
+@njit(cache=True, error_model='numpy', fastmath=FAST, _nrt=False)
 def _cfp(b, P, w4, cf, m, lat, lon, t, alt_ft, mach, floor_ft):
     """Nearest valid (altitude ft, Mach): the planned altitude if any Mach is
     valid there (closest Mach), else the highest valid altitude down to

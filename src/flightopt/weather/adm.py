@@ -129,7 +129,7 @@ def build_for_grid(wx, grid, alt_ft, t_window=None, direct: bool = True) -> ADM:
 
 
 # ---------------------------------------------------------------- kernels
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _build_direct(data, t_ax, p_ax, lat_ax, lon_ax, lat, lon, levels, idx):
     n, nl, ni = lat.size, levels.size, idx.size
     d0 = np.empty((n, nl, ni, 3))
@@ -172,8 +172,8 @@ def _build_direct(data, t_ax, p_ax, lat_ax, lon_ax, lat, lon, levels, idx):
                 for v in range(3):
                     # corner values v_T: bit0 lat, bit1 lon, bit2 p, bit3 t
                     for s in range(16):
-                        c[s] = data[v, m1 if s & 8 else m, ip1 if s & 4 else ip,
-                                    iy + (s & 1), ix + (s >> 1 & 1)]
+                        c[s] = data[m1 if s & 8 else m, ip1 if s & 4 else ip,
+                                    iy + (s & 1), ix + (s >> 1 & 1), v]
                     # inclusion-exclusion sum_{T in S} (-1)^{|S|-|T|} v_T, one axis at a time
                     for b in range(4):
                         bit = 1 << b
@@ -190,7 +190,7 @@ def _build_direct(data, t_ax, p_ax, lat_ax, lon_ax, lat, lon, levels, idx):
     return d0, dm
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _build_4d(data, t_ax, p_ax, lat_ax, lon_ax, lat, lon, levels, idx):
     n, nl, ni = lat.size, levels.size, idx.size
     d0 = np.empty((n, nl, ni, 3))
@@ -217,19 +217,21 @@ def _build_4d(data, t_ax, p_ax, lat_ax, lon_ax, lat, lon, levels, idx):
     return d0, dm
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model='numpy', _nrt=False)
 def adm_point(dd, t_edges, t_lo, t_hi, node, level, t):
     """T, U, V at (node, level, t) from the ADM: one interval search and a
     multiply-add per variable; NaNs outside the covered time range."""
     if t < t_lo or t > t_hi:
         return np.nan, np.nan, np.nan
-    lo = cell(t_edges, t)
+    lo = 0                                   # a handful of intervals: a scan beats a division
+    while lo < t_edges.size - 2 and t_edges[lo + 1] <= t:
+        lo += 1
     dt = t - t_edges[lo]
-    c = dd[node, level, lo]
-    return c[0] + c[3] * dt, c[1] + c[4] * dt, c[2] + c[5] * dt
+    return (dd[node, level, lo, 0] + dd[node, level, lo, 3] * dt, dd[node, level, lo, 1] + dd[node, level, lo, 4] * dt,
+            dd[node, level, lo, 2] + dd[node, level, lo, 5] * dt)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model='numpy')
 def adm_many(dd, t_edges, t_lo, t_hi, node, level, t, out):
     """Compiled loop of :func:`adm_point` over 1-D arrays into out (3, N)."""
     for k in range(node.size):

@@ -71,6 +71,12 @@ class WeatherGrid:
 
     variables = ("T", "U", "V")
 
+    def __post_init__(self):
+        # one copy in memory, interleaved for the compiled kernels; ``data`` is a view of it
+        il = np.ascontiguousarray(np.moveaxis(np.asarray(self.data, dtype=np.float64), 0, -1))
+        object.__setattr__(self, "_interleaved", il)
+        object.__setattr__(self, "data", np.moveaxis(il, -1, 0))
+
     @property
     def time_s(self) -> np.ndarray:
         return self.times.astype("datetime64[s]").astype(np.int64).astype(np.float64)
@@ -82,8 +88,9 @@ class WeatherGrid:
 
     @property
     def kernel_args(self):
-        """(data, time_s, levels_pa, lat, lon_axis) for the compiled kernels."""
-        return (self.data, self.time_s, self.levels_pa, self.lat, self.lon_axis)
+        """(data (nt, nlev, nlat, nlon, 3), time_s, levels_pa, lat, lon_axis) for
+        the compiled kernels."""
+        return (self._interleaved, self.time_s, self.levels_pa, self.lat, self.lon_axis)
 
     # ------------------------------------------------------------ coverage
     def check_coverage(self, lat, lon, pressure_pa, time_s) -> None:
@@ -127,7 +134,7 @@ class WeatherGrid:
         """
         t = to_epoch_s(time)
         self.check_coverage(lat, lon, pressure_pa, t)
-        out = interp_numpy(*self.kernel_args, lat, lon, pressure_pa, t)
+        out = interp_numpy(self.data, *self.kernel_args[1:], lat, lon, pressure_pa, t)
         return out[0], out[1], out[2]
 
     # ------------------------------------------------------------ description

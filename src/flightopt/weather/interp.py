@@ -11,10 +11,14 @@ Two forms:
 * :func:`interp_numpy` — vectorised numpy (reference; chunked, so memory is
   bounded for millions of points);
 * :func:`interp_point` — numba-compiled scalar lookup for the simulator, and
-  :func:`interp_many` — a compiled loop over points calling it.
+  :func:`interp_many` — a compiled loop over points calling it. These take the
+  variables interleaved last, ``(nt, nlev, nlat, nlon, 3)``
+  (:attr:`WeatherGrid.kernel_args`), so that one grid corner is one cache line.
 
-Points are located with a search on each axis and weights computed from the
-axis values themselves, so grid values are reproduced exactly at nodes.
+Points are located with a search on each axis (a guess from the axis' mean
+spacing, corrected by walking: exact for any ascending axis, one step on a
+regular one) and weights computed from the axis values themselves, so grid
+values are reproduced exactly at nodes.
 """
 
 from __future__ import annotations
@@ -79,21 +83,26 @@ def _interp_chunk(data, t_ax, p_ax, lat_ax, lon_ax, lat, lon, p, t):
 
 
 # ---------------------------------------------------------------- compiled
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model='numpy', _nrt=False, inline='always')
 def cell(axis, x):
-    """Largest i < n - 1 with axis[i] <= x (0 if x < axis[0]); binary search."""
-    lo = 0
-    hi = axis.size - 1
-    while hi - lo > 1:
-        mid = (lo + hi) >> 1
-        if axis[mid] <= x:
-            lo = mid
-        else:
-            hi = mid
-    return lo
+    """Largest i < n - 1 with axis[i] <= x (0 if x < axis[0]): a guess from the
+    mean spacing, then walking to the right cell."""
+    n = axis.size
+    if n < 3:
+        return 0
+    a0 = axis[0]
+    span = axis[n - 1] - a0
+    i = int((x - a0) / span * (n - 1)) if x > a0 else 0
+    if i > n - 2:
+        i = n - 2
+    while i > 0 and axis[i] > x:
+        i -= 1
+    while i < n - 2 and axis[i + 1] <= x:
+        i += 1
+    return i
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model='numpy', _nrt=False, inline='always')
 def locate(axis, x):
     """Compiled scalar form of :func:`locate_numpy`: cell index and weight."""
     if axis.size == 1:
@@ -103,7 +112,7 @@ def locate(axis, x):
     return i, (x - a) / (axis[i + 1] - a)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model='numpy', _nrt=False)
 def inside(t_ax, p_ax, lat_ax, lon_ax, lat, lon, p, t):
     """True if the point is inside the forecast's coverage (lon already reduced)."""
     if t_ax.size > 1 and (t < t_ax[0] or t > t_ax[-1]):
@@ -115,10 +124,12 @@ def inside(t_ax, p_ax, lat_ax, lon_ax, lat, lon, p, t):
     return lon_ax[0] <= lon <= lon_ax[-1]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model='numpy', _nrt=False)
 def interp_point(data, t_ax, p_ax, lat_ax, lon_ax, lat, lon, p, t):
-    """T [K], U, V [m/s] at one point; NaNs if the point is outside coverage."""
-    lon = lon_ax[0] + (lon - lon_ax[0]) % 360.0
+    """T [K], U, V [m/s] at one point; NaNs if the point is outside coverage.
+    ``data``: (nt, nlev, nlat, nlon, 3), the variables interleaved last."""
+    if lon < lon_ax[0] or lon >= lon_ax[0] + 360.0:
+        lon = lon_ax[0] + (lon - lon_ax[0]) % 360.0
     if not inside(t_ax, p_ax, lat_ax, lon_ax, lat, lon, p, t):
         return np.nan, np.nan, np.nan
     it, wt = locate(t_ax, t)
@@ -136,11 +147,12 @@ def interp_point(data, t_ax, p_ax, lat_ax, lon_ax, lat, lon, p, t):
             fp = ft * (1.0 if nz == 1 else (wp if dp else 1.0 - wp))
             for dy in range(2):
                 fy = fp * (wy if dy else 1.0 - wy)
-                for dx in range(2):
-                    f = fy * (wx if dx else 1.0 - wx)
-                    r0 += f * data[0, it + dt, ip + dp, iy + dy, ix + dx]
-                    r1 += f * data[1, it + dt, ip + dp, iy + dy, ix + dx]
-                    r2 += f * data[2, it + dt, ip + dp, iy + dy, ix + dx]
+                f0 = fy * (1.0 - wx)
+                f1 = fy * wx
+                row = data[it + dt, ip + dp, iy + dy]
+                r0 += f0 * row[ix, 0] + f1 * row[ix + 1, 0]
+                r1 += f0 * row[ix, 1] + f1 * row[ix + 1, 1]
+                r2 += f0 * row[ix, 2] + f1 * row[ix + 1, 2]
     return r0, r1, r2
 
 
