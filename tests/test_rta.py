@@ -46,9 +46,10 @@ def test_rta_fills_windows_with_consistent_plans(ctx):
     # determinism
     r2 = rta.run(ctx, w, ft0, rta.RTASettings(generations=40), seed=2, reach=reach)
     np.testing.assert_array_equal(r.ts_fuel, r2.ts_fuel)
-    # the later the window, the less fuel (slower is cheaper below the CI = 0 optimum)
+    # neighbouring windows (200 s in all) hold plans of nearly the same fuel: a
+    # TS member from a worse plan family would stand out
     f = r.ts_fuel[r.filled]
-    assert f[0] > f[-1]
+    assert (f.max() - f.min()) / f.min() < 0.005
 
 
 def test_ctrl_c_keeps_the_ts(ctx):

@@ -150,15 +150,21 @@ def lateral_crossover(rng, a: np.ndarray, b: np.ndarray, grid) -> np.ndarray:
     return child
 
 
-def lateral_mutation(rng, a: np.ndarray, grid) -> np.ndarray:
+def lateral_mutation(rng, a: np.ndarray, grid, uniform_share: float = 1.0) -> np.ndarray:
     """At a random inner node, change the offset by a step within Nw of the
-    previous node's and shift all later offsets by the same amount, clipped to the grid."""
+    previous node's and shift all later offsets by the same amount, clipped to
+    the grid. The new offset is drawn uniformly from the allowed ones with
+    probability ``uniform_share``, else it is the current offset +- 1 lateral
+    step (a creep move, for the RTA local search)."""
     n = a.size - 1
     k = int(rng.integers(1, n))
     lim = diamond(grid)
     lo = max(a[k - 1] - grid.nw, -lim[k])
     hi = min(a[k - 1] + grid.nw, lim[k])
-    new = int(rng.integers(lo, hi + 1))
+    if uniform_share >= 1.0 or rng.random() < uniform_share:
+        new = int(rng.integers(lo, hi + 1))
+    else:
+        new = int(min(max(a[k] + (1 if rng.random() < 0.5 else -1), lo), hi))
     child = a.copy()
     child[k:] = np.clip(a[k:] + (new - a[k]), -lim[k:], lim[k:])
     child[-1] = 0

@@ -43,6 +43,7 @@ class RTASettings:
     both_components: bool = False       # crossover on lateral and vertical at once
     correct_initial: bool = True        # CFP on the initial population only
     local_uniform_share: float = 0.5    # local search: share of uniform (vs creep) value draws
+    local_lateral_uniform_share: float = 0.5   # the same for the lateral offset (creep = +-1 step)
     penalty_time_factor: float = 3.0    # x ft_RTA0
     penalty_fuel_factor: float = 1.5    # x fuel on board
 
@@ -273,7 +274,7 @@ def run(ctx, windows: Windows, ft0: float, settings: RTASettings = RTASettings()
             if settings.local_search:
                 for k in np.flatnonzero(np.isfinite(ts_fuel)):
                     if rng.random() < 0.5:
-                        kids_l.append(op.lateral_mutation(rng, ts_lat[k], g))
+                        kids_l.append(op.lateral_mutation(rng, ts_lat[k], g, settings.local_lateral_uniform_share))
                         kids_v.append(ts_vert[k].copy())
                     else:
                         kids_l.append(ts_lat[k].copy())
