@@ -186,3 +186,27 @@ def build(start, end, *, step_nm: float = 50.0, max_dev_nm: float = 500.0,
                        side=side, nw=nw, step_m=step, lateral_step_m=lstep, lat=lat, lon=lon,
                        usable=usable, node_id=node_id, seg_len_m=seg_len, seg_az_dep=az_dep,
                        seg_az_arr=az_arr, ort_az=caz)
+
+
+def from_waypoints(lat, lon, earth: str = "wgs84") -> RoutingGrid:
+    """A one-column "grid" through a list of waypoints (an arbitrary route, e.g.
+    a reference plan from a recorded track): N = waypoints - 1 segments,
+    side = nw = 0, so the only lateral plan is all zeros and the simulator flies
+    the geodesic legs between the waypoints."""
+    lat = np.asarray(lat, dtype=np.float64)
+    lon = geo.unwrap_lon(np.asarray(lon, dtype=np.float64))
+    if lat.ndim != 1 or lat.size < 3 or lat.shape != lon.shape:
+        raise GridError(f"a route needs at least 3 waypoints (lat, lon arrays of one shape), got {lat.size}")
+    if np.any(np.abs(lat) > 90.0):
+        raise GridError("waypoint latitude outside [-90, 90]")
+    d, a1, a2 = geo.inverse(lat[:-1], lon[:-1], lat[1:], lon[1:], earth)
+    if np.any(d < 1.0):
+        raise GridError("two consecutive waypoints coincide")
+    n = lat.size - 1
+    length, _, _ = geo.inverse(lat[0], lon[0], lat[-1], lon[-1], earth)
+    caz = np.concatenate([a1, [a2[-1]]])
+    return RoutingGrid(start=(float(lat[0]), float(lon[0])), end=(float(lat[-1]), float(lon[-1])), earth=earth,
+                       ort_m=float(length), n_seg=n, side=0, nw=0, step_m=float(d.mean()), lateral_step_m=0.0,
+                       lat=lat[:, None].copy(), lon=lon[:, None].copy(), usable=np.ones((n + 1, 1), dtype=bool),
+                       node_id=np.arange(n + 1, dtype=np.int64)[:, None], seg_len_m=d[:, None, None].copy(),
+                       seg_az_dep=a1[:, None, None].copy(), seg_az_arr=a2[:, None, None].copy(), ort_az=caz)

@@ -972,6 +972,182 @@ def experiment_rta(scenario_name, variants, runs, generations, out_dir):
 
 
 # ---------------------------------------------------------------- demo
+# ---------------------------------------------------------------- recorded tracks
+@cli.group(cls=_Group)
+def track():
+    """Recorded flight tracks (Flightradar24 JSON, CSV, OpenSky/traffic CSV or parquet)."""
+
+
+@track.command("info")
+@click.argument("file", type=click.Path(dir_okay=False))
+@click.option("--json", "as_json", is_flag=True, help="Print JSON instead of a table.")
+def track_info(file, as_json):
+    """Describe a recorded track after cleaning: aircraft, origin/destination,
+    points, duration [h], gaps over 10 min, estimated points, what cleaning
+    removed or filled and why, the cruise altitude steps (FL, where, when) and
+    the 10,000 ft climb/descent cut points.
+
+    Example: flightopt track info src/flightopt/data/fr24_wk24_lszh_mmun_20240406.json
+    """
+    from flightopt import tracks
+
+    d = tracks.info(tracks.clean(tracks.read(file)))
+    if as_json:
+        click.echo(json.dumps(d, indent=2))
+        return
+    t = Table(title=f"track {d.get('file', file)}", show_header=False)
+    for key in ("flight", "callsign", "aircraft", "aircraft_name", "registration", "origin", "destination",
+                "source", "points", "start_utc", "end_utc", "duration_h", "max_alt_ft", "estimated_points"):
+        if key in d:
+            t.add_row(key, str(d[key]))
+    cp = d["cut_points"]
+    if "error" in cp:
+        t.add_row("cut points", cp["error"])
+    else:
+        for name in ("climb", "descent"):
+            c = cp[name]
+            t.add_row(f"10,000 ft {name} point", f"#{c['index']} {c['time_utc']} {c['lat']:.4f} {c['lon']:.4f} "
+                                                 f"{c['alt_ft']:.0f} ft")
+        t.add_row("segment", f"{d['segment']['duration_h']} h, {d['segment']['track_nm']} NM along the track")
+    console.print(t)
+    if d["altitude_steps"]:
+        st = Table(title="cruise levels (step climbs)")
+        for col in ("FL", "from (UTC)", "lat", "lon", "NM from the climb point"):
+            st.add_column(col, justify="right")
+        for s in d["altitude_steps"]:
+            st.add_row(str(s["fl"]), s["time_utc"], f"{s['lat']:.3f}", f"{s['lon']:.3f}", f"{s['dist_nm']:.0f}")
+        console.print(st)
+    if d["gaps_over_10_min"]:
+        console.print("gaps over 10 min: " + ", ".join(f"{g['from_utc'][11:16]}-{g['to_utc'][11:16]} "
+                                                       f"({g['minutes']} min)" for g in d["gaps_over_10_min"]))
+    for r in d["cleaning"]:
+        console.print(f"cleaning: {r['rule']}: {r['count']} {r['action']} ({r['why']})")
+
+
+def _reference(track_file, aircraft, scenario_name, ci, seed, out_dir, runs=None, generations=None,
+               quiet=False) -> dict:
+    """Reference plan of a recorded track vs the optimum: compute and write everything."""
+    import os
+
+    from rich.progress import Progress
+
+    from flightopt import tracks
+    from flightopt.optimize import reference as R
+    from flightopt.optimize.outputs import cruise_wind
+    from flightopt.report import comparison_profile, route_map
+    from flightopt.scenario import load_scenario
+    from flightopt.units import NM
+
+    tr = tracks.clean(tracks.read(track_file))
+    i0, i1 = tracks.cut_points(tr)
+    route = tracks.reference_route(tr, i0, i1)
+    base = load_scenario(scenario_name) if scenario_name else None
+    sc, mass = R.track_scenario(tr, i0, i1, base, aircraft)
+    ci = sc.cost.ci if ci is None else ci
+    os.makedirs(out_dir, exist_ok=True)
+    with Progress(console=console, disable=quiet) as bar:
+        t_ref = bar.add_task("reference plan (speed-only GA, 5 runs)", total=R.REFERENCE_RUNS * (
+            (generations or R.REFERENCE_GA["generations"]) + 1))
+        ref = R.reference_plan(sc, route, ci, seed=seed, runs=runs or R.REFERENCE_RUNS, generations=generations,
+                               progress=lambda r, g, c: bar.advance(t_ref))
+        t_opt = bar.add_task("optimum (GA on the routing grid)", total=(generations or 500) + 1)
+        ctx, res, opt = R.optimum(sc, ci, seed=seed, generations=generations,
+                                  progress=lambda g, c, v: bar.advance(t_opt))
+    dev = tracks.max_deviation_nm(tr, i0, i1, route.lat, route.lon)
+    rec_time = float(tr.time_s[i1] - tr.time_s[i0])
+    comp = {"track": os.path.basename(track_file), "scenario": sc.name, "aircraft": sc.aircraft.type,
+            "backend": ctx.aircraft.backend, "ci": ci, "seed": seed,
+            "reference": R.summary(ref.result), "optimized": R.summary(opt),
+            "reduction_pct": round(R.reduction_pct(ref.result.total_cost_kg, opt.total_cost_kg), 3),
+            "fuel_reduction_pct": round(R.reduction_pct(ref.result.fuel_kg, opt.fuel_kg), 3),
+            "recorded_flight_time_s": round(rec_time, 1),
+            "mass": {"start_mass_kg": round(ctx.mass_kg), "fuel_on_board_kg": round(ctx.fuel_kg), **mass},
+            "reference_runs_total_cost_kg": [round(c, 1) for c in ref.runs],
+            "reference_route": {"waypoints": len(route.lat), "max_track_deviation_nm": round(dev, 3),
+                                "cruise_alt_ft": list(route.cruise_alt_ft),
+                                "recorded_steps": [{"fl": s["fl"], "time_utc": s["time_utc"]} for s in route.steps]},
+            "cut_points": {"climb": {"index": i0, "time_utc": tracks._iso(tr.time_s[i0])},
+                           "descent": {"index": i1, "time_utc": tracks._iso(tr.time_s[i1])}},
+            "cleaning": list(tr.report),
+            "weather_note": "the scenario's forecast (wk24: the stand-in GFS field of 2011-01-15, not the weather of "
+                            "the recorded day): reference and optimum fly the same weather, the recorded flight did "
+                            "not, so the simulated times differ from the recorded one",
+            "wall_s": round(ref.wall_s, 1)}
+    with open(os.path.join(out_dir, "reference_plan.json"), "w") as fh:
+        json.dump(R.route_json(route, ref.plan, sc, ref.result, ci), fh, indent=2)
+    with open(os.path.join(out_dir, "optimized_plan.json"), "w") as fh:
+        fh.write(res.plan().to_json())
+    with open(os.path.join(out_dir, "comparison.json"), "w") as fh:
+        json.dump(comp, fh, indent=2, default=float)
+    fmt_t = lambda x: f"{x // 3600:.0f} h {x % 3600 / 60:04.1f} min"  # noqa: E731
+    md = [f"# {comp['track']}: reference plan vs optimum (CI {ci:g})", "",
+          f"Scenario `{sc.name}`, aircraft {sc.aircraft.type} ({ctx.aircraft.backend}), seed {seed}; start mass "
+          f"{ctx.mass_kg:,.0f} kg with {ctx.fuel_kg:,.0f} kg fuel ({mass['rule']}).", "",
+          "| plan | fuel (kg) | time | total cost (kg) |", "| --- | ---: | ---: | ---: |",
+          f"| reference (recorded route and levels, speeds optimised) | {ref.result.fuel_kg:,.0f} | "
+          f"{fmt_t(ref.result.time_s)} | {ref.result.total_cost_kg:,.0f} |",
+          f"| optimum (routing grid, GA) | {opt.fuel_kg:,.0f} | {fmt_t(opt.time_s)} | {opt.total_cost_kg:,.0f} |", "",
+          f"Total-cost reduction: **{comp['reduction_pct']:.2f} %** (fuel {comp['fuel_reduction_pct']:.2f} %). "
+          f"Recorded flight time 10,000 ft -> 10,000 ft: {fmt_t(rec_time)}.", "",
+          f"Reference route: {len(route.lat)} waypoints, every cleaned track point within {dev:.2f} NM; cruise "
+          f"levels {', '.join(f'FL{a // 100}' for a in route.cruise_alt_ft)} (recorded steps "
+          f"{' -> '.join('FL' + str(s['fl']) for s in route.steps)}).", "",
+          "Cleaning: " + "; ".join(f"{r['rule']}: {r['count']} {r['action']}" for r in tr.report) + ".", "",
+          comp["weather_note"] + "."]
+    with open(os.path.join(out_dir, "comparison.md"), "w") as fh:
+        fh.write("\n".join(md) + "\n")
+    g = ctx.grid
+    la_o, lo_o = res.plan().lateral.latlon(g)
+    routes = [("recorded track", tr.lat[i0:i1 + 1], np.asarray(tracks.geo.unwrap_lon(tr.lon[i0:i1 + 1])),
+               {"color": "0.5", "lw": 1.0}),
+              ("reference plan", route.lat, route.lon, {"color": "tab:blue", "lw": 1.6}),
+              ("optimum", la_o, lo_o, {"color": "tab:red", "lw": 2.0})]
+    alt = max(set(res.plan().vertical.cruise_alt_ft), key=res.plan().vertical.cruise_alt_ft.count)
+    route_map(g, routes, os.path.join(out_dir, "map.png"), wind=cruise_wind(ctx, alt),
+              title=f"{comp['track']}: recorded, reference and optimum (CI {ci:g}), wind at FL{alt // 100}")
+    d = tr.along_track_m()
+    comparison_profile(((d[i0:i1 + 1] - d[i0]) / NM, tr.alt_ft[i0:i1 + 1]), ref.result, opt,
+                       os.path.join(out_dir, "profile.png"), f"{comp['track']}: vertical profiles (CI {ci:g})")
+    return comp
+
+
+@cli.command("reference")
+@click.option("--track", "track_file", required=True, type=click.Path(dir_okay=False),
+              help="Recorded track file (Flightradar24 JSON, CSV, OpenSky/traffic CSV or parquet).")
+@click.option("--aircraft", default=None, help="ICAO type (default: the track's, e.g. A343).")
+@click.option("--scenario", "scenario_name", default=None,
+              help="Scenario for mass, weather, grid and CI (e.g. wk24); its endpoints are replaced by the "
+                   "track's 10,000 ft points. Default: the embedded forecast and a mass from the recorded time.")
+@click.option("--ci", type=click.FloatRange(0, 999), default=None, help="Cost index [kg/min] (default: the scenario's, 30).")
+@click.option("--seed", type=int, default=1, show_default=True, help="Random seed (same seed, same result).")
+@click.option("--generations", type=click.IntRange(1, 100_000), default=None,
+              help="GA generations for both searches (default: 300 for the reference, 500 for the optimum).")
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Output folder.")
+def reference_cmd(track_file, aircraft, scenario_name, ci, seed, generations, out_dir):
+    """How much would the optimum have saved? Builds the reference plan of a
+    recorded flight (cut at its 10,000 ft points; route within 5 NM of the
+    track; the recorded cruise levels; speeds optimised: population 30, 300
+    generations, best of 5 runs) and the optimum on the routing grid with the
+    same mass, weather and cost index, and compares their total costs
+    (fuel [kg] + CI [kg/min] x time [min]). Writes reference_plan.json,
+    optimized_plan.json, comparison.json, comparison.md, map.png, profile.png.
+
+    Example: flightopt reference --track src/flightopt/data/fr24_wk24_lszh_mmun_20240406.json
+    --aircraft A343 --scenario wk24 --ci 30 --out ref/
+    """
+    c = _reference(track_file, aircraft, scenario_name, ci, seed, out_dir, generations=generations)
+    t = Table(title=f"{c['track']}: CI {c['ci']:g}, seed {c['seed']}")
+    for col in ("plan", "fuel kg", "time s", "total cost kg"):
+        t.add_column(col, justify="right")
+    for name in ("reference", "optimized"):
+        r = c[name]
+        t.add_row(name, f"{r['fuel_kg']:,.0f}", f"{r['time_s']:,.0f}", f"{r['total_cost_kg']:,.0f}")
+    console.print(t)
+    console.print(f"total-cost reduction {c['reduction_pct']:.2f} %; reference route within "
+                  f"{c['reference_route']['max_track_deviation_nm']:.2f} NM of the track")
+    console.print(f"wrote {out_dir}/")
+
+
 @cli.command("demo")
 def demo():
     """Run the embedded offline demo on the `demo` scenario (London -> New York,

@@ -30,6 +30,7 @@ class GASettings:
     policy: str = "ncfp"
     penalty_fuel_factor: float = 2.0        # x fuel on board
     penalty_time_h: float = 48.0
+    fixed_alts: tuple | None = None         # speeds only: the cruise altitudes (thousands of ft) stay these
 
     def __post_init__(self):
         if self.population < 4 or self.generations < 0:
@@ -73,10 +74,17 @@ class Problem:
         return cost, r["valid"], r["vert"]
 
 
-def initial_population(rng, ctx, env, bounds, n: int):
+def _random_vertical(rng, tab, bounds, fixed_alts=None):
+    if fixed_alts is None:
+        return op.random_vertical_row(rng, tab, bounds)
+    return op.random_speeds_row(rng, tab, bounds, fixed_alts)
+
+
+def initial_population(rng, ctx, env, bounds, n: int, fixed_alts=None):
     """The orthodrome, the two maximum-offset routes, routes parallel to the
     orthodrome at multiples of 3 lateral steps on both sides, then random
-    routes; vertical plans drawn inside the envelope."""
+    routes; vertical plans drawn inside the envelope (at ``fixed_alts`` if
+    given: the speed-only search)."""
     g = ctx.grid
     lats = [op.parallel_lateral(g, 0), op.parallel_lateral(g, g.side), op.parallel_lateral(g, -g.side)]
     k = 3
@@ -88,7 +96,7 @@ def initial_population(rng, ctx, env, bounds, n: int):
     while len(lats) < n:
         lats.append(op.random_lateral_row(rng, g))
     tab = op.section_table(ctx, env)
-    verts = [op.random_vertical_row(rng, tab, bounds) for _ in range(n)]
+    verts = [_random_vertical(rng, tab, bounds, fixed_alts) for _ in range(n)]
     # a third of the members fly their levels at the fastest valid speeds, so that
     # time-dominated costs (high CI) start near their optimum as low CI starts near its own
     for k in range(1, n, 3):
@@ -130,7 +138,8 @@ def run(ctx, ci: float, settings: GASettings = GASettings(), seed: int = 1, prog
     g = ctx.grid
     prob = Problem(ctx, ci, settings)
     tab = op.section_table(ctx, env)
-    lat, vert = initial_population(rng, ctx, env, bounds, settings.population)
+    fixed = settings.fixed_alts
+    lat, vert = initial_population(rng, ctx, env, bounds, settings.population, fixed)
     cost, valid, vert = prob.evaluate(lat, vert)
     res = GAResult(best_lat=lat[0], best_vert=vert[0], best_cost=np.inf, best_valid=False)
     interrupted = False
@@ -150,7 +159,7 @@ def run(ctx, ci: float, settings: GASettings = GASettings(), seed: int = 1, prog
             new_lat, new_vert = [], []
             for _ in range(settings.children // 2):
                 i, j = _roulette(rng, cost, 2, prob.penalty)
-                if rng.integers(0, 2):          # lateral crossover
+                if fixed is None and rng.integers(0, 2):          # lateral crossover
                     new_lat += [op.lateral_crossover(rng, lat[i], lat[j], g), op.lateral_crossover(rng, lat[j], lat[i], g)]
                     new_vert += [vert[i].copy(), vert[j].copy()]
                 else:                           # vertical crossover
@@ -159,7 +168,10 @@ def run(ctx, ci: float, settings: GASettings = GASettings(), seed: int = 1, prog
                                  op.vertical_crossover(rng, vert[j], vert[i], K)]
             for _ in range(settings.mutants):
                 i = int(rng.integers(0, lat.shape[0]))
-                if rng.integers(0, 2):
+                if fixed is not None:           # speeds only: the route and the levels stay
+                    new_lat.append(lat[i].copy())
+                    new_vert.append(op.speed_mutation(rng, vert[i], K, tab, bounds))
+                elif rng.integers(0, 2):
                     new_lat.append(op.lateral_mutation(rng, lat[i], g))
                     new_vert.append(vert[i].copy())
                 else:
@@ -167,7 +179,7 @@ def run(ctx, ci: float, settings: GASettings = GASettings(), seed: int = 1, prog
                     new_vert.append(op.vertical_mutation(rng, vert[i], K, env, bounds, ctx.scenario.vertical))
             for _ in range(settings.randoms):
                 new_lat.append(op.random_lateral_row(rng, g))
-                new_vert.append(op.random_vertical_row(rng, tab, bounds))
+                new_vert.append(_random_vertical(rng, tab, bounds, fixed))
             nl, nv = np.array(new_lat, dtype=np.int64), np.array(new_vert, dtype=np.int64)
             c_new, v_new, nv = prob.evaluate(nl, nv)
             e = settings.elites

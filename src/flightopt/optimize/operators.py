@@ -369,6 +369,50 @@ def random_vertical_row(rng, tab: SectionTable, bounds: Bounds) -> np.ndarray:
     return row
 
 
+def random_speeds_row(rng, tab: SectionTable, bounds: Bounds, alts) -> np.ndarray:
+    """Encoded random vertical plan at the given cruise altitudes (thousands of
+    ft, one per section): every speed drawn in its range, cruise Machs inside
+    the envelope at their section's level where it has a valid speed."""
+    K = tab.valid.shape[0]
+    row = random_vertical_row(rng, tab, bounds)
+    row[2:2 + K] = np.asarray(alts, dtype=np.int64)
+    for k in range(K):
+        j = int(row[2 + k]) - tab.lv0
+        if 0 <= j < tab.valid.shape[1] and tab.valid[k, j]:
+            row[2 + K + k] = int(rng.integers(tab.lo[k, j], tab.hi[k, j] + 1))
+        else:
+            row[2 + K + k] = int(rng.integers(bounds.cruise_mach[0], bounds.cruise_mach[1] + 1))
+    row[2 + 2 * K] = row[1 + 2 * K]
+    return row
+
+
+def speed_mutation(rng, a: np.ndarray, K: int, tab: SectionTable, bounds: Bounds,
+                   uniform_share: float | None = None) -> np.ndarray:
+    """Mutate one speed gene (climb CAS or Mach, a section's Mach, the final
+    Mach, descent Mach or CAS), altitudes untouched: the reference plan's
+    speed-only search (METHOD.md section 8)."""
+    child = a.copy()
+    g = int(rng.integers(0, K + 5))
+    if g == 0:
+        child[0] = _draw(rng, child[0], *bounds.climb_cas, uniform_share=uniform_share)
+    elif g == 1:
+        child[1] = _draw(rng, child[1], *bounds.climb_mach, uniform_share=uniform_share)
+    elif g < K + 3:
+        q = 2 + K + (g - 2)                       # section Machs, then the final Mach
+        k = min(g - 2, K - 1)
+        j = int(child[2 + k]) - tab.lv0
+        if 0 <= j < tab.valid.shape[1] and tab.valid[k, j]:
+            lo, hi = int(tab.lo[k, j]), int(tab.hi[k, j])
+        else:
+            lo, hi = bounds.cruise_mach
+        child[q] = _draw(rng, child[q], lo, max(lo, hi), uniform_share=uniform_share)
+    elif g == K + 3:
+        child[3 + 2 * K] = _draw(rng, child[3 + 2 * K], *bounds.descent_mach, uniform_share=uniform_share)
+    else:
+        child[4 + 2 * K] = _draw(rng, child[4 + 2 * K], *bounds.descent_cas, uniform_share=uniform_share)
+    return child
+
+
 def random_lateral_row(rng, grid) -> np.ndarray:
     return np.asarray(random_lateral(rng, grid).offsets, dtype=np.int64)
 

@@ -69,13 +69,18 @@ def profile_plot(result, path: str, title: str = "") -> None:
     ax3.plot(d, tr["mach"], "m:", label="Mach")
     ax3.set_ylabel("Mach")
     ax2.legend(loc="lower center", fontsize=8, ncol=3)
+    _finish_two_panels(fig, ax1, ax2, path, title)
+
+
+def _finish_two_panels(fig, ax1, ax2, path, title):
     ax1.grid(alpha=0.3)
     ax2.grid(alpha=0.3)
     if title:
         ax1.set_title(title)
     fig.tight_layout()
     fig.savefig(path)
-    plt.close(fig)
+    fig.clf()
+    _plt().close(fig)
 
 
 def _cartopy():
@@ -189,3 +194,22 @@ def rta_plots(result, ft0: float, objective_path: str, evolution_path: str) -> N
     fig.tight_layout()
     fig.savefig(evolution_path)
     plt.close(fig)
+
+
+def comparison_profile(recorded, reference, optimum, path: str, title: str = "") -> None:
+    """Altitude (recorded track, reference plan, optimum) and Mach (reference,
+    optimum) against the distance flown from the 10,000 ft climb point.
+    ``recorded`` = (dist_nm, alt_ft) arrays; ``reference`` / ``optimum`` SimResults."""
+    plt = _plt()
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(9, 6), dpi=110, sharex=True)
+    ax1.plot(recorded[0], recorded[1], color="0.5", lw=1.0, label="recorded track")
+    for name, r, col in (("reference plan", reference, "tab:blue"), ("optimum", optimum, "tab:red")):
+        tr = r.trajectory
+        ax1.plot(tr["dist_nm"], tr["alt_ft"], color=col, lw=1.5, label=name)
+        ax2.plot(tr["dist_nm"], tr["mach"], color=col, lw=1.2, label=name)
+    ax1.set_ylabel("altitude (ft)")
+    ax2.set_ylabel("Mach")
+    ax2.set_xlabel("distance flown from the 10,000 ft climb point (NM)")
+    ax1.legend(loc="lower center", fontsize=8, ncol=3)
+    ax2.legend(loc="lower center", fontsize=8, ncol=2)
+    _finish_two_panels(fig, ax1, ax2, path, title)

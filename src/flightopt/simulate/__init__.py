@@ -92,14 +92,16 @@ def _policy(policy: str) -> str:
 
 
 def context(scenario, *, policy: str = "ncfp", ci: float | None = None, use_adm: bool = True,
-            grid_overrides: dict | None = None, **settings) -> SimContext:
-    """Everything needed to simulate plans of ``scenario`` (a validated Scenario)."""
+            grid_overrides: dict | None = None, grid=None, **settings) -> SimContext:
+    """Everything needed to simulate plans of ``scenario`` (a validated Scenario).
+    ``grid``: a prebuilt grid (e.g. :func:`flightopt.grid.from_waypoints` for a
+    route off the routing grid) instead of the scenario's."""
     unknown = set(settings) - set(DEFAULTS)
     if unknown:
         raise SimulationError(f"unknown simulation settings {sorted(unknown)}; valid: {sorted(DEFAULTS)}")
     st = dict(DEFAULTS, **settings)
     sc = scenario
-    g = sc.grid_model(**(grid_overrides or {}))
+    g = grid if grid is not None else sc.grid_model(**(grid_overrides or {}))
     ac = acmod.load(sc.aircraft.type, sc.aircraft.backend, path=sc.aircraft.path)
     mass, fuel = sc.start.masses(ac.oew_kg, ac.max_payload_kg, ac.max_fuel_kg, ac.mtow_kg)
     wx = sc.load_weather(g)
