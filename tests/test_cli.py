@@ -202,3 +202,22 @@ def test_bench_simulate_result_line():
     assert r.exit_code == 0, r.output
     last = r.output.strip().splitlines()[-1]
     assert last.startswith("RESULT plans_per_s=") and "valid_share=" in last and "reference_us_per_plan=" in last
+
+
+def test_demo_writes_a_self_contained_report(tmp_path):
+    """`flightopt demo`: the CI-30 optimisation, the 31 RTA windows and one
+    HTML page with every image inlined (no external file, script or font)."""
+    import re
+
+    out = tmp_path / "demo-out"
+    r = run("demo", "--out", out)
+    assert r.exit_code == 0, r.output
+    assert "flightopt demo: summary" in r.output and "31/31" in r.output
+    for f in ("report.html", "map.png", "optimize/summary.json", "optimize/plan.json", "optimize/map.png",
+              "optimize/profile.png", "rta/rta_options.csv", "rta/summary.json", "rta/evolution.png",
+              "rta/plans/window_015.plan.json"):
+        assert (out / f).exists(), f
+    html = (out / "report.html").read_text()
+    assert len(re.findall(r'<img [^>]*src="data:image/png;base64,', html)) == 5
+    assert not re.search(r'(src|href)="(?!data:)', html)          # nothing loaded from elsewhere
+    assert html.count("<tr>") >= 31 + 8 and "great circle" in html and "RTA options" in html

@@ -645,6 +645,16 @@ def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, 
 
     Example: flightopt rta --scenario demo --windows 31 --window-s 20 --rta0 auto --out rta/
     """
+    summary, rows, _, _ = _rta(scenario_name, windows, window_s, rta0, window_list, variant, seed, population,
+                               generations, out_dir)
+    _print_rta(summary, rows, variant, seed, out_dir)
+
+
+def _rta(scenario_name, windows, window_s, rta0, window_list, variant, seed, population, generations, out_dir,
+         ft0=None):
+    """Run the RTA optimiser and write its outputs; ``ft0``: ft_RTA0 [s] if
+    already known (the demo passes its CI-optimal plan's flight time, which is
+    what rta0 = auto computes). Returns (summary, rows, result, context)."""
     import csv as _csv
     import datetime as _dt
     import os
@@ -663,10 +673,10 @@ def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, 
     n_win = windows or sc.rta.windows
     width = window_s or sc.rta.window_s
     rta0_s = rta0 if rta0 is not None else ("auto" if sc.rta.rta0 == "auto" else sc.rta.rta0.timestamp())
-    if rta0_s == "auto":
+    if ft0 is None and rta0_s == "auto":
         opt = ga.run(ctx, sc.cost.ci, seed=seed)
         ft0 = sim.simulate(opt.plan(), ctx).time_s
-    else:
+    elif ft0 is None:
         ft0 = (_utc(rta0_s, "--rta0") if isinstance(rta0_s, str) else float(rta0_s)) - t0
     if window_list:
         pairs = []
@@ -716,10 +726,17 @@ def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, 
                "ft_rta0_s": round(ft0, 1), "rta0_utc": utc(ft0), "wall_s": round(__import__("time").perf_counter() - t_wall, 3),
                "search_wall_s": round(res.wall_s, 3), "evaluations": res.evaluations, "seed": seed, "variant": variant,
                "interrupted": res.interrupted, "aircraft": ctx.aircraft.type, "backend": ctx.aircraft.backend,
-               "backend_version": ctx.aircraft.backend_version}
+               "backend_version": ctx.aircraft.backend_version,
+               "reachable_utc": [utc(res.reach_range[0]), utc(res.reach_range[1])]}
     with open(os.path.join(out_dir, "summary.json"), "w") as fh:
         json.dump(summary, fh, indent=2)
-    table = Table(title=f"{sc.name}: RTA options (RTA0 {summary['rta0_utc']}, variant {variant}, seed {seed})")
+    return summary, rows, res, ctx
+
+
+def _print_rta(summary, rows, variant, seed, out_dir):
+    sc_name, W_n = summary["scenario"], summary["windows"]
+    utc_lo, utc_hi = summary.get("reachable_utc", ("", ""))
+    table = Table(title=f"{sc_name}: RTA options (RTA0 {summary['rta0_utc']}, variant {variant}, seed {seed})")
     for col in ("k", "window (UTC)", "status", "arrival", "fuel kg", "TC kg"):
         table.add_column(col, justify="right")
     for r_ in rows:
@@ -728,12 +745,13 @@ def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, 
                       f"{r_['fuel_kg']:,.0f}" if r_["fuel_kg"] != "" else "",
                       f"{r_['total_cost_kg']:,.0f}" if r_["total_cost_kg"] != "" else "")
     console.print(table)
-    lo_r, hi_r = summary["reachable_flight_time_s"]
     if summary["unreachable"]:
+        lo_r, hi_r = summary["reachable_flight_time_s"]
         console.print(f"{summary['unreachable']} window(s) unreachable: achievable flight times "
-                      f"{lo_r:,.0f}-{hi_r:,.0f} s (arrival {utc(lo_r)} .. {utc(hi_r)})")
-    console.print(f"{summary['filled']}/{W.n} windows filled; {res.evaluations:,} plans in {summary['wall_s']:.1f} s"
-                  + (" (interrupted: the TS so far is written)" if res.interrupted else ""))
+                      f"{lo_r:,.0f}-{hi_r:,.0f} s (arrival {utc_lo} .. {utc_hi})")
+    console.print(f"{summary['filled']}/{W_n} windows filled; {summary['evaluations']:,} plans in "
+                  f"{summary['wall_s']:.1f} s" + (" (interrupted: the TS so far is written)" if summary["interrupted"]
+                                                 else ""))
     console.print(f"wrote {out_dir}/")
 
 
@@ -1149,28 +1167,97 @@ def reference_cmd(track_file, aircraft, scenario_name, ci, seed, generations, ou
 
 
 @cli.command("demo")
-def demo():
+@click.option("--out", "out_dir", default="demo-out", show_default=True, type=click.Path(file_okay=False),
+              help="Output folder.")
+def demo(out_dir):
     """Run the embedded offline demo on the `demo` scenario (London -> New York,
-    B777-300ER, real GFS forecast): describe the forecast, build the routing
-    grid, compare the aircraft models at cruise, optimise the CI = 30 plan with
-    the genetic algorithm (outputs in demo-out/optimize/), benchmark weather
-    interpolation. No network needed.
+    B777-300ER, the real GFS forecast of 2011-01-15 12 UTC): the CI = 30
+    kg/min optimisation (route, altitudes, speeds; outputs in OUT/optimize/),
+    the 31-window RTA optimisation (OUT/rta/), a map of the routes and the
+    wind, and OUT/report.html, one self-contained page (images inlined) with
+    the scenario, the map, the profiles, the RTA options table, the
+    convergence plots and the numbers against the great-circle baseline. No
+    network needed.
 
-    Example: flightopt demo
+    Example: flightopt demo --out demo-out
     """
-    ctx = click.get_current_context()
-    console.rule("flightopt demo: the embedded forecast")
-    ctx.invoke(weather_info, files=(), as_json=False)
-    console.rule("routing grid of the demo scenario")
-    ctx.invoke(grid_cmd, scenario_name="demo", max_dev_nm=None, lateral_step_nm=None, max_lateral_steps=None,
-               step_nm=None, earth=None, as_json=False, geojson=None)
-    console.rule("B777-300ER at 290 t, FL350, M0.84: Poll-Schumann vs OpenAP")
-    ctx.invoke(aircraft_compare, type_="B77W", mass_kg=290_000.0, alt_ft=35_000.0, mach=0.84, isa_dev=0.0)
-    console.rule("CI = 30 optimisation (genetic algorithm, 500 generations)")
-    ctx.invoke(optimize_cmd, scenario_name="demo", ci=30.0, seed=1, population=30, generations=500, policy="ncfp",
-               out_dir="demo-out/optimize")
-    console.rule("weather interpolation benchmark")
-    ctx.invoke(bench_weather, files=(), points=1_000_000, seed=0)
+    import os
+    import time as _time
+
+    from flightopt.optimize.outputs import cruise_wind
+    from flightopt.plan import FlightPlan
+    from flightopt.report import route_map
+    from flightopt.report.html import demo_report
+    from flightopt.scenario import load_scenario
+
+    t_all = _time.perf_counter()
+    wall = {}
+    sc = load_scenario("demo")
+    console.rule(f"flightopt demo: {sc.description}")
+    t = _time.perf_counter()
+    opt = _optimize("demo", 30.0, 1, 30, 500, "ncfp", os.path.join(out_dir, "optimize"))
+    wall["optimisation"] = _time.perf_counter() - t
+    console.print(f"CI 30 optimum: {opt['total_cost_kg']:,.0f} kg total cost, "
+                  f"{opt['improvement_pct']:.2f} % below the great circle")
+    console.rule("31 RTA windows of 20 s around the optimum's arrival")
+    t = _time.perf_counter()
+    rta_s, rows, res, ctx = _rta("demo", None, None, None, None, 1, 1, 62, None, os.path.join(out_dir, "rta"),
+                                 ft0=float(opt["time_s"]))
+    wall["RTA optimisation"] = _time.perf_counter() - t
+    t = _time.perf_counter()
+    g = ctx.grid
+    plan = FlightPlan.load(os.path.join(out_dir, "optimize", "plan.json"))
+    routes = []
+    for r in rows:
+        if r["status"] == "filled":
+            p = res.plan(r["k"])
+            r["route"] = p.route_string(g)
+            la, lo = p.lateral.latlon(g)
+            routes.append((None, la, lo, {"color": "tab:orange", "lw": 0.8, "alpha": 0.6}))
+    if routes:
+        routes[0] = ("RTA-window plans",) + routes[0][1:]
+    la, lo = plan.lateral.latlon(g)
+    routes.append(("CI-30 optimum", la, lo, {"color": "tab:red", "lw": 2.2}))
+    alts = plan.vertical.cruise_alt_ft
+    main_alt = max(set(alts), key=alts.count)
+    map_png = os.path.join(out_dir, "map.png")
+    route_map(g, routes, map_png, wind=cruise_wind(ctx, main_alt),
+              title=f"demo: CI-30 optimum and the {rta_s['filled']} RTA-window plans, wind at FL{main_alt // 100}")
+    forecast = sc.load_weather(g).info()
+    images = {f"map: routing grid outline, orthodrome, CI-30 optimum, RTA-window routes, wind at FL{main_alt // 100}":
+              map_png,
+              "profile: altitude and speeds of the CI-30 optimum (TOC, EOC, TOD marked)":
+              os.path.join(out_dir, "optimize", "profile.png"),
+              "GA convergence (best and median total cost per generation)":
+              os.path.join(out_dir, "optimize", "convergence.png"),
+              "RTA: fuel of the tentative solution per window over the generations":
+              os.path.join(out_dir, "rta", "evolution.png"),
+              "RTA: objective space of the last population with the window bands":
+              os.path.join(out_dir, "rta", "objective_space.png")}
+    images = {k: v for k, v in images.items() if os.path.exists(v)}
+    wall["maps and report"] = _time.perf_counter() - t
+    wall["total"] = _time.perf_counter() - t_all
+    report = demo_report(os.path.join(out_dir, "report.html"), scenario=sc, ctx=ctx, opt=opt, rta_summary=rta_s,
+                         rta_rows=rows, images=images, forecast=forecast, wall=wall)
+    filled = [r for r in rows if r["status"] == "filled"]
+    t = Table(title="flightopt demo: summary")
+    t.add_column("")
+    t.add_column("value", justify="right")
+    b = opt["baseline"]
+    t.add_row("CI-30 optimum: fuel / time / total cost",
+              f"{opt['fuel_kg']:,.0f} kg / {opt['time_s'] / 3600:.2f} h / {opt['total_cost_kg']:,.0f} kg")
+    if b:
+        t.add_row(f"great circle FL{b['alt_ft'] // 100} M{b['mach']:.2f}: total cost",
+                  f"{b['total_cost_kg']:,.0f} kg ({opt['improvement_pct']:.2f} % saved by the optimum)")
+    t.add_row("RTA windows filled", f"{rta_s['filled']}/{rta_s['windows']}")
+    if filled:
+        t.add_row("RTA plans: fuel range", f"{min(r['fuel_kg'] for r in filled):,.0f} - "
+                                           f"{max(r['fuel_kg'] for r in filled):,.0f} kg")
+        t.add_row("RTA plans: arrivals", f"{filled[0]['arrival_utc'][11:19]} - {filled[-1]['arrival_utc'][11:19]} UTC")
+    for k, v in wall.items():
+        t.add_row(f"wall time: {k}", f"{v:.1f} s")
+    t.add_row("report", report)
+    console.print(t)
 
 
 def main(argv=None):
