@@ -63,3 +63,11 @@ class SimulationError(FlightoptError):
 
 class TrackError(FlightoptError):
     """A recorded flight track cannot be read."""
+
+
+class CheckpointError(FlightoptError):
+    """A checkpoint cannot be used (missing, corrupt, or from another run)."""
+
+
+class ResourceError(FlightoptError):
+    """A scenario would need more memory or time than allowed."""

@@ -534,7 +534,8 @@ def bench_simulate(scenario_name, plans, seed):
 
 
 # ---------------------------------------------------------------- optimisation
-def _optimize(scenario_name, ci, seed, population, generations, policy, out_dir, quiet=False):
+def _optimize(scenario_name, ci, seed, population, generations, policy, out_dir, quiet=False, checkpoint_every=None,
+              resume=False, max_wall_s=None):
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     from flightopt import simulate as sim
@@ -554,7 +555,10 @@ def _optimize(scenario_name, ci, seed, population, generations, policy, out_dir,
                   TimeElapsedColumn(), console=console, disable=quiet) as bar:
         task = bar.add_task("ga", total=generations, best=float("nan"), valid=0.0)
         res = ga.run(ctx, ci, settings, seed=seed,
-                     progress=lambda g, b, v: bar.update(task, completed=g, best=b, valid=v))
+                     progress=lambda g, b, v: bar.update(task, completed=g, best=b, valid=v),
+                     checkpoint_dir=out_dir if checkpoint_every else None, checkpoint_every=checkpoint_every or 25,
+                     resume=resume,
+                     deadline=None if max_wall_s is None else __import__("time").perf_counter() + max_wall_s)
     base = ga.baseline(ctx, ci)
     summary = {"scenario": sc.name, "aircraft": ctx.aircraft.type, "backend": ctx.aircraft.backend,
                "backend_version": ctx.aircraft.backend_version, "ci": ci, "seed": seed, "policy": policy,
@@ -572,29 +576,82 @@ def _optimize(scenario_name, ci, seed, population, generations, policy, out_dir,
         summary["baseline"] = None
         summary["improvement_pct"] = None
     summary = write_optimum(out_dir, ctx, res, summary, res.history)
+    if checkpoint_every and not res.interrupted:
+        from flightopt import checkpoint as ckpt
+
+        ckpt.remove(out_dir)           # finished: nothing to resume
     return summary
 
 
+def _run_options(out_dir, resume, given: dict, defaults: dict, command: str) -> dict:
+    """The options of a run: those given, or with --resume DIR those stored in
+    DIR/run.json (options given again must agree with them)."""
+    import os
+
+    from flightopt.errors import CheckpointError
+
+    if not resume:
+        missing = [k for k in ("scenario_name", "out_dir") if given.get(k) is None]
+        if missing:
+            raise CheckpointError(f"{command}: missing option {'--scenario' if 'scenario_name' in missing else '--out'}"
+                                  " (or --resume DIR)")
+        opts = {k: (given[k] if given.get(k) is not None else defaults.get(k)) for k in set(given) | set(defaults)}
+        os.makedirs(opts["out_dir"], exist_ok=True)
+        with open(os.path.join(opts["out_dir"], "run.json"), "w") as fh:
+            json.dump({"command": command, **opts}, fh, indent=2)
+        return opts
+    path = os.path.join(resume, "run.json")
+    try:
+        with open(path) as fh:
+            stored = json.load(fh)
+    except (OSError, ValueError):
+        raise CheckpointError(f"{path}: no run to resume here (run.json missing or unreadable)") from None
+    if stored.get("command") != command:
+        raise CheckpointError(f"{path}: a `{stored.get('command')}` run, not `{command}`")
+    for k, v in given.items():
+        if v is not None and k != "out_dir" and stored.get(k) != v:
+            raise CheckpointError(f"--resume {resume}: --{k.replace('_name', '').replace('_', '-')} {v} differs from "
+                                  f"the interrupted run's {stored.get(k)}")
+    stored.pop("command")
+    stored["out_dir"] = resume
+    return stored
+
+
 @cli.command("optimize")
-@click.option("--scenario", "scenario_name", required=True, help=SCENARIO_HELP)
+@click.option("--scenario", "scenario_name", default=None, help=SCENARIO_HELP)
 @click.option("--ci", type=click.FloatRange(0, 999), default=None, help="Cost index [kg/min] (default: the scenario's).")
-@click.option("--seed", type=int, default=1, show_default=True, help="Random seed (same seed, same result).")
-@click.option("--population", type=click.IntRange(6, 1000), default=30, show_default=True, help="GA population.")
-@click.option("--generations", type=click.IntRange(0, 100_000), default=500, show_default=True, help="GA generations.")
-@click.option("--policy", type=click.Choice(["ncfp", "cfp"]), default="ncfp", show_default=True,
-              help="Envelope violations: ncfp = penalty; cfp = corrected plans.")
-@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Output folder.")
-def optimize_cmd(scenario_name, ci, seed, population, generations, policy, out_dir):
+@click.option("--seed", type=int, default=None, help="Random seed (same seed, same result) [default: 1].")
+@click.option("--population", type=click.IntRange(6, 1000), default=None, help="GA population [default: 30].")
+@click.option("--generations", type=click.IntRange(0, 100_000), default=None, help="GA generations [default: 500].")
+@click.option("--policy", type=click.Choice(["ncfp", "cfp"]), default=None,
+              help="Envelope violations: ncfp = penalty; cfp = corrected plans [default: ncfp].")
+@click.option("--out", "out_dir", default=None, type=click.Path(file_okay=False), help="Output folder.")
+@click.option("--checkpoint-every", type=click.IntRange(1, 100_000), default=25, show_default=True,
+              help="Write OUT/checkpoint.npz every N generations (atomically).")
+@click.option("--resume", default=None, type=click.Path(file_okay=False),
+              help="Continue the run whose output folder is DIR from its last checkpoint.")
+@click.option("--max-wall-s", type=click.FloatRange(min=0.0), default=None,
+              help="Stop after this many seconds [s] and write the best plan so far.")
+def optimize_cmd(scenario_name, ci, seed, population, generations, policy, out_dir, checkpoint_every, resume,
+                 max_wall_s):
     """Find the flight plan (route through the grid and altitude/speed profile)
     of minimum total cost = fuel [kg] + CI [kg/min] x time [min] with the
     genetic algorithm, and compare it with the best great-circle plan at one
     level and Mach. Writes summary.json, plan.json, trajectory.csv,
-    route.geojson, convergence.csv, map.png, profile.png. Ctrl-C stops and
-    still writes the best plan found so far.
+    route.geojson, convergence.csv, map.png, profile.png. Ctrl-C, --max-wall-s
+    or a kill stop it; the first two still write the best plan found so far,
+    and --resume DIR continues from the last checkpoint to the same result as
+    an uninterrupted run.
 
     Example: flightopt optimize --scenario demo --ci 30 --seed 1 --out opt/
     """
-    s = _optimize(scenario_name, ci, seed, population, generations, policy, out_dir)
+    o = _run_options(out_dir, resume, {"scenario_name": scenario_name, "ci": ci, "seed": seed,
+                                       "population": population, "generations": generations, "policy": policy,
+                                       "out_dir": out_dir},
+                     {"seed": 1, "population": 30, "generations": 500, "policy": "ncfp"}, "optimize")
+    s = _optimize(o["scenario_name"], o["ci"], o["seed"], o["population"], o["generations"], o["policy"],
+                  o["out_dir"], checkpoint_every=checkpoint_every, resume=resume is not None, max_wall_s=max_wall_s)
+    out_dir = o["out_dir"]
     table = Table(title=f"{s['scenario']}: CI {s['ci']:g}, seed {s['seed']}, {s['policy']}", show_header=True)
     for col in ("plan", "fuel kg", "time", "total cost kg"):
         table.add_column(col, justify="right")
@@ -624,34 +681,48 @@ def _utc(s: str, what: str) -> float:
 
 
 @cli.command("rta")
-@click.option("--scenario", "scenario_name", required=True, help=SCENARIO_HELP)
+@click.option("--scenario", "scenario_name", default=None, help=SCENARIO_HELP)
 @click.option("--windows", type=click.IntRange(1, 1001), default=None, help="Number of windows (odd; default: the scenario's).")
 @click.option("--window-s", type=click.FloatRange(1, 3600), default=None, help="Window width [s] (default: the scenario's).")
 @click.option("--rta0", default=None, help="Centre arrival time (UTC, e.g. 2011-01-15T19:05:00Z) or 'auto' = the "
               "arrival of the scenario's CI-optimal plan (default: the scenario's).")
 @click.option("--window-list", default=None, help="Explicit windows instead: START/END pairs in UTC, comma-separated.")
-@click.option("--variant", type=click.IntRange(1, 7), default=1, show_default=True, help="Thesis variant 1..7.")
-@click.option("--seed", type=int, default=1, show_default=True, help="Random seed (same seed, same result).")
-@click.option("--population", type=click.IntRange(8, 2000), default=62, show_default=True, help="Population.")
+@click.option("--variant", type=click.IntRange(1, 7), default=None, help="Thesis variant 1..7 [default: 1].")
+@click.option("--seed", type=int, default=None, help="Random seed (same seed, same result) [default: 1].")
+@click.option("--population", type=click.IntRange(8, 2000), default=None, help="Population [default: 62].")
 @click.option("--generations", type=click.IntRange(1, 100_000), default=None, help="Generations (default 300; variant 7: 1000).")
-@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Output folder.")
-def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, population, generations, out_dir):
+@click.option("--out", "out_dir", default=None, type=click.Path(file_okay=False), help="Output folder.")
+@click.option("--checkpoint-every", type=click.IntRange(1, 100_000), default=25, show_default=True,
+              help="Write OUT/checkpoint.npz every N generations (atomically).")
+@click.option("--resume", default=None, type=click.Path(file_okay=False),
+              help="Continue the run whose output folder is DIR from its last checkpoint.")
+@click.option("--max-wall-s", type=click.FloatRange(min=0.0), default=None,
+              help="Stop the search after this many seconds [s] and write the windows filled so far.")
+def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, population, generations, out_dir,
+            checkpoint_every, resume, max_wall_s):
     """One minimum-fuel plan per Required-Time-of-Arrival window at WPT_final
     (the thesis' NSGA-II variant): a dispatcher can pick the next window's plan
     when ATC refuses one. Writes rta_options.csv (window, arrival UTC, fuel kg,
     flight time s, total cost kg, plan file), plans/, objective_space.png,
     evolution.png and summary.json; windows outside the achievable flight
-    times are reported unreachable with that range.
+    times are reported unreachable with that range. Ctrl-C or --max-wall-s
+    write the windows filled so far; --resume DIR continues a killed run from
+    its last checkpoint to the same result as an uninterrupted run.
 
     Example: flightopt rta --scenario demo --windows 31 --window-s 20 --rta0 auto --out rta/
     """
-    summary, rows, _, _ = _rta(scenario_name, windows, window_s, rta0, window_list, variant, seed, population,
-                               generations, out_dir)
-    _print_rta(summary, rows, variant, seed, out_dir)
+    o = _run_options(out_dir, resume, {"scenario_name": scenario_name, "windows": windows, "window_s": window_s,
+                                       "rta0": rta0, "window_list": window_list, "variant": variant, "seed": seed,
+                                       "population": population, "generations": generations, "out_dir": out_dir},
+                     {"variant": 1, "seed": 1, "population": 62}, "rta")
+    summary, rows, _, _ = _rta(o["scenario_name"], o["windows"], o["window_s"], o["rta0"], o["window_list"],
+                               o["variant"], o["seed"], o["population"], o["generations"], o["out_dir"],
+                               checkpoint_every=checkpoint_every, resume=resume is not None, max_wall_s=max_wall_s)
+    _print_rta(summary, rows, o["variant"], o["seed"], o["out_dir"])
 
 
 def _rta(scenario_name, windows, window_s, rta0, window_list, variant, seed, population, generations, out_dir,
-         ft0=None):
+         ft0=None, checkpoint_every=None, resume=False, max_wall_s=None):
     """Run the RTA optimiser and write its outputs; ``ft0``: ft_RTA0 [s] if
     already known (the demo passes its CI-optimal plan's flight time, which is
     what rta0 = auto computes). Returns (summary, rows, result, context)."""
@@ -673,6 +744,12 @@ def _rta(scenario_name, windows, window_s, rta0, window_list, variant, seed, pop
     n_win = windows or sc.rta.windows
     width = window_s or sc.rta.window_s
     rta0_s = rta0 if rta0 is not None else ("auto" if sc.rta.rta0 == "auto" else sc.rta.rta0.timestamp())
+    stored = None
+    if resume:                       # RTA0, windows and reachability as the interrupted run computed them
+        from flightopt import checkpoint as ckpt
+
+        _, stored = ckpt.load(out_dir, "rta")
+        ft0 = stored["ft0"]
     if ft0 is None and rta0_s == "auto":
         opt = ga.run(ctx, sc.cost.ci, seed=seed)
         ft0 = sim.simulate(opt.plan(), ctx).time_s
@@ -688,13 +765,21 @@ def _rta(scenario_name, windows, window_s, rta0, window_list, variant, seed, pop
         W = rta.Windows.contiguous(ft0, n_win, width)
     st = rta.RTASettings.variant(variant, population=population,
                                  **({"generations": generations} if generations else {}))
-    reach = rta.reachable_range(ctx, seed)
+    if stored is not None:
+        W = rta.Windows(np.array(stored["windows_lo"]), np.array(stored["windows_hi"]),
+                        np.array(stored["lo_closed"]), np.array(stored["hi_closed"]))
+        reach = tuple(stored["reach"])
+    else:
+        reach = rta.reachable_range(ctx, seed)
     with Progress(TextColumn("[bold]RTA[/bold] gen {task.completed}/{task.total}"), BarColumn(),
                   TextColumn("windows filled {task.fields[filled]}/{task.fields[n]}  mean TS fuel {task.fields[fuel]:,.0f} kg"),
                   TimeElapsedColumn(), console=console) as bar:
         task = bar.add_task("rta", total=st.generations, filled=0, n=W.n, fuel=float("nan"))
         res = rta.run(ctx, W, ft0, st, seed=seed, reach=reach,
-                      progress=lambda g, f, m: bar.update(task, completed=g, filled=f, fuel=m))
+                      progress=lambda g, f, m: bar.update(task, completed=g, filled=f, fuel=m),
+                      checkpoint_dir=out_dir if checkpoint_every else None, checkpoint_every=checkpoint_every or 25,
+                      resume=resume,
+                      deadline=None if max_wall_s is None else __import__("time").perf_counter() + max_wall_s)
     os.makedirs(os.path.join(out_dir, "plans"), exist_ok=True)
     utc = lambda s: _dt.datetime.fromtimestamp(t0 + s, _dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")  # noqa: E731
     rows = []
@@ -730,6 +815,10 @@ def _rta(scenario_name, windows, window_s, rta0, window_list, variant, seed, pop
                "reachable_utc": [utc(res.reach_range[0]), utc(res.reach_range[1])]}
     with open(os.path.join(out_dir, "summary.json"), "w") as fh:
         json.dump(summary, fh, indent=2)
+    if checkpoint_every and not res.interrupted:
+        from flightopt import checkpoint as ckpt
+
+        ckpt.remove(out_dir)           # finished: nothing to resume
     return summary, rows, res, ctx
 
 

@@ -124,12 +124,30 @@ def _roulette(rng, cost, k, penalty):
     return rng.choice(c.size, size=k, p=f / f.sum())
 
 
-def run(ctx, ci: float, settings: GASettings = GASettings(), seed: int = 1, progress=None) -> GAResult:
+def fingerprint(ctx, ci: float, settings: GASettings, seed: int) -> str:
+    """The inputs a checkpoint must share with the run that resumes it."""
+    from dataclasses import asdict
+
+    from flightopt.checkpoint import fingerprint as fp
+
+    return fp(kind="ga", scenario=ctx.scenario.model_dump(mode="json"), ci=float(ci), settings=asdict(settings),
+              seed=int(seed), backend=ctx.aircraft.backend_id, cf=ctx.cf.tolist())
+
+
+def run(ctx, ci: float, settings: GASettings = GASettings(), seed: int = 1, progress=None,
+        checkpoint_dir: str | None = None, checkpoint_every: int = 25, resume: bool = False,
+        deadline: float | None = None) -> GAResult:
     """Optimise the scenario of ``ctx`` for total cost at cost index ``ci``.
 
     ``progress(generation, best_cost, valid_share)`` is called after every
     generation. Ctrl-C (KeyboardInterrupt) stops the run cleanly: the best plan
-    found so far is returned with ``interrupted=True``."""
+    found so far is returned with ``interrupted=True``; so does passing the
+    ``deadline`` (a ``time.perf_counter()`` value). With ``checkpoint_dir``
+    the state (population, best, history, generation, random-generator state)
+    is written there every ``checkpoint_every`` generations; ``resume=True``
+    continues from that checkpoint, ending exactly as an uninterrupted run."""
+    from flightopt import checkpoint as ckpt
+
     t0 = time.perf_counter()
     rng = np.random.default_rng(seed)
     env = op.envelope_for(ctx)
@@ -139,13 +157,29 @@ def run(ctx, ci: float, settings: GASettings = GASettings(), seed: int = 1, prog
     prob = Problem(ctx, ci, settings)
     tab = op.section_table(ctx, env)
     fixed = settings.fixed_alts
-    lat, vert = initial_population(rng, ctx, env, bounds, settings.population, fixed)
-    cost, valid, vert = prob.evaluate(lat, vert)
-    res = GAResult(best_lat=lat[0], best_vert=vert[0], best_cost=np.inf, best_valid=False)
+    fp = fingerprint(ctx, ci, settings, seed) if checkpoint_dir else None
+    start = 0
+    if resume:
+        arr, meta = ckpt.load(checkpoint_dir, "ga", fp)
+        lat, vert, cost, valid = arr["lat"], arr["vert"], arr["cost"], arr["valid"]
+        res = GAResult(best_lat=arr["best_lat"], best_vert=arr["best_vert"], best_cost=float(meta["best_cost"]),
+                       best_valid=bool(meta["best_valid"]),
+                       history=[tuple(row) for row in arr["history"].tolist()])
+        rng.bit_generator.state = meta["rng"]
+        prob.evaluations = int(meta["evaluations"])
+        start = int(meta["next_gen"])
+        t0 -= float(meta["wall_s"])
+    else:
+        lat, vert = initial_population(rng, ctx, env, bounds, settings.population, fixed)
+        cost, valid, vert = prob.evaluate(lat, vert)
+        res = GAResult(best_lat=lat[0], best_vert=vert[0], best_cost=np.inf, best_valid=False)
     interrupted = False
-    gen = 0
+    gen = start
     try:
-        for gen in range(settings.generations + 1):
+        for gen in range(start, settings.generations + 1):
+            if deadline is not None and time.perf_counter() > deadline and gen > start:
+                interrupted = True
+                break
             order = np.argsort(cost, kind="stable")
             lat, vert, cost, valid = lat[order], vert[order], cost[order], valid[order]
             if cost[0] < res.best_cost:
@@ -187,6 +221,13 @@ def run(ctx, ci: float, settings: GASettings = GASettings(), seed: int = 1, prog
             vert = np.concatenate([vert[:e], nv])
             cost = np.concatenate([cost[:e], c_new])
             valid = np.concatenate([valid[:e], v_new])
+            if checkpoint_dir and (gen + 1) % checkpoint_every == 0 and gen + 1 <= settings.generations:
+                ckpt.save(checkpoint_dir, "ga", fp,
+                          {"lat": lat, "vert": vert, "cost": cost, "valid": valid, "best_lat": res.best_lat,
+                           "best_vert": res.best_vert, "history": np.array(res.history, dtype=np.float64)},
+                          {"next_gen": gen + 1, "best_cost": res.best_cost, "best_valid": res.best_valid,
+                           "rng": rng.bit_generator.state, "evaluations": prob.evaluations,
+                           "wall_s": time.perf_counter() - t0})
     except KeyboardInterrupt:
         interrupted = True
     res.evaluations = prob.evaluations

@@ -205,16 +205,32 @@ def _tournament(rng, keys, n):
     return _better(a, b, keys, rng), _better(c, d, keys, rng)
 
 
+def fingerprint(ctx, windows: Windows, ft0: float, settings: RTASettings, seed: int, reach) -> str:
+    from dataclasses import asdict
+
+    from flightopt.checkpoint import fingerprint as fp
+
+    return fp(kind="rta", scenario=ctx.scenario.model_dump(mode="json"), windows=[windows.lo.tolist(),
+              windows.hi.tolist()], ft0=float(ft0), settings=asdict(settings), seed=int(seed),
+              reach=[float(reach[0]), float(reach[1])], backend=ctx.aircraft.backend_id, cf=ctx.cf.tolist())
+
+
 def run(ctx, windows: Windows, ft0: float, settings: RTASettings = RTASettings(), seed: int = 1,
-        reach: tuple | None = None, progress=None) -> RTAResult:
+        reach: tuple | None = None, progress=None, checkpoint_dir: str | None = None, checkpoint_every: int = 25,
+        resume: bool = False, deadline: float | None = None) -> RTAResult:
     """Fill the windows with minimum-fuel plans. ``ft0`` is ft_RTA0 [s] (for the
     penalty and the last-front fitness); ``reach`` = (earliest, latest)
     achievable flight time (default: estimated with :func:`reachable_range`).
-    Ctrl-C stops cleanly and returns the TS found so far."""
+    Ctrl-C, or passing the ``deadline`` (a ``time.perf_counter()`` value),
+    stops cleanly and returns the TS found so far. ``checkpoint_dir``,
+    ``checkpoint_every`` and ``resume`` as in :func:`flightopt.optimize.ga.run`."""
+    from flightopt import checkpoint as ckpt
+
     t0 = time.perf_counter()
     rng = np.random.default_rng(seed)
     if reach is None:
         reach = reachable_range(ctx, seed)
+    fp = fingerprint(ctx, windows, ft0, settings, seed, reach) if checkpoint_dir else None
     reachable = (windows.hi >= reach[0]) & (windows.lo <= reach[1])
     env = op.envelope_for(ctx)
     bounds = op.bounds_for(ctx)
@@ -243,13 +259,28 @@ def run(ctx, windows: Windows, ft0: float, settings: RTASettings = RTASettings()
                     first[k] = gen
         return win
 
-    lat = np.array([op.random_lateral_row(rng, g) for _ in range(n)], dtype=np.int64)
-    vert = np.array([op.random_vertical_row(rng, tab, bounds) for _ in range(n)], dtype=np.int64)
-    fuel, ft, valid, vert = ev(lat, vert, cfp=settings.correct_initial)
-    win = update_ts(lat, vert, fuel, ft, valid, 0)
-    gen = 0
+    start = 1
+    if resume:
+        arr, meta = ckpt.load(checkpoint_dir, "rta", fp)
+        lat, vert, fuel, ft, valid, win = (arr[k] for k in ("lat", "vert", "fuel", "ft", "valid", "win"))
+        ts_fuel[:], ts_time[:], ts_lat[:], ts_vert[:], first[:] = (arr[k] for k in ("ts_fuel", "ts_time", "ts_lat",
+                                                                                      "ts_vert", "first"))
+        res.history.extend(list(arr["history"]))
+        rng.bit_generator.state = meta["rng"]
+        ev.evaluations = int(meta["evaluations"])
+        start = int(meta["next_gen"])
+        t0 -= float(meta["wall_s"])
+    else:
+        lat = np.array([op.random_lateral_row(rng, g) for _ in range(n)], dtype=np.int64)
+        vert = np.array([op.random_vertical_row(rng, tab, bounds) for _ in range(n)], dtype=np.int64)
+        fuel, ft, valid, vert = ev(lat, vert, cfp=settings.correct_initial)
+        win = update_ts(lat, vert, fuel, ft, valid, 0)
+    gen = start - 1
     try:
-        for gen in range(1, settings.generations + 1):
+        for gen in range(start, settings.generations + 1):
+            if deadline is not None and time.perf_counter() > deadline and gen > start:
+                res.interrupted = True
+                break
             rank = _rank(win, fuel, valid, nw)
             keys = _keys(rank, win, fuel, ft, windows, ft0, settings.time_fitness)
             kids_l, kids_v = [], []
@@ -295,6 +326,16 @@ def run(ctx, windows: Windows, ft0: float, settings: RTASettings = RTASettings()
             keep = np.lexsort(tuple(reversed(keys)))[:n]
             lat, vert, fuel, ft, valid, win = lat[keep], vert[keep], fuel[keep], ft[keep], valid[keep], win[keep]
             res.history.append(ts_fuel.copy())
+            if checkpoint_dir and gen % checkpoint_every == 0 and gen < settings.generations:
+                ckpt.save(checkpoint_dir, "rta", fp,
+                          {"lat": lat, "vert": vert, "fuel": fuel, "ft": ft, "valid": valid, "win": win,
+                           "ts_fuel": ts_fuel, "ts_time": ts_time, "ts_lat": ts_lat, "ts_vert": ts_vert,
+                           "first": first, "history": np.array(res.history)},
+                          {"next_gen": gen + 1, "rng": rng.bit_generator.state, "evaluations": ev.evaluations,
+                           "wall_s": time.perf_counter() - t0, "ft0": float(ft0),
+                           "reach": [float(reach[0]), float(reach[1])], "windows_lo": windows.lo.tolist(),
+                           "windows_hi": windows.hi.tolist(), "lo_closed": windows.lo_closed.tolist(),
+                           "hi_closed": windows.hi_closed.tolist()})
             if progress is not None:
                 progress(gen, int(np.isfinite(ts_fuel).sum()),
                          float(np.mean(ts_fuel[np.isfinite(ts_fuel)])) if np.isfinite(ts_fuel).any() else float("nan"))
