@@ -583,6 +583,20 @@ def _optimize(scenario_name, ci, seed, population, generations, policy, out_dir,
     return summary
 
 
+def _resumable(f):
+    """The options every resumable command shares: --out, --checkpoint-every, --resume, --max-wall-s."""
+    for opt in reversed([
+        click.option("--out", "out_dir", default=None, type=click.Path(file_okay=False), help="Output folder."),
+        click.option("--checkpoint-every", type=click.IntRange(1, 100_000), default=25, show_default=True,
+                     help="Write OUT/checkpoint.npz every N generations (atomically)."),
+        click.option("--resume", default=None, type=click.Path(file_okay=False),
+                     help="Continue the run whose output folder is DIR from its last checkpoint."),
+        click.option("--max-wall-s", type=click.FloatRange(min=0.0), default=None,
+                     help="Stop after this many seconds [s]; the best results so far are written.")]):
+        f = opt(f)
+    return f
+
+
 def _run_options(out_dir, resume, given: dict, defaults: dict, command: str) -> dict:
     """The options of a run: those given, or with --resume DIR those stored in
     DIR/run.json (options given again must agree with them)."""
@@ -625,13 +639,7 @@ def _run_options(out_dir, resume, given: dict, defaults: dict, command: str) -> 
 @click.option("--generations", type=click.IntRange(0, 100_000), default=None, help="GA generations [default: 500].")
 @click.option("--policy", type=click.Choice(["ncfp", "cfp"]), default=None,
               help="Envelope violations: ncfp = penalty; cfp = corrected plans [default: ncfp].")
-@click.option("--out", "out_dir", default=None, type=click.Path(file_okay=False), help="Output folder.")
-@click.option("--checkpoint-every", type=click.IntRange(1, 100_000), default=25, show_default=True,
-              help="Write OUT/checkpoint.npz every N generations (atomically).")
-@click.option("--resume", default=None, type=click.Path(file_okay=False),
-              help="Continue the run whose output folder is DIR from its last checkpoint.")
-@click.option("--max-wall-s", type=click.FloatRange(min=0.0), default=None,
-              help="Stop after this many seconds [s] and write the best plan so far.")
+@_resumable
 def optimize_cmd(scenario_name, ci, seed, population, generations, policy, out_dir, checkpoint_every, resume,
                  max_wall_s):
     """Find the flight plan (route through the grid and altitude/speed profile)
@@ -691,13 +699,7 @@ def _utc(s: str, what: str) -> float:
 @click.option("--seed", type=int, default=None, help="Random seed (same seed, same result) [default: 1].")
 @click.option("--population", type=click.IntRange(8, 2000), default=None, help="Population [default: 62].")
 @click.option("--generations", type=click.IntRange(1, 100_000), default=None, help="Generations (default 300; variant 7: 1000).")
-@click.option("--out", "out_dir", default=None, type=click.Path(file_okay=False), help="Output folder.")
-@click.option("--checkpoint-every", type=click.IntRange(1, 100_000), default=25, show_default=True,
-              help="Write OUT/checkpoint.npz every N generations (atomically).")
-@click.option("--resume", default=None, type=click.Path(file_okay=False),
-              help="Continue the run whose output folder is DIR from its last checkpoint.")
-@click.option("--max-wall-s", type=click.FloatRange(min=0.0), default=None,
-              help="Stop the search after this many seconds [s] and write the windows filled so far.")
+@_resumable
 def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, population, generations, out_dir,
             checkpoint_every, resume, max_wall_s):
     """One minimum-fuel plan per Required-Time-of-Arrival window at WPT_final

@@ -26,7 +26,8 @@ def _walk(cmd: click.Command, path: list[str]):
 def render() -> str:
     out = [HEADER]
     for path, cmd in _walk(cli, ["flightopt"]):
-        ctx = click.Context(cmd, info_name=" ".join(path), terminal_width=100, max_content_width=100)
+        ctx = click.Context(cmd, info_name=" ".join(path), terminal_width=100, max_content_width=100,
+                            help_option_names=["-h", "--help"])
         text = cmd.get_help(ctx)
         out.append(f"\n## `{' '.join(path)}`\n\n```\n{text}\n```\n")
     return "".join(out)
