@@ -5,7 +5,8 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 TSTAMP := $(VENV)/.installed-test
 
-.PHONY: demo test venv docs clean clean-cache
+.PHONY: demo test venv docs fuzz clean clean-cache
+FUZZ_RUNS ?= 100000
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -26,6 +27,9 @@ demo: $(STAMP)
 
 test: $(TSTAMP)
 	$(BIN)/python -m pytest -q
+
+fuzz: $(TSTAMP)
+	$(BIN)/python fuzz/run.py --runs $(FUZZ_RUNS)
 
 docs: $(STAMP)
 	$(BIN)/python -m flightopt.cli.docs > docs/cli.md

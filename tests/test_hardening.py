@@ -117,3 +117,91 @@ def test_max_wall_s_stops_with_the_best_so_far(tmp_path):
     assert r.exit_code == 0, r.output
     s = json.loads((tmp_path / "w" / "summary.json").read_text())
     assert s["interrupted"] and s["valid"] and s["generations"] < 100_000 and s["wall_s"] < 10
+
+
+def test_only_the_needed_forecast_times_are_read(tmp_path):
+    """Nine 3-hourly steps; a 4-hour window needs three of them (the bracket):
+    the others are never decoded, and files outside are skipped."""
+    from flightopt import weather
+    from flightopt.weather.synthetic import moving_jet, write_grib2
+
+    t0 = np.datetime64("2011-01-15T00:00", "s")
+    times = [t0 + np.timedelta64(3 * k, "h") for k in range(9)]
+    field = moving_jet(float(t0.astype(np.int64)))
+    one = tmp_path / "all.grib2"
+    write_grib2(str(one), times, [250, 300], np.arange(60.0, 39.0, -2.0), np.arange(-40.0, 1.0, 2.0), field)
+    full = weather.load([str(one)])
+    cut = weather.load([str(one)], time_window=("2011-01-15T04:00Z", "2011-01-15T08:00Z"))
+    assert full.times.size == 9 and cut.times.size == 3
+    assert str(cut.times[0]) == "2011-01-15T03:00:00" and str(cut.times[-1]) == "2011-01-15T09:00:00"
+    assert cut.data.nbytes * 3 == full.data.nbytes
+    t = float(np.datetime64("2011-01-15T05:30", "s").astype(np.int64))
+    np.testing.assert_allclose(np.stack(cut.interp(50.0, -20.0, 27000.0, t)),
+                               np.stack(full.interp(50.0, -20.0, 27000.0, t)), rtol=1e-12)
+    files = []
+    for k, tk in enumerate(times):
+        p = tmp_path / f"f{k}.grib2"
+        write_grib2(str(p), [tk], [250, 300], np.arange(60.0, 39.0, -2.0), np.arange(-40.0, 1.0, 2.0), field)
+        files.append(str(p))
+    cut2 = weather.load(files, time_window=("2011-01-15T04:00Z", "2011-01-15T08:00Z"))
+    assert [str(x) for x in cut2.times] == [str(x) for x in cut.times]
+    assert len(cut2.sources) == 3
+
+
+def test_oversized_grids_are_refused_up_front(tmp_path, monkeypatch):
+    from flightopt import simulate
+    from flightopt.errors import ResourceError
+    from flightopt.scenario import load_scenario
+
+    sc = load_scenario("demo", check=False)
+    # 1 NM steps over a 7,000 NM route (Dubai -> Los Angeles): refused before anything is allocated
+    far = sc.model_copy(update={"start": sc.start.model_copy(update={"airport": None, "lat": 25.25, "lon": 55.36}),
+                                "end": sc.end.model_copy(update={"airport": None, "lat": 33.94, "lon": -118.41})})
+    t = time.time()
+    with pytest.raises(ResourceError, match=r"grid of .* segments .* MB, over the 1,024 MB budget.*"
+                                            r"FLIGHTOPT_MEMORY_BUDGET_MB"):
+        far.grid_model(step_nm=1.0)
+    assert time.time() - t < 1.0
+    assert far.grid_model().n_seg > 100                  # the default 50 NM steps are fine
+    # the ADM check counts the grid too; the budget is an environment variable
+    monkeypatch.setenv("FLIGHTOPT_MEMORY_BUDGET_MB", "3")
+    with pytest.raises(ResourceError, match=r"and its ADM \(16 levels\): 3,561 nodes need about \d+ MB, over the 3 MB"):
+        simulate.context(sc)
+    monkeypatch.setenv("FLIGHTOPT_MEMORY_BUDGET_MB", "lots")
+    with pytest.raises(ResourceError, match="not a number"):
+        sc.grid_model()
+    # the CLI: one line, exit code 2
+    monkeypatch.setenv("FLIGHTOPT_MEMORY_BUDGET_MB", "1")
+    r = run("grid", "--scenario", "demo", "--step-nm", "1")
+    assert r.exit_code == 2 and r.output.startswith("error: ") and "budget" in r.output
+
+
+def test_report_escapes_user_strings(tmp_path):
+    """A scenario named like a script renders as text in report.html."""
+    from flightopt import simulate
+    from flightopt.report.html import demo_report
+    from flightopt.scenario import load_scenario
+
+    sc = load_scenario("demo", check=False)
+    evil = "<script>alert(1)</script>"
+    sc = sc.model_copy(update={"name": evil, "description": evil})
+    ctx = simulate.context(sc)
+    opt = {"ci": 30.0, "fuel_kg": 1.0, "time_s": 2.0, "total_cost_kg": 3.0, "baseline": None,
+           "improvement_pct": None, "route": evil, "evaluations": 1, "wall_s": 0.1}
+    rows = [{"k": 0, "window_start_utc": "2011-01-15T19:00:00Z", "window_end_utc": "2011-01-15T19:00:20Z",
+             "status": "filled", "arrival_utc": "2011-01-15T19:00:10Z", "fuel_kg": 1.0, "total_cost_kg": 2.0,
+             "route": evil}]
+    rs = {"filled": 1, "windows": 1, "rta0_utc": evil, "evaluations": 1, "wall_s": 0.1}
+    path = demo_report(str(tmp_path / "r.html"), scenario=sc, ctx=ctx, opt=opt, rta_summary=rs, rta_rows=rows,
+                       images={}, forecast={"sources": [evil], "times": [evil], "levels_hpa": [100, 750]},
+                       wall={evil: 1.0})
+    html = Path(path).read_text()
+    assert "<script>" not in html and "&lt;script&gt;alert(1)&lt;/script&gt;" in html
+
+
+def test_no_eval_or_pickle_of_user_files():
+    src = Path(__file__).resolve().parents[1] / "src" / "flightopt"
+    for p in src.rglob("*.py"):
+        text = p.read_text()
+        for bad in ("import pickle", "pickle.load", "allow_pickle=True", " eval(", "marshal.load", "yaml.load("):
+            assert bad not in text, (p, bad)

@@ -253,3 +253,14 @@ def test_cli_track_info_and_reference(tmp_path):
     bad.write_text('{"result": {')
     r = CliRunner().invoke(cli, ["track", "info", str(bad)])
     assert r.exit_code == 2 and r.output.startswith("error: ") and "not valid JSON" in r.output
+
+
+def test_track_scenario_without_a_scenario_estimates_the_mass(wk24):
+    """The same bug the fuzzer found in parse_scenario broke `reference` without --scenario."""
+    from flightopt.optimize import reference as R
+
+    i0, i1 = tracks.cut_points(wk24)
+    sc, mass = R.track_scenario(wk24, i0, i1, None, "A343")
+    assert sc.aircraft.type == "A343" and mass["fuel_kg"] == pytest.approx(67_800, rel=0.02)
+    assert sc.start.lat == pytest.approx(wk24.lat[i0]) and sc.end.lon == pytest.approx(wk24.lon[i1])
+    assert sc.vertical.eoc_node < sc.grid_model().n_seg

@@ -144,6 +144,11 @@ def build(start, end, *, step_nm: float = 50.0, max_dev_nm: float = 500.0,
     step = length / n
     side = math.ceil(max_dev_nm / lateral_step_nm - 1e-9)
     lstep = lateral_step_nm * NM
+    from flightopt import resources
+
+    nodes, need = resources.grid_bytes(n, side, nw)
+    resources.check(f"routing grid of {n:,} segments x {2 * side + 1} columns", nodes, need,
+                    "use a larger grid.step_nm or lateral_step_nm, or a smaller max_dev_nm")
 
     # along-track nodes and the orthodrome's azimuth there
     d = step * np.arange(n + 1)

@@ -275,10 +275,32 @@ class Scenario(_Model):
         a, b = self.endpoints()
         settings = self.grid.model_dump()
         settings.update({k: v for k, v in overrides.items() if v is not None})
+        self._check_memory(a, b, settings)
         try:
             return gridmod.build(a, b, **settings)
         except FlightoptError as e:
             raise ScenarioError(f"{self._where()}grid: {e}") from None
+
+    def _check_memory(self, a, b, settings) -> None:
+        """Refuse a grid whose arrays and ADM (the template's cruise levels)
+        would exceed the memory budget, before building anything."""
+        import math
+
+        from flightopt import resources
+
+        try:
+            length = float(geo.inverse(a[0], a[1], b[0], b[1], settings.get("earth", "wgs84"))[0])
+            n = math.ceil(length / (float(settings["step_nm"]) * NM) - 1e-9)
+            side = math.ceil(float(settings["max_dev_nm"]) / float(settings["lateral_step_nm"]) - 1e-9)
+            nw = int(settings["max_lateral_steps"])
+        except (ValueError, ZeroDivisionError, KeyError, TypeError):
+            return                       # bad settings: gridmod.build reports them
+        nodes, g_bytes = resources.grid_bytes(n, side, nw)
+        usable = sum(min(min(nw * i, nw * (n - i)), side) * 2 + 1 for i in range(n + 1)) if n < 10 ** 6 else nodes
+        need = g_bytes + resources.adm_bytes(usable, self.vertical.cruise_levels_ft().size, 1)
+        resources.check(f"{self._where()}grid of {n:,} segments (step {settings['step_nm']:g} NM) and its ADM "
+                        f"({self.vertical.cruise_levels_ft().size} levels)", usable, need,
+                        "use a larger grid.step_nm or lateral_step_nm, a smaller max_dev_nm or fewer cruise levels")
 
     def weather_paths(self) -> list[str] | None:
         """Forecast file paths (None = the embedded forecast)."""
@@ -302,7 +324,9 @@ class Scenario(_Model):
                 min(float(la.max()) + margin_deg, 90.0), lon_c + float(lo_rel.max()) + margin_deg)
         if bbox[3] - bbox[1] >= 360.0:
             bbox = (bbox[0], -180.0, bbox[2], 180.0)
-        return weather.load(self.weather_paths(), bbox=bbox)
+        # only the forecast times a flight can meet: the start to MAX_FLIGHT_H later
+        t0 = self.start.time_s
+        return weather.load(self.weather_paths(), bbox=bbox, time_window=(t0, t0 + MAX_FLIGHT_H * 3600.0))
 
     def pressure_range_pa(self) -> tuple[float, float]:
         """(lowest, highest) pressure [Pa] the flight can reach: top of the cruise range, lowest end point."""
@@ -375,12 +399,18 @@ def _format(e: ValidationError, source: str) -> str:
     return f"{source}: {loc}: {msg}{got_s}{more}"
 
 
+MAX_FLIGHT_H = 20.0       # forecast times read: the start time to this many hours later
+
+
 def parse_scenario(text: str, source: str = "<string>") -> Scenario:
     """Validate a scenario from TOML text (no grid or weather checks)."""
+    source = source or "<string>"
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise ScenarioError(f"{source}: not valid TOML ({e})") from None
+    if not isinstance(raw, dict) or not raw:
+        raise ScenarioError(f"{source}: empty scenario; needs at least [aircraft], [start], [end]")
     raw.setdefault("name", os.path.splitext(os.path.basename(source))[0])
     raw["source"] = source
     try:

@@ -4,7 +4,6 @@ PNG, no external files, scripts or fonts."""
 from __future__ import annotations
 
 import base64
-import datetime as _dt
 import html
 import os
 
@@ -20,6 +19,10 @@ def _table(headers, rows, cls: str = "") -> str:
     head = "".join(f"<th>{html.escape(str(h))}</th>" for h in headers)
     body = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in r) + "</tr>" for r in rows)
     return f'<table class="{cls}"><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>'
+
+
+def _e(x) -> str:
+    return html.escape(str(x))
 
 
 def _hm(seconds: float) -> str:
@@ -51,8 +54,8 @@ def demo_report(path: str, *, scenario, ctx, opt: dict, rta_summary: dict, rta_r
     sc = scenario
     b = opt.get("baseline")
     parts = [f"<h1>flightopt demo: {html.escape(sc.description or sc.name)}</h1>",
-             f'<p class="muted">Generated {_dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")} by '
-             f'<code>flightopt demo</code> (offline: embedded forecast, shipped coastlines).</p>']
+             '<p class="muted">Written by <code>flightopt demo</code> (offline: embedded forecast, shipped '
+             'coastlines).</p>']
     # scenario
     a, e = sc.endpoints()
     rows = [("aircraft", f"{ctx.aircraft.type} ({ctx.aircraft.backend}, {ctx.aircraft.backend_version})"),
@@ -76,9 +79,9 @@ def demo_report(path: str, *, scenario, ctx, opt: dict, rta_summary: dict, rta_r
                   f"{b['fuel_kg']:,.0f}", _hm(b["time_s"]), f"{b['total_cost_kg']:,.0f}"))
     parts.append(_table(("plan", "fuel (kg)", "flight time", "total cost (kg)"), t))
     if opt.get("improvement_pct") is not None:
-        parts.append(f'<p class="num">Total cost {opt["improvement_pct"]:.2f} % below the great-circle baseline '
-                     f'({b["total_cost_kg"] - opt["total_cost_kg"]:,.0f} kg); {opt["evaluations"]:,} plans evaluated '
-                     f'in {opt["wall_s"]:.1f} s.</p>')
+        parts.append(f'<p class="num">Total cost {float(opt["improvement_pct"]):.2f} % below the great-circle '
+                     f'baseline ({float(b["total_cost_kg"] - opt["total_cost_kg"]):,.0f} kg); '
+                     f'{int(opt["evaluations"]):,} plans evaluated in {float(opt["wall_s"]):.1f} s.</p>')
     parts.append(f'<p class="muted">Route: <code>{html.escape(opt.get("route", ""))}</code></p>')
     for title in images:
         if title.startswith("map"):
@@ -90,9 +93,9 @@ def demo_report(path: str, *, scenario, ctx, opt: dict, rta_summary: dict, rta_r
     # RTA
     rs = rta_summary
     parts.append("<h2>RTA options: one minimum-fuel plan per arrival window</h2>")
-    parts.append(f"<p>{rs['filled']} of {rs['windows']} windows of 20 s filled around RTA0 {rs['rta0_utc']} "
-                 f"(the CI-optimal plan's arrival); {rs['evaluations']:,} plans in {rs['wall_s']:.1f} s. If ATC "
-                 "refuses a plan, take the next window's.</p>")
+    parts.append(f"<p>{int(rs['filled'])} of {int(rs['windows'])} windows filled around RTA0 {_e(rs['rta0_utc'])} "
+                 f"(the CI-optimal plan's arrival); {int(rs['evaluations']):,} plans in {float(rs['wall_s']):.1f} s. "
+                 "If ATC refuses a plan, take the next window's.</p>")
     rr = []
     for r in rta_rows:
         rr.append((r["k"], f"{r['window_start_utc'][11:19]}-{r['window_end_utc'][11:19]}", r["status"],
@@ -108,7 +111,8 @@ def demo_report(path: str, *, scenario, ctx, opt: dict, rta_summary: dict, rta_r
     # reproduce
     parts.append("<h2>Reproduce</h2><pre>flightopt optimize --scenario demo --ci 30 --seed 1 --out demo-out/optimize\n"
                  "flightopt rta --scenario demo --seed 1 --out demo-out/rta</pre>")
-    parts.append('<p class="muted">Wall time: ' + ", ".join(f"{k} {v:.1f} s" for k, v in wall.items()) + ".</p>")
+    parts.append('<p class="muted">Wall time: ' + ", ".join(f"{_e(k)} {float(v):.1f} s" for k, v in wall.items())
+                 + ".</p>")
     doc = f"<!doctype html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>flightopt demo report</title>" \
           f"<style>{CSS}</style></head><body>{''.join(parts)}</body></html>\n"
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)

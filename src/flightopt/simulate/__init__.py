@@ -110,6 +110,13 @@ def context(scenario, *, policy: str = "ncfp", ci: float | None = None, use_adm:
     t_window = None
     if wx.times.size > 1:
         t_window = (max(t0, wx.time_s[0]), wx.time_s[-1])
+    from flightopt import resources
+
+    n_int = 1 if wx.times.size < 2 else int(wx.times.size - 1)
+    resources.check(f"ADM of {g.nodes_total:,} grid nodes x {levels_ft.size} levels x {n_int} forecast intervals",
+                    g.nodes_total, resources.adm_bytes(g.nodes_total, levels_ft.size, n_int)
+                    + resources.grid_bytes(g.n_seg, g.side, g.nw)[1],
+                    "use a coarser grid or fewer cruise levels (vertical.cruise_alt_ft)")
     adm = admmod.build_for_grid(wx, g, levels_ft, t_window)
     v = sc.vertical
     cf = np.zeros(E.N_CF)

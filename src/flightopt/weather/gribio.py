@@ -53,12 +53,29 @@ def sniff(path: str) -> str:
     raise WeatherError(f"{path}: not a GRIB, NetCDF or zarr file (no GRIB/CDF/HDF5 signature)")
 
 
-def read(path: str, bbox=None, levels_pa=None) -> RawFields:
-    """Read the T, U, V fields of one file (see module docstring)."""
+def read(path: str, bbox=None, levels_pa=None, time_window=None) -> RawFields:
+    """Read the T, U, V fields of one file (see module docstring).
+    ``time_window`` = (first, last) datetime64[s]: keep only the valid times
+    that bracket it (the last one at or before ``first``, the first one at or
+    after ``last``, and those between); values of other times are never decoded."""
     kind = sniff(path)
     if kind == "grib":
-        return read_grib(path, bbox=bbox, levels_pa=levels_pa)
-    return read_xarray(path, kind, bbox=bbox, levels_pa=levels_pa)
+        return read_grib(path, bbox=bbox, levels_pa=levels_pa, time_window=time_window)
+    return read_xarray(path, kind, bbox=bbox, levels_pa=levels_pa, time_window=time_window)
+
+
+def bracket(times, window) -> set:
+    """The valid times needed to interpolate inside ``window`` = (first, last)."""
+    ts = np.unique(np.asarray(list(times), dtype="datetime64[s]"))
+    if window is None or ts.size <= 1:
+        return set(ts)
+    lo, hi = (np.datetime64(w, "s") for w in window)
+    i0 = int(np.searchsorted(ts, lo, side="right")) - 1
+    i1 = int(np.searchsorted(ts, hi, side="left"))
+    i0, i1 = max(i0, 0), min(i1, ts.size - 1)
+    if i1 < i0:            # the window lies beyond the file's times: keep the nearest one
+        i0 = i1 = (ts.size - 1) if lo > ts[-1] else 0
+    return set(ts[i0:i1 + 1])
 
 
 # ---------------------------------------------------------------- GRIB
@@ -88,7 +105,59 @@ def _grib_geometry(ec, h, path) -> Geometry:
                     lon_flip=bool(ec.codes_get(h, "iScansNegatively")))
 
 
-def read_grib(path: str, bbox=None, levels_pa=None) -> RawFields:
+def _messages(ec, path):
+    """Yield the file's GRIB message handles (released after use); a message
+    ecCodes cannot split off becomes a one-line WeatherError."""
+    with open(path, "rb") as fh:
+        while True:
+            try:
+                h = ec.codes_grib_new_from_file(fh)
+            except ec.CodesInternalError as e:
+                raise WeatherError(f"{path}: truncated or corrupt GRIB message ({e})") from None
+            if h is None:
+                return
+            try:
+                yield h
+            finally:
+                ec.codes_release(h)
+
+
+def _grib_times(ec, path) -> list:
+    """Valid times of the file's messages (headers only: cheap)."""
+    out = []
+    for h in _messages(ec, path):
+        try:
+            out.append(_grib_time(ec.codes_get(h, "validityDate"), ec.codes_get(h, "validityTime")))
+        except ec.CodesInternalError as e:
+            raise WeatherError(f"{path}: unreadable GRIB message ({e})") from None
+    return out
+
+
+def valid_times(path: str) -> list:
+    """The valid times in a forecast file, read from headers / coordinates only."""
+    kind = sniff(path)
+    if kind == "grib":
+        import eccodes as ec
+
+        ec.codes_grib_multi_support_on()
+        try:
+            return _grib_times(ec, path)
+        finally:
+            ec.codes_grib_multi_support_off()
+    import xarray as xr
+
+    try:
+        ds = xr.open_zarr(path) if kind == "zarr" else xr.open_dataset(path, engine="netcdf4")
+    except Exception as e:  # xarray raises many types on a corrupt file
+        raise WeatherError(f"{path}: cannot open as {kind} ({type(e).__name__})") from None
+    with ds:
+        timen = next((c for c in _NC_TIME if c in ds.variables), None)
+        if timen is None:
+            raise WeatherError(f"{path}: no valid time (looked for {', '.join(_NC_TIME)})")
+        return list(np.atleast_1d(np.asarray(ds[timen].values).astype("datetime64[s]")))
+
+
+def read_grib(path: str, bbox=None, levels_pa=None, time_window=None) -> RawFields:
     """Read T/U/V on isobaric levels from a GRIB (edition 1 or 2) file with ecCodes.
 
     NCEP packs u and v in one multi-field message: multi-field support is
@@ -102,21 +171,12 @@ def read_grib(path: str, bbox=None, levels_pa=None) -> RawFields:
     want_levels = None if levels_pa is None else {float(p) for p in levels_pa}
     ec.codes_grib_multi_support_on()
     try:
-        with open(path, "rb") as fh:
-            while True:
-                try:
-                    h = ec.codes_grib_new_from_file(fh)
-                except ec.CodesInternalError as e:
-                    raise WeatherError(f"{path}: truncated or corrupt GRIB message ({e})") from None
-                if h is None:
-                    break
-                try:
-                    out = _grib_message(ec, h, path, bbox, want_levels, out,
-                                        seen_grid_types, seen_other)
-                except ec.CodesInternalError as e:
-                    raise WeatherError(f"{path}: unreadable GRIB message ({e})") from None
-                finally:
-                    ec.codes_release(h)
+        want_times = None if time_window is None else bracket(_grib_times(ec, path), time_window)
+        for h in _messages(ec, path):
+            try:
+                out = _grib_message(ec, h, path, bbox, want_levels, out, seen_grid_types, seen_other, want_times)
+            except ec.CodesInternalError as e:
+                raise WeatherError(f"{path}: unreadable GRIB message ({e})") from None
     finally:
         ec.codes_grib_multi_support_off()
     if out is None or not out.fields:
@@ -133,7 +193,7 @@ def read_grib(path: str, bbox=None, levels_pa=None) -> RawFields:
     return out
 
 
-def _grib_message(ec, h, path, bbox, want_levels, out, seen_grid_types, seen_other):
+def _grib_message(ec, h, path, bbox, want_levels, out, seen_grid_types, seen_other, want_times=None):
     short = ec.codes_get(h, "shortName")
     tol = ec.codes_get(h, "typeOfLevel")
     grid_type = ec.codes_get(h, "gridType")
@@ -147,6 +207,9 @@ def _grib_message(ec, h, path, bbox, want_levels, out, seen_grid_types, seen_oth
     level_pa = float(ec.codes_get(h, "level")) * 100.0
     if want_levels is not None and level_pa not in want_levels:
         return out
+    t = _grib_time(ec.codes_get(h, "validityDate"), ec.codes_get(h, "validityTime"))
+    if want_times is not None and t not in want_times:
+        return out
     geom = _grib_geometry(ec, h, path)
     if out is None:
         out = RawFields(source=path, geometry=geom, selection=select(geom, bbox, path))
@@ -159,7 +222,6 @@ def _grib_message(ec, h, path, bbox, want_levels, out, seen_grid_types, seen_oth
     if ec.codes_get(h, "bitmapPresent"):
         values[values == ec.codes_get(h, "missingValue")] = np.nan
     grid2d = values.reshape(geom.lats.size, geom.lons.size)
-    t = _grib_time(ec.codes_get(h, "validityDate"), ec.codes_get(h, "validityTime"))
     key = (var, t, level_pa)
     if key in out.fields:
         raise WeatherError(f"{path}: {short} at {level_pa / 100:g} hPa valid {t} appears twice")
@@ -190,7 +252,7 @@ def _pick(names, candidates, what, path):
                        f"file has {', '.join(sorted(map(str, names))) or 'nothing'})")
 
 
-def read_xarray(path: str, kind: str, bbox=None, levels_pa=None) -> RawFields:
+def read_xarray(path: str, kind: str, bbox=None, levels_pa=None, time_window=None) -> RawFields:
     """Read T/U/V on pressure levels from a NetCDF file or zarr store with xarray."""
     import xarray as xr
 
@@ -229,6 +291,7 @@ def read_xarray(path: str, kind: str, bbox=None, levels_pa=None) -> RawFields:
                         lon_flip=bool(lons.size > 1 and lons[0] > lons[-1]))
         out = RawFields(source=path, geometry=geom, selection=select(geom, bbox, path))
         want = None if levels_pa is None else {float(p) for p in levels_pa}
+        keep_t = bracket(times, time_window) if time_window is not None else None
         for v in VARIABLES:
             da = ds[vnames[v]]
             units = str(da.attrs.get("units", ""))
@@ -244,6 +307,8 @@ def read_xarray(path: str, kind: str, bbox=None, levels_pa=None) -> RawFields:
                 raise WeatherError(f"{path}: variable {vnames[v]} is not on the latitude/longitude grid")
             da = da.transpose(*order)
             for it, t in enumerate(times):
+                if keep_t is not None and t not in keep_t:
+                    continue
                 for il, p in enumerate(lev_pa):
                     if want is not None and p not in want:
                         continue

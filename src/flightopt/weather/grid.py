@@ -179,7 +179,7 @@ def _step(x):
     return _g(d[0]) if np.allclose(d, d[0], atol=1e-6) else None
 
 
-def load(paths=None, *, bbox=None, levels_hpa=None) -> WeatherGrid:
+def load(paths=None, *, bbox=None, levels_hpa=None, time_window=None) -> WeatherGrid:
     """Read one or several forecast files into one :class:`WeatherGrid`.
 
     Parameters
@@ -189,6 +189,9 @@ def load(paths=None, *, bbox=None, levels_hpa=None) -> WeatherGrid:
     bbox : (lat_min, lon_min, lat_max, lon_max) [deg] area to keep (cells
         covering it); ``lon_max < lon_min`` crosses the longitude seam.
     levels_hpa : isobaric levels [hPa] to keep (default: all with T, U and V).
+    time_window : (first, last) times (anything :func:`to_epoch_s` takes) the
+        forecast must cover: only the valid times bracketing it are read
+        (files entirely outside are skipped; others' values are not decoded).
 
     Raises :class:`~flightopt.errors.WeatherError` with a one-line message on
     any unusable input.
@@ -201,7 +204,14 @@ def load(paths=None, *, bbox=None, levels_hpa=None) -> WeatherGrid:
     if not paths:
         raise WeatherError("no forecast file given")
     levels_pa = None if levels_hpa is None else [float(x) * 100.0 for x in levels_hpa]
-    raws = [gribio.read(p, bbox=bbox, levels_pa=levels_pa) for p in paths]
+    win = None
+    if time_window is not None:
+        win = tuple(np.datetime64(int(round(float(to_epoch_s(t)))), "s") for t in time_window)
+        if len(paths) > 1:                 # skip whole files outside the bracket
+            per = [gribio.valid_times(p) for p in paths]
+            keep = gribio.bracket([t for ts in per for t in ts], win)
+            paths = [p for p, ts in zip(paths, per) if any(t in keep for t in ts)] or paths[:1]
+    raws = [gribio.read(p, bbox=bbox, levels_pa=levels_pa, time_window=win) for p in paths]
     return _stack(raws, levels_pa)
 
 
