@@ -205,3 +205,30 @@ def test_no_eval_or_pickle_of_user_files():
         text = p.read_text()
         for bad in ("import pickle", "pickle.load", "allow_pickle=True", " eval(", "marshal.load", "yaml.load("):
             assert bad not in text, (p, bad)
+
+
+def test_experiments_journal_finished_runs(tmp_path):
+    out = tmp_path / "e"
+    args = ["experiment", "ga", "--scenario", "demo", "--cis", "30", "--runs", 2, "--generations", 15, "--out", out]
+    r = run(*args)
+    assert r.exit_code == 0, r.output
+    lines = (out / "runs.jsonl").read_text().splitlines()
+    assert len(lines) == 2
+    first = (out / "ga_runs.csv").read_text()
+    # a killed experiment: the second run's line cut in half; the rerun redoes only that run
+    (out / "runs.jsonl").write_text(lines[0] + "\n" + lines[1][:40])
+    r = run(*args)
+    assert r.exit_code == 0, r.output
+    assert (out / "ga_runs.csv").read_text().split("\n")[1].split(",")[:4] == first.split("\n")[1].split(",")[:4]
+    tc = lambda text: [row.split(",")[3] for row in text.strip().split("\n")[1:]]  # noqa: E731
+    assert tc((out / "ga_runs.csv").read_text()) == tc(first)
+    r = run("experiment", "ga", "--scenario", "demo", "--cis", "30", "--runs", 2, "--generations", 16, "--out", out)
+    assert r.exit_code == 2 and "other settings" in r.output
+    out2 = tmp_path / "r"
+    r = run("experiment", "rta", "--scenario", "demo", "--variants", "1", "--runs", 1, "--generations", 10,
+            "--out", out2)
+    assert r.exit_code == 0, r.output
+    before = (out2 / "rta_experiment.csv").read_text()
+    r = run("experiment", "rta", "--scenario", "demo", "--variants", "1", "--runs", 1, "--generations", 10,
+            "--out", out2)
+    assert r.exit_code == 0 and (out2 / "rta_experiment.csv").read_text().split(",")[:8] == before.split(",")[:8]

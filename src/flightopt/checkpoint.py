@@ -77,3 +77,40 @@ def remove(directory: str) -> None:
     path = os.path.join(directory, NAME)
     if os.path.exists(path):
         os.unlink(path)
+
+
+class Journal:
+    """Finished runs of an experiment, one JSON line each in DIR/runs.jsonl,
+    appended and fsynced as each run ends: rerunning the experiment with the
+    same --out reuses them, so a killed experiment loses at most the runs in
+    progress. A line cut by a kill is ignored; lines of other settings are
+    refused."""
+
+    NAME = "runs.jsonl"
+
+    def __init__(self, directory: str, fp: str):
+        os.makedirs(directory, exist_ok=True)
+        self.path = os.path.join(directory, self.NAME)
+        self.fp = fp
+        self.done: dict = {}
+        if os.path.exists(self.path):
+            with open(self.path, encoding="utf-8") as fh:
+                for line in fh:
+                    try:
+                        rec = json.loads(line)
+                    except ValueError:
+                        continue                      # cut by a kill
+                    if rec.get("fingerprint") != fp:
+                        raise CheckpointError(f"{self.path}: runs of another scenario or other settings; "
+                                              "use another --out (or delete the file)")
+                    self.done[rec["key"]] = rec["result"]
+
+    def get(self, key: str):
+        return self.done.get(key)
+
+    def add(self, key: str, result: dict) -> None:
+        with open(self.path, "a", encoding="utf-8") as fh:
+            fh.write(json.dumps({"fingerprint": self.fp, "key": key, "result": result}, default=float) + "\n")
+            fh.flush()
+            os.fsync(fh.fileno())
+        self.done[key] = result

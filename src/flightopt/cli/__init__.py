@@ -862,7 +862,8 @@ def experiment_ga(scenario_name, cis, runs, policies, generations, out_dir):
     """The thesis' GA experiment: for each CI and policy, RUNS optimisations
     with seeds 1..RUNS; per CI the optimum total costs, their spread
     (max - min, % of min) and the mean wall time. Writes ga_experiment.csv and
-    ga_experiment.md.
+    ga_experiment.md. Each finished run is journaled in OUT/runs.jsonl: the
+    same command again (e.g. after a kill) reuses them.
 
     Example: flightopt experiment ga --scenario demo --cis 0,30,999 --runs 10 --out exp/
     """
@@ -885,8 +886,12 @@ def experiment_ga(scenario_name, cis, runs, policies, generations, out_dir):
             from flightopt.errors import ScenarioError
 
             raise ScenarioError(f"--policies: {p!r} is not one of ncfp, cfp")
+    from flightopt import checkpoint as ckpt
+
     sc = load_scenario(scenario_name)
     os.makedirs(out_dir, exist_ok=True)
+    journal = ckpt.Journal(out_dir, ckpt.fingerprint(kind="experiment ga", scenario=sc.model_dump(mode="json"),
+                                                     generations=generations))
     rows = []
     from rich.progress import Progress
 
@@ -894,15 +899,23 @@ def experiment_ga(scenario_name, cis, runs, policies, generations, out_dir):
     with Progress(console=console) as bar:
         task = bar.add_task("experiment", total=len(ci_list) * len(pols) * runs)
         for pol in pols:
-            ctx = sim.context(sc, policy=pol)
+            ctx = None
             for ci in ci_list:
                 for seed in range(1, runs + 1):
-                    r = ga.run(ctx, ci, ga.GASettings(generations=generations, policy=pol), seed=seed)
-                    rows.append({"policy": pol, "ci": ci, "seed": seed, "total_cost_kg": r.best_cost,
-                                 "valid": r.best_valid, "wall_s": r.wall_s, "route": r.plan().route_string(ctx.grid),
-                                 "interrupted": r.interrupted})
+                    key = f"{pol}|{ci:g}|{seed}"
+                    row = journal.get(key)
+                    if row is None:
+                        ctx = ctx or sim.context(sc, policy=pol)
+                        r = ga.run(ctx, ci, ga.GASettings(generations=generations, policy=pol), seed=seed)
+                        row = {"policy": pol, "ci": ci, "seed": seed, "total_cost_kg": r.best_cost,
+                               "valid": r.best_valid, "wall_s": r.wall_s, "route": r.plan().route_string(ctx.grid),
+                               "interrupted": r.interrupted}
+                        if not r.interrupted:
+                            journal.add(key, row)
+                    rows.append(row)
                     bar.advance(task)
-                    if r.interrupted:       # Ctrl-C: keep what is done, write the tables, stop
+                    r_interrupted = row["interrupted"]
+                    if r_interrupted:       # Ctrl-C: keep what is done, write the tables, stop
                         stopped = True
                         break
                 if stopped:
@@ -964,6 +977,8 @@ def experiment_rta(scenario_name, variants, runs, generations, out_dir):
     plans to the best plan found for the window over all runs (kg and %), the
     generations needed to come within 1 %, 0.1 %, 100 kg and 50 kg of the final
     fuel, and the wall time. Writes rta_experiment.md/.csv and rta_runs.csv.
+    Finished runs are journaled in OUT/runs.jsonl and reused by the same
+    command again (e.g. after a kill).
 
     Example: flightopt experiment rta --scenario demo --variants 1,3 --runs 10 --out exp/
     """
@@ -993,7 +1008,13 @@ def experiment_rta(scenario_name, variants, runs, generations, out_dir):
     ft0 = sim.simulate(ga.run(ctx, sc.cost.ci, seed=1).plan(), ctx).time_s
     W = rta.Windows.contiguous(ft0, sc.rta.windows, sc.rta.window_s)
     reach = rta.reachable_range(ctx, 1)
+    from types import SimpleNamespace
+
+    from flightopt import checkpoint as ckpt
+
     os.makedirs(out_dir, exist_ok=True)
+    journal = ckpt.Journal(out_dir, ckpt.fingerprint(kind="experiment rta", scenario=sc.model_dump(mode="json"),
+                                                     generations=generations, ft0=ft0, reach=list(reach)))
     results = {}
     stopped = False
     with Progress(console=console) as bar:
@@ -1002,7 +1023,18 @@ def experiment_rta(scenario_name, variants, runs, generations, out_dir):
             st = rta.RTASettings.variant(v, **({"generations": generations} if generations else {}))
             results[v] = []
             for seed in range(1, runs + 1):
-                r = rta.run(ctx, W, ft0, st, seed=seed, reach=reach)
+                key = f"{v}|{seed}"
+                rec = journal.get(key)
+                if rec is None:
+                    r = rta.run(ctx, W, ft0, st, seed=seed, reach=reach)
+                    if not r.interrupted:
+                        journal.add(key, {"ts_fuel": r.ts_fuel.tolist(), "first_found": r.first_found.tolist(),
+                                          "history": np.array(r.history).tolist(), "wall_s": r.wall_s})
+                else:                     # a finished run of an earlier, killed invocation
+                    tf = np.array([np.inf if x is None else x for x in rec["ts_fuel"]], dtype=float)
+                    r = SimpleNamespace(ts_fuel=tf, filled=np.isfinite(tf), first_found=np.array(rec["first_found"]),
+                                        history=[np.array(h, dtype=float) for h in rec["history"]],
+                                        wall_s=rec["wall_s"], interrupted=False)
                 results[v].append(r)
                 bar.advance(task)
                 if r.interrupted:
