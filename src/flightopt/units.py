@@ -23,3 +23,9 @@ def fl_to_m(fl):
 def m_to_fl(alt_m):
     """Pressure altitude in m -> flight level (hundreds of ft)."""
     return alt_m / (100.0 * FT)
+
+
+def hours_minutes(seconds: float) -> str:
+    """A duration for people: '6 h 58.5 min'."""
+    s = float(seconds)
+    return f"{int(s // 3600)} h {s % 3600 / 60:04.1f} min"

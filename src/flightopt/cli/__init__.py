@@ -14,6 +14,7 @@ from rich.table import Table
 
 from flightopt import __version__
 from flightopt.errors import FlightoptError
+from flightopt.units import hours_minutes
 
 console = Console()
 err_console = Console(stderr=True)
@@ -504,7 +505,7 @@ def simulate_cmd(scenario_name, plan_path, policy, ci, out_dir):
     table.add_row("valid", "yes" if r.valid else f"no: {r.reason}")
     if r.valid:
         table.add_row("fuel (kg)", f"{r.fuel_kg:,.0f}")
-        table.add_row("time", f"{r.time_s / 3600:.0f} h {r.time_s % 3600 / 60:04.1f} min ({r.time_s:,.0f} s)")
+        table.add_row("time", f"{hours_minutes(r.time_s)} ({r.time_s:,.0f} s)")
         table.add_row(f"total cost (kg, CI {r.ci:g})", f"{r.total_cost_kg:,.0f}")
         for k in ("toc", "eoc", "tod"):
             table.add_row(k.upper(), f"{r.__dict__[k]['dist_nm']:,.1f} NM at {r.__dict__[k]['time_utc']}")
@@ -663,7 +664,7 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, out_d
     table = Table(title=f"{s['scenario']}: CI {s['ci']:g}, seed {s['seed']}, {s['policy']}", show_header=True)
     for col in ("plan", "fuel kg", "time", "total cost kg"):
         table.add_column(col, justify="right")
-    fmt_t = lambda x: f"{x // 3600:.0f} h {x % 3600 / 60:04.1f} min"  # noqa: E731
+    fmt_t = hours_minutes
     table.add_row("optimum", f"{s['fuel_kg']:,.0f}", fmt_t(s["time_s"]), f"{s['total_cost_kg']:,.0f}")
     if s["baseline"]:
         b = s["baseline"]
@@ -1220,7 +1221,7 @@ def _reference(track_file, aircraft, scenario_name, ci, seed, out_dir, runs=None
         fh.write(res.plan().to_json())
     with open(os.path.join(out_dir, "comparison.json"), "w") as fh:
         json.dump(comp, fh, indent=2, default=float)
-    fmt_t = lambda x: f"{x // 3600:.0f} h {x % 3600 / 60:04.1f} min"  # noqa: E731
+    fmt_t = hours_minutes
     md = [f"# {comp['track']}: reference plan vs optimum (CI {ci:g})", "",
           f"Scenario `{sc.name}`, aircraft {sc.aircraft.type} ({ctx.aircraft.backend}), seed {seed}; start mass "
           f"{ctx.mass_kg:,.0f} kg with {ctx.fuel_kg:,.0f} kg fuel ({mass['rule']}).", "",

@@ -7,6 +7,8 @@ import base64
 import html
 import os
 
+from flightopt.units import hours_minutes
+
 
 def _img(path: str, alt: str) -> str:
     with open(path, "rb") as fh:
@@ -25,9 +27,7 @@ def _e(x) -> str:
     return html.escape(str(x))
 
 
-def _hm(seconds: float) -> str:
-    s = float(seconds)
-    return f"{int(s // 3600)} h {s % 3600 / 60:04.1f} min"
+_hm = hours_minutes
 
 
 CSS = """
