@@ -264,3 +264,16 @@ def test_track_scenario_without_a_scenario_estimates_the_mass(wk24):
     assert sc.aircraft.type == "A343" and mass["fuel_kg"] == pytest.approx(67_800, rel=0.02)
     assert sc.start.lat == pytest.approx(wk24.lat[i0]) and sc.end.lon == pytest.approx(wk24.lon[i1])
     assert sc.vertical.eoc_node < sc.grid_model().n_seg
+
+
+def test_cli_experiment_reference_small(tmp_path):
+    from click.testing import CliRunner
+
+    from flightopt.cli import cli
+
+    out = tmp_path / "e"
+    r = CliRunner().invoke(cli, ["experiment", "reference", "--cis", "30", "--runs", "1", "--generations", "10",
+                                 "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    md = (out / "reference_experiment.md").read_text()
+    assert "| 30 |" in md and (out / "runs.jsonl").read_text().count("\n") == 2

@@ -1384,6 +1384,10 @@ def demo(out_dir):
     console.print(t)
 
 
+from flightopt.cli import batching  # noqa: E402,F401  (registers `batch` and `bench batch`)
+from flightopt.cli import reference_exp  # noqa: E402,F401  (registers `experiment reference`)
+
+
 def main(argv=None):
     """Console-script entry point."""
     try:

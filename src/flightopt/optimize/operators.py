@@ -62,8 +62,9 @@ def _mass_after_climb(ctx, alt_ft: float) -> float:
 
     v = ctx.scenario.vertical
     cas = max(int(np.ceil(v.climb_cas_min_kt)), int(round(ctx.scenario.start.cas_kt)))
-    p = orthodrome_plan(ctx.grid, v, alt_ft, max(0.70, v.cruise_mach_min), climb_cas_kt=cas,
-                        climb_mach=0.84, descent_cas_kt=290)
+    top = ctx.aircraft.mmo - 0.01                # MMO - 0.01: an A320's is 0.81
+    p = orthodrome_plan(ctx.grid, v, alt_ft, min(max(0.70, v.cruise_mach_min), top), climb_cas_kt=cas,
+                        climb_mach=min(0.84, top), descent_cas_kt=290)
     r = simulate.simulate(p, ctx.with_policy("ncfp"))
     m = r.toc.get("mass_kg") or 0.0
     return float(m) if r.toc.get("alt_ft") == int(alt_ft) and 0.0 < m <= ctx.mass_kg else ctx.mass_kg

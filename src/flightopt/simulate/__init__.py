@@ -92,10 +92,11 @@ def _policy(policy: str) -> str:
 
 
 def context(scenario, *, policy: str = "ncfp", ci: float | None = None, use_adm: bool = True,
-            grid_overrides: dict | None = None, grid=None, **settings) -> SimContext:
+            grid_overrides: dict | None = None, grid=None, weather=None, **settings) -> SimContext:
     """Everything needed to simulate plans of ``scenario`` (a validated Scenario).
     ``grid``: a prebuilt grid (e.g. :func:`flightopt.grid.from_waypoints` for a
-    route off the routing grid) instead of the scenario's."""
+    route off the routing grid) instead of the scenario's; ``weather``: an
+    already loaded forecast covering it (batch workers load each file once)."""
     unknown = set(settings) - set(DEFAULTS)
     if unknown:
         raise SimulationError(f"unknown simulation settings {sorted(unknown)}; valid: {sorted(DEFAULTS)}")
@@ -104,7 +105,7 @@ def context(scenario, *, policy: str = "ncfp", ci: float | None = None, use_adm:
     g = grid if grid is not None else sc.grid_model(**(grid_overrides or {}))
     ac = acmod.load(sc.aircraft.type, sc.aircraft.backend, path=sc.aircraft.path)
     mass, fuel = sc.start.masses(ac.oew_kg, ac.max_payload_kg, ac.max_fuel_kg, ac.mtow_kg)
-    wx = sc.load_weather(g)
+    wx = weather if weather is not None else sc.load_weather(g)
     levels_ft = sc.vertical.cruise_levels_ft()
     t0 = sc.start.time_s
     t_window = None

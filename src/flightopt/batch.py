@@ -1,0 +1,303 @@
+"""Plan many flights on Dask (dask.distributed): one task per flight,
+failure-isolated, resumable.
+
+``FLIGHTS.csv`` columns: id, aircraft, origin, destination (ICAO codes or
+"lat,lon"), departure_utc, mass_kg, fuel_kg, ci, and optionally weather
+(forecast path(s), ";"-separated; default the embedded forecast), rta0_utc,
+windows, window_s (mode rta). The grid, aircraft backend and vertical
+template come from a template scenario; the template's special places are
+given in distance and mapped onto each route's nodes (:func:`template_for`),
+so short routes get fewer or no change points.
+
+Each worker process loads a forecast once (a per-process cache keyed by the
+file paths) and loads the compiled kernels once (:func:`warm`). Results
+stream into ``OUT/results.parquet`` (rewritten atomically, sorted by id, after
+every finished flight) and ``OUT/plans/ID/`` (written into a temporary folder
+and renamed); a rerun with the same OUT skips the flights already there.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import shutil
+import tempfile
+import time
+from functools import lru_cache
+
+import numpy as np
+
+from flightopt.errors import FlightoptError, ScenarioError
+
+REQUIRED = ("id", "aircraft", "origin", "destination", "departure_utc", "mass_kg", "fuel_kg", "ci")
+OPTIONAL = ("weather", "rta0_utc", "windows", "window_s")
+RESULT_COLUMNS = ("id", "status", "error", "fuel_kg", "time_s", "total_cost_kg", "route", "backend", "seed",
+                  "wall_s", "windows_filled")
+SAFE_ID = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")
+
+
+def read_flights(path: str) -> list[dict]:
+    """The flights of a CSV file; errors name the file, row and column."""
+    import pandas as pd
+
+    if not os.path.exists(path):
+        raise ScenarioError(f"{path}: no such flights file")
+    try:
+        df = pd.read_csv(path, dtype=str, keep_default_na=False)
+    except Exception as e:        # pandas raises many kinds on unreadable text
+        raise ScenarioError(f"{path}: not a readable CSV ({e})") from None
+    cols = [c.strip() for c in df.columns]
+    unknown = [c for c in cols if c not in REQUIRED + OPTIONAL]
+    if unknown:
+        raise ScenarioError(f"{path}: unknown column(s) {', '.join(unknown)}; allowed: "
+                            f"{', '.join(REQUIRED + OPTIONAL)}")
+    missing = [c for c in REQUIRED if c not in cols]
+    if missing:
+        raise ScenarioError(f"{path}: missing column(s) {', '.join(missing)}")
+    df.columns = cols
+    rows = [{k: str(v).strip() for k, v in r.items()} for r in df.to_dict("records")]
+    seen = set()
+    for k, r in enumerate(rows, start=2):
+        if not SAFE_ID.match(r["id"]):
+            raise ScenarioError(f"{path}: row {k}: id {r['id']!r} must be 1-64 letters, digits, '_', '-', '.' "
+                                "(it names the flight's output folder)")
+        if r["id"] in seen:
+            raise ScenarioError(f"{path}: row {k}: id {r['id']!r} appears twice")
+        seen.add(r["id"])
+    if not rows:
+        raise ScenarioError(f"{path}: no flights")
+    return rows
+
+
+def _point(text: str) -> dict:
+    if "," in text:
+        a, b = text.split(",", 1)
+        try:
+            return {"lat": float(a), "lon": float(b)}
+        except ValueError:
+            raise ScenarioError(f"point {text!r}: need an ICAO code or 'lat,lon' in degrees") from None
+    return {"airport": text.upper()}
+
+
+def template_for(n_seg: int, step_nm: float, initial_nm: float = 400.0, every_nm: float = 250.0,
+                 eoc_before_nm: float = 400.0) -> dict:
+    """The vertical template's nodes for a route of ``n_seg`` segments of
+    ``step_nm``: initial cruise to the node nearest ``initial_nm``, a change
+    node every ``every_nm``, the end of cruise ``eoc_before_nm`` before the end;
+    on short routes the initial-cruise node and the EOC each move to at most a
+    third of the route, so there are fewer change points or none."""
+    init = int(min(max(round(initial_nm / step_nm), 1), max(n_seg // 3, 1)))
+    eoc = int(min(max(n_seg - round(eoc_before_nm / step_nm), init + 1, n_seg - max(n_seg // 3, 1)), n_seg - 1))
+    eoc = max(eoc, init + 1)
+    every = max(int(round(every_nm / step_nm)), 1)
+    return {"initial_cruise_node": init, "change_nodes": tuple(range(init, eoc, every)), "eoc_node": eoc}
+
+
+def flight_scenario(row: dict, template, **places):
+    """The scenario of one flight row on a template scenario."""
+    import datetime as dt
+
+    from flightopt.weather import to_epoch_s
+
+    try:
+        t = float(to_epoch_s(row["departure_utc"]))
+        mass, fuel, ci = float(row["mass_kg"]), float(row["fuel_kg"]), float(row["ci"])
+    except (FlightoptError, ValueError) as e:
+        raise ScenarioError(f"flight {row['id']}: departure_utc, mass_kg, fuel_kg or ci unreadable ({e})") from None
+    start = template.start.model_copy(update={"airport": None, "lat": None, "lon": None, "along_track_nm": 0.0,
+                                              **_point(row["origin"]), "mass_kg": mass, "fuel_kg": fuel,
+                                              "payload_fraction": None, "fuel_fraction": None,
+                                              "time_utc": dt.datetime.fromtimestamp(t, dt.timezone.utc)})
+    end = template.end.model_copy(update={"airport": None, "lat": None, "lon": None, "along_track_nm": 0.0,
+                                          **_point(row["destination"])})
+    upd = {"name": row["id"], "description": f"batch flight {row['id']}", "start": start, "end": end,
+           "aircraft": template.aircraft.model_copy(update={"type": row["aircraft"]}),
+           "cost": template.cost.model_copy(update={"ci": ci})}
+    if row.get("weather"):
+        upd["weather"] = template.weather.model_copy(update={"files": [w for w in row["weather"].split(";") if w]})
+    sc = template.model_copy(update=upd)
+    # re-validate what pydantic did not see (airport codes, masses, fields)
+    from pydantic import ValidationError
+
+    from flightopt.scenario import Scenario, _format
+
+    try:
+        sc = Scenario.model_validate(sc.model_dump())
+    except ValidationError as e:
+        raise ScenarioError(_format(e, f"flight {row['id']}")) from None
+    g = sc.grid_model()
+    v = sc.vertical.model_copy(update=template_for(g.n_seg, g.step_m / 1852.0, **places))
+    return sc.model_copy(update={"vertical": v}), g
+
+
+@lru_cache(maxsize=4)
+def _weather(paths: tuple):
+    """A forecast, loaded once per worker process (whole files: every flight cuts its own view)."""
+    from flightopt import weather
+
+    return weather.load(list(paths) if paths else None)
+
+
+def warm() -> bool:
+    """Load the compiled kernels and the embedded forecast in this process
+    (a one-generation GA on the demo scenario)."""
+    from flightopt import simulate
+    from flightopt.optimize import ga
+    from flightopt.scenario import load_scenario
+
+    sc = load_scenario("demo", check=False)
+    ctx = simulate.context(sc, weather=_weather(()))
+    ga.run(ctx, 30.0, ga.GASettings(generations=1), seed=1)
+    return True
+
+
+def _atomic_dir(final: str, files: dict) -> None:
+    """Write ``files`` {name: text} into a temporary folder next to ``final``, then rename it."""
+    parent = os.path.dirname(final)
+    os.makedirs(parent, exist_ok=True)
+    tmp = tempfile.mkdtemp(dir=parent, prefix=".tmp-")
+    for name, text in files.items():
+        with open(os.path.join(tmp, name), "w") as fh:
+            fh.write(text)
+    if os.path.exists(final):
+        shutil.rmtree(final)
+    os.replace(tmp, final)
+
+
+def plan_flight(row: dict, template_name: str, mode: str, seed: int, out_dir: str, generations: int,
+                places: dict) -> dict:
+    """One task: plan one flight, write OUT/plans/ID/, return its result row.
+    Any failure becomes an error row: the batch goes on."""
+    from flightopt import simulate
+    from flightopt.optimize import ga, rta
+    from flightopt.scenario import load_scenario
+
+    t0 = time.perf_counter()
+    out = {"id": row["id"], "status": "error", "error": "", "fuel_kg": math.nan, "time_s": math.nan,
+           "total_cost_kg": math.nan, "route": "", "backend": "", "seed": int(seed), "wall_s": 0.0,
+           "windows_filled": -1}
+    try:
+        sc, g = flight_scenario(row, load_scenario(template_name, check=False), **places)
+        wx = _weather(tuple(sc.weather_paths() or ()))
+        ctx = simulate.context(sc, grid=g, weather=wx)
+        out["backend"] = f"{ctx.aircraft.backend} ({ctx.aircraft.backend_version})"
+        res = ga.run(ctx, sc.cost.ci, ga.GASettings(generations=generations), seed=seed)
+        if not res.best_valid:
+            raise FlightoptError("no valid plan found (mass, fuel or levels outside the aircraft's envelope?)")
+        plan = res.plan()
+        sim = simulate.simulate(plan, ctx, ci=sc.cost.ci)
+        files = {"plan.json": plan.to_json(),
+                 "route.geojson": json.dumps(plan.to_geojson(g, {"id": row["id"]}))}
+        out.update(fuel_kg=sim.fuel_kg, time_s=sim.time_s, total_cost_kg=sim.total_cost_kg,
+                   route=plan.route_string(g))
+        if mode == "rta":
+            from flightopt.weather import to_epoch_s
+
+            ft0 = (float(to_epoch_s(row["rta0_utc"])) - sc.start.time_s) if row.get("rta0_utc") else sim.time_s
+            W = rta.Windows.contiguous(ft0, int(row.get("windows") or 31), float(row.get("window_s") or 20.0))
+            r = rta.run(ctx, W, ft0, rta.RTASettings(generations=max(generations * 3 // 5, 1)), seed=seed)
+            out["windows_filled"] = int(r.filled.sum())
+            files["rta_options.json"] = json.dumps(
+                [{"k": k, "flight_time_s": float(r.ts_time[k]), "fuel_kg": float(r.ts_fuel[k])}
+                 for k in range(W.n) if r.filled[k]])
+        files["summary.json"] = json.dumps({k: v for k, v in out.items() if k != "wall_s"} | {"status": "ok"},
+                                           default=float, indent=2)
+        _atomic_dir(os.path.join(out_dir, "plans", row["id"]), files)
+        out["status"] = "ok"
+    except FlightoptError as e:
+        out["error"] = str(e)
+    except Exception as e:       # a bug must not stop the other flights: reported as an error row
+        out["error"] = f"internal error {type(e).__name__}: {e}"
+    out["wall_s"] = round(time.perf_counter() - t0, 3)
+    return out
+
+
+def load_results(out_dir: str) -> list[dict]:
+    import pandas as pd
+
+    path = os.path.join(out_dir, "results.parquet")
+    if not os.path.exists(path):
+        return []
+    return pd.read_parquet(path).to_dict("records")
+
+
+def write_results(out_dir: str, rows: list[dict]) -> None:
+    """results.parquet, sorted by id, written to a temporary file and renamed."""
+    import pandas as pd
+
+    df = pd.DataFrame(sorted(rows, key=lambda r: r["id"]), columns=list(RESULT_COLUMNS))
+    fd, tmp = tempfile.mkstemp(dir=out_dir, prefix=".results-", suffix=".parquet")
+    os.close(fd)
+    df.to_parquet(tmp, index=False)
+    os.replace(tmp, os.path.join(out_dir, "results.parquet"))
+
+
+def run(flights_csv: str, out_dir: str, *, mode: str = "optimize", workers: int = 2, scheduler: str | None = None,
+        seed: int = 1, template: str = "demo", generations: int = 500, places: dict | None = None,
+        progress=None) -> dict:
+    """Plan every flight not yet in OUT/results.parquet on a Dask cluster
+    (a LocalCluster of ``workers`` processes, or the scheduler at ``scheduler``).
+    ``progress(done, failed, running, total)`` after every finished flight."""
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    from flightopt.scenario import load_scenario
+
+    if mode not in ("optimize", "rta"):
+        raise ScenarioError(f"--mode {mode!r}: one of optimize, rta")
+    load_scenario(template, check=False)          # a bad template fails before any cluster starts
+    rows = read_flights(flights_csv)
+    os.makedirs(out_dir, exist_ok=True)
+    results = {r["id"]: r for r in load_results(out_dir)}
+    todo = [r for r in rows if r["id"] not in results]
+    skipped = len(rows) - len(todo)
+    t0 = time.perf_counter()
+    if todo:
+        cluster = None
+        if scheduler:
+            client = Client(scheduler)
+        else:
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
+            client = Client(cluster)
+        try:
+            client.run(warm)
+            futures = [client.submit(plan_flight, r, template, mode, seed, out_dir, generations, places or {},
+                                     key=f"flight-{r['id']}-{seed}", pure=False) for r in todo]
+            done = failed = 0
+            for fut in as_completed(futures):
+                res = fut.result()
+                results[res["id"]] = res
+                write_results(out_dir, list(results.values()))
+                done += 1
+                failed += res["status"] != "ok"
+                if progress is not None:
+                    progress(done, failed, len(todo) - done, len(todo))
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    ok = sum(r["status"] == "ok" for r in results.values())
+    return {"flights": len(rows), "ok": ok, "errors": len(results) - ok, "skipped": skipped,
+            "planned": len(todo), "wall_s": time.perf_counter() - t0, "out": out_dir}
+
+
+def synthetic_flights(path: str, n: int = 12, bad: int = 1, seed: int = 0) -> str:
+    """A CSV of ``n`` short A320 flights between European airports on the
+    embedded forecast, ``bad`` of them with an unknown airport (for tests and
+    the benchmark)."""
+    pairs = [("EGLL", "LEMD"), ("EGLL", "LIRF"), ("LFPG", "LPPT"), ("EDDF", "LEBL"), ("EHAM", "LIRF"),
+             ("EGLL", "LGAV"), ("LFPG", "EKCH"), ("EDDM", "EGLL"), ("LSZH", "EGLL"), ("EIDW", "LFPG"),
+             ("EGLL", "ENGM"), ("LEMD", "EDDF"), ("LIRF", "EGLL"), ("EHAM", "LEMD"), ("EKCH", "LFPG"),
+             ("LPPT", "EDDF")]
+    rng = np.random.default_rng(seed)
+    lines = [",".join(REQUIRED)]
+    for k in range(n):
+        o, d = pairs[k % len(pairs)]
+        if k < bad:
+            d = "XXXX"
+        mass = 64000 + int(rng.integers(0, 6)) * 1000
+        lines.append(f"F{k:03d},A320,{o},{d},2011-01-15T{8 + k % 8:02d}:00:00Z,{mass},9000,{10 + 5 * (k % 4)}")
+    with open(path, "w") as fh:
+        fh.write("\n".join(lines) + "\n")
+    return path

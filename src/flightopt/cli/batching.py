@@ -1,0 +1,93 @@
+"""``flightopt batch`` and ``flightopt bench batch``: many flights on Dask."""
+
+from __future__ import annotations
+
+import click
+
+from flightopt.cli import bench, cli, console
+
+
+@cli.command("batch")
+@click.argument("flights_csv", type=click.Path(dir_okay=False))
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Output folder.")
+@click.option("--mode", type=click.Choice(["optimize", "rta"]), default="optimize", show_default=True,
+              help="optimize: the CI-optimal plan; rta: also one minimum-fuel plan per arrival window.")
+@click.option("--workers", type=click.IntRange(1, 512), default=2, show_default=True,
+              help="Worker processes of the local Dask cluster.")
+@click.option("--scheduler", default=None, help="Address of a running Dask scheduler (tcp://HOST:PORT) instead.")
+@click.option("--seed", type=int, default=1, show_default=True, help="Random seed of every flight's search.")
+@click.option("--template", default="demo", show_default=True,
+              help="Scenario giving the grid, aircraft backend, levels and speed ranges.")
+@click.option("--generations", type=click.IntRange(1, 100_000), default=500, show_default=True,
+              help="GA generations per flight.")
+@click.option("--initial-cruise-nm", type=click.FloatRange(1, 5000), default=400.0, show_default=True,
+              help="End of the initial cruise section [NM from the start].")
+@click.option("--change-every-nm", type=click.FloatRange(1, 5000), default=250.0, show_default=True,
+              help="Distance between cruise change points [NM].")
+@click.option("--eoc-before-nm", type=click.FloatRange(1, 5000), default=400.0, show_default=True,
+              help="End of cruise [NM before the end].")
+def batch_cmd(flights_csv, out_dir, mode, workers, scheduler, seed, template, generations, initial_cruise_nm,
+              change_every_nm, eoc_before_nm):
+    """Plan many flights on Dask: one task per row of FLIGHTS_CSV (columns id,
+    aircraft, origin, destination as ICAO code or "lat,lon", departure_utc,
+    mass_kg, fuel_kg, ci [kg/min], optional weather, rta0_utc, windows,
+    window_s). Results stream into OUT/results.parquet (id, status ok|error,
+    error, fuel_kg, time_s, total_cost_kg, route, backend, seed, wall_s) and
+    OUT/plans/ID/; a bad flight becomes an error row; rerunning with the same
+    OUT skips the flights already done, so a killed batch loses at most the
+    flights in flight.
+
+    Example: flightopt batch flights.csv --out batch/ --workers 2
+    """
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+    from flightopt import batch
+    from flightopt.scenario import load_scenario
+
+    batch.read_flights(flights_csv)            # bad input: one line before any progress bar or cluster
+    load_scenario(template, check=False)
+    with Progress(TextColumn("[bold]flights[/bold] {task.completed}/{task.total}"), BarColumn(),
+                  TextColumn("failed {task.fields[failed]}  running {task.fields[running]}"), TimeElapsedColumn(),
+                  TextColumn("ETA"), TimeRemainingColumn(), console=console) as bar:
+        task = bar.add_task("batch", total=None, failed=0, running=0)
+
+        def progress(done, failed, left, total):
+            bar.update(task, completed=done, total=total, failed=failed, running=min(left, workers))
+
+        s = batch.run(flights_csv, out_dir, mode=mode, workers=workers, scheduler=scheduler, seed=seed,
+                      template=template, generations=generations, progress=progress,
+                      places={"initial_nm": initial_cruise_nm, "every_nm": change_every_nm,
+                              "eoc_before_nm": eoc_before_nm})
+    console.print(f"{s['flights']} flights: {s['ok']} ok, {s['errors']} errors ({s['skipped']} done before, "
+                  f"{s['planned']} planned now in {s['wall_s']:.1f} s)")
+    for r in batch.load_results(out_dir):
+        if r["status"] != "ok":
+            console.print(f"  {r['id']}: {r['error']}")
+    console.print(f"wrote {out_dir}/results.parquet, {out_dir}/plans/")
+
+
+@bench.command("batch")
+@click.option("--flights", type=click.IntRange(2, 10_000), default=24, show_default=True,
+              help="Synthetic short flights (A320, Europe, embedded forecast).")
+@click.option("--generations", type=click.IntRange(1, 100_000), default=200, show_default=True,
+              help="GA generations per flight.")
+def bench_batch(flights, generations):
+    """Flights planned per minute with 1 and with 2 Dask workers (LocalCluster)
+    and the scaling ratio; ends with `RESULT flights_per_min_1=...
+    flights_per_min_2=... scaling=...`.
+
+    Example: flightopt bench batch --flights 24
+    """
+    import tempfile
+
+    from flightopt import batch
+
+    d = tempfile.mkdtemp(prefix="flightopt-bench-batch-")
+    csv = batch.synthetic_flights(f"{d}/flights.csv", flights, bad=0)
+    rate = {}
+    for w in (1, 2):
+        s = batch.run(csv, f"{d}/out{w}", workers=w, generations=generations)
+        rate[w] = s["ok"] / s["wall_s"] * 60.0
+        console.print(f"{w} worker(s): {s['ok']} flights in {s['wall_s']:.1f} s = {rate[w]:.1f} flights/min")
+    console.print(f"RESULT flights_per_min_1={rate[1]:.2f} flights_per_min_2={rate[2]:.2f} "
+                  f"scaling={rate[2] / rate[1]:.3f}")

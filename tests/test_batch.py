@@ -1,0 +1,111 @@
+"""Batch planning on a 2-worker Dask LocalCluster: failure isolation, a
+killed batch resumed, distance-based templates, input errors."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+
+pytest.importorskip("dask.distributed")
+
+from flightopt import batch  # noqa: E402
+from flightopt.cli import cli  # noqa: E402
+from flightopt.errors import ScenarioError  # noqa: E402
+
+EXE = shutil.which("flightopt") or str(Path(sys.executable).with_name("flightopt"))
+GEN = "120"
+
+
+def _results(d: Path) -> pd.DataFrame:
+    return pd.read_parquet(d / "results.parquet").drop(columns=["wall_s"]).sort_values("id").reset_index(drop=True)
+
+
+@pytest.fixture(scope="module")
+def flights(tmp_path_factory):
+    return batch.synthetic_flights(str(tmp_path_factory.mktemp("f") / "flights.csv"), 12, bad=1)
+
+
+@pytest.fixture(scope="module")
+def full(flights, tmp_path_factory):
+    out = tmp_path_factory.mktemp("full")
+    r = CliRunner().invoke(cli, ["batch", flights, "--out", str(out), "--workers", "2", "--generations", GEN])
+    assert r.exit_code == 0, r.output
+    return out
+
+
+def test_eleven_ok_and_one_error_row(full):
+    df = _results(full)
+    assert len(df) == 12 and (df.status == "ok").sum() == 11
+    bad = df[df.status == "error"].iloc[0]
+    assert bad.id == "F000" and "XXXX" in bad.error and "not a known ICAO code" in bad.error
+    ok = df[df.status == "ok"]
+    assert (ok.fuel_kg > 1000).all() and (ok.time_s > 1800).all() and ok.route.str.len().gt(10).all()
+    for i in ok.id:
+        assert (full / "plans" / i / "plan.json").exists() and (full / "plans" / i / "summary.json").exists()
+    assert not (full / "plans" / "F000").exists()
+
+
+def test_killed_batch_resumes_to_the_same_results(flights, full, tmp_path):
+    out = tmp_path / "cut"
+    p = subprocess.Popen([EXE, "batch", flights, "--out", str(out), "--workers", "2", "--generations", GEN],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    t0 = time.time()
+    n = 0
+    while time.time() - t0 < 180:
+        if (out / "results.parquet").exists():
+            try:
+                n = len(pd.read_parquet(out / "results.parquet"))
+            except (OSError, ValueError):
+                n = 0
+            if n >= 4:
+                break
+        if p.poll() is not None:
+            pytest.fail("the batch finished before it could be killed")
+        time.sleep(0.05)
+    os.kill(p.pid, signal.SIGKILL)               # the client; its cluster's workers go with the session
+    p.wait()
+    try:
+        os.killpg(p.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
+    partial = pd.read_parquet(out / "results.parquet")
+    assert 4 <= len(partial) < 12
+    done_before = set(partial.id)
+    r = CliRunner().invoke(cli, ["batch", flights, "--out", str(out), "--workers", "2", "--generations", GEN])
+    assert r.exit_code == 0, r.output
+    assert f"{len(done_before)} done before" in r.output
+    pd.testing.assert_frame_equal(_results(out), _results(full))
+
+
+def test_distance_templates_fit_short_and_long_routes():
+    t = batch.template_for(60, 50.0)                       # 3,000 NM: as the demo's
+    assert t["initial_cruise_node"] == 8 and t["eoc_node"] == 52 and t["change_nodes"][:3] == (8, 13, 18)
+    t = batch.template_for(7, 49.0)                        # ~340 NM: no change point beyond the initial node
+    assert 1 <= t["initial_cruise_node"] < t["eoc_node"] < 7 and len(t["change_nodes"]) <= 1
+    t = batch.template_for(20, 50.0)                       # 1,000 NM: fewer change points
+    assert t["initial_cruise_node"] <= 6 and t["eoc_node"] >= 13 and len(t["change_nodes"]) <= 2
+
+
+def test_bad_flight_files(tmp_path):
+    p = tmp_path / "f.csv"
+    p.write_text("id,aircraft,origin,destination,departure_utc,mass_kg,fuel_kg,ci,colour\n")
+    with pytest.raises(ScenarioError, match="unknown column.*colour"):
+        batch.read_flights(str(p))
+    p.write_text("id,aircraft,origin\n")
+    with pytest.raises(ScenarioError, match="missing column"):
+        batch.read_flights(str(p))
+    p.write_text("id,aircraft,origin,destination,departure_utc,mass_kg,fuel_kg,ci\n"
+                 "../x,A320,EGLL,LFPG,2011-01-15T12:00Z,60000,8000,30\n")
+    with pytest.raises(ScenarioError, match="output folder"):
+        batch.read_flights(str(p))
+    r = CliRunner().invoke(cli, ["batch", str(tmp_path / "none.csv"), "--out", str(tmp_path / "o")])
+    assert r.exit_code == 2 and r.output.startswith("error: ")
