@@ -109,3 +109,15 @@ def test_bad_flight_files(tmp_path):
         batch.read_flights(str(p))
     r = CliRunner().invoke(cli, ["batch", str(tmp_path / "none.csv"), "--out", str(tmp_path / "o")])
     assert r.exit_code == 2 and r.output.startswith("error: ")
+
+
+def test_rta_mode_and_lat_lon_points(tmp_path):
+    p = tmp_path / "f.csv"
+    p.write_text("id,aircraft,origin,destination,departure_utc,mass_kg,fuel_kg,ci,windows,window_s\n"
+                 'R1,A320,"51.47,-0.45",LEMD,2011-01-15T10:00:00Z,66000,9000,20,5,30\n')
+    out = tmp_path / "o"
+    s = batch.run(str(p), str(out), mode="rta", workers=1, generations=40)
+    assert s["ok"] == 1
+    df = pd.read_parquet(out / "results.parquet")
+    assert df.windows_filled[0] >= 3
+    assert (out / "plans" / "R1" / "rta_options.json").exists()
