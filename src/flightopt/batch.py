@@ -256,7 +256,11 @@ def run(flights_csv: str, out_dir: str, *, mode: str = "optimize", workers: int 
     if todo:
         cluster = None
         if scheduler:
-            client = Client(scheduler)
+            try:
+                client = Client(scheduler, timeout=15)
+            except (OSError, TimeoutError, ValueError) as e:
+                raise FlightoptError(f"--scheduler {scheduler}: cannot connect to a Dask scheduler there "
+                                     f"({type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''})") from None
         else:
             cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
             client = Client(cluster)
