@@ -240,8 +240,12 @@ def simulate(plan: FlightPlan, ctx: SimContext, *, policy: str | None = None, tr
     buf = np.zeros((MAX_ROWS if trajectory else 1, E.N_COLS))
     dbuf = np.zeros((MAX_ROWS // 2 if trajectory else 1, E.N_COLS))
     v = vert[0].astype(np.int64)
-    E.run(ctx.aircraft.backend_id, ctx.aircraft.params, ctx.w4, ctx.adm_args, ctx.grid_args,
-          lat[0].astype(np.int64), v, cf, ctx.ic, ctx.cn, res, buf, dbuf, trajectory)
+    vv = v[None, :].copy()
+    out = np.zeros((1, E.N_RESULT))
+    _batch(ctx.aircraft.backend_id, ctx.aircraft.params, ctx.w4, ctx.adm_args, ctx.grid_args,
+           lat[:1].astype(np.int64), vv, cf, ctx.ic, ctx.cn, out, buf, dbuf, trajectory)
+    res[:] = out[0]
+    v = vv[0]
     from flightopt.plan import decode
 
     out_plan = decode(lat[:1], v[None, :].astype(np.int32))[0] if not np.array_equal(v, vert[0]) else plan
@@ -258,11 +262,12 @@ def _with_ci(cf, ci):
 
 
 @njit(cache=True, error_model='numpy', fastmath=E.FAST)
-def _batch(b, P, w4, adm, grid, lat, vert, cf, ic, cn, out):
+def _batch(b, P, w4, adm, grid, lat, vert, cf, ic, cn, out, buf, dbuf, record):
+    """The one compiled entry point: simulate every plan (``record``: the
+    trajectory of a single plan into buf/dbuf)."""
     res = np.zeros(E.N_RESULT)
-    buf = np.zeros((1, E.N_COLS))
     for k in range(lat.shape[0]):
-        E.run(b, P, w4, adm, grid, lat[k], vert[k], cf, ic, cn, res, buf, buf, False)
+        E.run(b, P, w4, adm, grid, lat[k], vert[k], cf, ic, cn, res, buf, dbuf, record)
         out[k, :] = res
     return out
 
@@ -276,8 +281,9 @@ def simulate_many(lat: np.ndarray, vert: np.ndarray, ctx: SimContext, *, ci: flo
     vert = np.array(vert, dtype=np.int64)
     cf = ctx.cf if ci is None else _with_ci(ctx.cf, ci)
     out = np.zeros((lat.shape[0], E.N_RESULT))
+    scratch = np.zeros((1, E.N_COLS))
     _batch(ctx.aircraft.backend_id, ctx.aircraft.params, ctx.w4, ctx.adm_args, ctx.grid_args, lat, vert, cf, ctx.ic,
-           ctx.cn, out)
+           ctx.cn, out, scratch, scratch, False)
     valid = out[:, E.R_VALID] > 0.5
     return {"valid": valid, "reason": out[:, E.R_REASON].astype(int), "fuel_kg": out[:, E.R_FUEL],
             "time_s": out[:, E.R_TIME], "total_cost_kg": out[:, E.R_TC], "vert": vert, "raw": out}

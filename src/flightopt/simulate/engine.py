@@ -261,7 +261,7 @@ def _speed_step(b, P, w4, adm, cum, plat, plon, azd, aza, nid, m, t, s, h, cas, 
 
 
 # ---------------------------------------------------------------- the kernel
-@njit(cache=True, error_model='numpy', fastmath=FAST)
+@njit(cache=True, error_model='numpy', fastmath=FAST, inline='always')
 def run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
     """Simulate one plan. ``vert`` (encode() row, int) may be corrected in place
     under the CFP policy. Writes the result vector ``res`` and, if ``record``,
