@@ -121,3 +121,22 @@ def test_rta_mode_and_lat_lon_points(tmp_path):
     df = pd.read_parquet(out / "results.parquet")
     assert df.windows_filled[0] >= 3
     assert (out / "plans" / "R1" / "rta_options.json").exists()
+
+
+def test_a_flight_outside_its_forecast_is_an_error_row(tmp_path):
+    import numpy as np
+
+    from flightopt.weather.synthetic import moving_jet, write_grib2
+
+    t0 = np.datetime64("2011-01-15T12:00", "s")
+    wx = tmp_path / "west.grib2"                  # covers western Europe only (lon -30..10)
+    write_grib2(str(wx), [t0], [150, 200, 250, 300, 400, 500, 600, 700, 750], np.arange(66.0, 29.0, -2.0),
+                np.arange(-30.0, 10.1, 2.0), moving_jet(float(t0.astype(np.int64))))
+    p = tmp_path / "f.csv"
+    p.write_text("id,aircraft,origin,destination,departure_utc,mass_kg,fuel_kg,ci,weather\n"
+                 f"IN,A320,EGLL,LEMD,2011-01-15T12:00:00Z,66000,9000,20,{wx}\n"
+                 f"OUT,A320,EGLL,LGAV,2011-01-15T12:00:00Z,66000,9000,20,{wx}\n")
+    s = batch.run(str(p), str(tmp_path / "o"), workers=1, generations=30)
+    df = pd.read_parquet(tmp_path / "o" / "results.parquet").set_index("id")
+    assert s["ok"] == 1 and df.loc["IN", "status"] == "ok"
+    assert df.loc["OUT", "status"] == "error" and "longitude" in df.loc["OUT", "error"]

@@ -181,6 +181,9 @@ def plan_flight(row: dict, template_name: str, mode: str, seed: int, out_dir: st
     try:
         sc, g = flight_scenario(row, load_scenario(template_name, check=False), **places)
         wx = _weather(tuple(sc.weather_paths() or ()))
+        la, lo = g.node_latlon()                 # the forecast must cover the flight: a clear error row if not
+        for p in sc.pressure_range_pa():
+            wx.check_coverage(la, lo, np.full(la.size, p), np.full(la.size, sc.start.time_s))
         ctx = simulate.context(sc, grid=g, weather=wx)
         out["backend"] = f"{ctx.aircraft.backend} ({ctx.aircraft.backend_version})"
         res = ga.run(ctx, sc.cost.ci, ga.GASettings(generations=generations), seed=seed)
