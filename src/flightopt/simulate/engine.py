@@ -241,7 +241,7 @@ def _speed_step(b, P, w4, adm, cum, plat, plon, azd, aza, nid, m, t, s, h, cas, 
         p = isa.pressure_s(hm)
         T, U, V, lat, lon, trk = _wx(w4, adm, s, hm, p, t, cum, plat, plon, azd, aza, nid, -1)
         if T != T:
-            return dt, tas, tas_a, hm, p, T, U, V, lat, lon, trk, F, 9
+            return dt, tas, tas_a, hm, T, lat, lon, 0.0, 0.0, 9
         t_isa_m = isa.temperature_isa_s(hm)
         tas_a = isa.cas_to_tas(cas, isa.pressure_s(h), T + isa.temperature_isa_s(h) - t_isa_m)
         tas_b = isa.cas_to_tas(cas + dcas, isa.pressure_s(he), T + isa.temperature_isa_s(he) - t_isa_m)
@@ -251,13 +251,17 @@ def _speed_step(b, P, w4, adm, cum, plat, plon, azd, aza, nid, m, t, s, h, cas, 
         if climb:
             acc = (F - D - m * G * rate / tas) / m
             if acc <= 1e-3:
-                return dt, tas, tas_a, hm, p, T, U, V, lat, lon, trk, F, 3
+                return dt, tas, tas_a, hm, T, lat, lon, 0.0, 0.0, 3
         else:
             acc = -(F - D + m * G * rate / tas) / m       # minus the forward dV/dt, must be > 0
             if acc <= 1e-3:
-                return dt, tas, tas_a, hm, p, T, U, V, lat, lon, trk, F, 10
+                return dt, tas, tas_a, hm, T, lat, lon, 0.0, 0.0, 10
         dt = (tas_b - tas_a) / acc
-    return dt, tas, tas_a, hm, p, T, U, V, lat, lon, trk, F, code
+    gs = ground_speed(tas, trk, U, V)
+    if gs <= 0.0:
+        return dt, tas, tas_a, hm, T, lat, lon, gs, 0.0, 8
+    ff = ak.fuel_flow(b, P, F, hm, p, tas, T) if climb else ak.idle_fuel_flow(b, P, hm, p, tas, T)
+    return dt, tas, tas_a, hm, T, lat, lon, gs, ff, code
 
 
 # ---------------------------------------------------------------- the kernel
@@ -302,16 +306,11 @@ def run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
     dcas = (climb_cas - cas) / max(n_acc, 1)
     dt = -1.0
     for i in range(n_acc):
-        dt, tas, tas_a, hm, p, T, U, V, lat, lon, trk, F, code = _speed_step(
+        dt, tas, tas_a, hm, T, lat, lon, gs, ff, code = _speed_step(
             b, P, w4, adm, cum, plat, plon, azd, aza, nid, m, t, s, h, cas, dcas, roc, dt, True)
         if code:
             res[R_REASON] = code
             return
-        gs = ground_speed(tas, trk, U, V)
-        if gs <= 0.0:
-            res[R_REASON] = 8
-            return
-        ff = ak.fuel_flow(b, P, F, hm, p, tas, T)
         if record:
             nrec = _rec(buf, nrec, t, s, lat, lon, h, cas, tas_a, isa.tas_to_mach(tas_a, T), gs, m, ff, PH_CLIMB)
         s += gs * dt * R_EARTH / (R_EARTH + hm)
@@ -761,14 +760,10 @@ def _descent_back(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, s, t, m, h_
     dcas = (desc_cas - cas) / max(n_dec, 1)
     dt = -1.0
     for i in range(n_dec):
-        dt, tas, tas_a, hm, p, T, U, V, lat, lon, trk, F, code = _speed_step(
+        dt, tas, tas_a, hm, T, lat, lon, gs, ff, code = _speed_step(
             b, P, w4, adm, cum, plat, plon, azd, aza, nid, m, t, s, h, cas, dcas, rod, dt, False)
         if code:
             return s, t, m, nd, code
-        gs = ground_speed(tas, trk, U, V)
-        if gs <= 0.0:
-            return s, t, m, nd, 8
-        ff = ak.idle_fuel_flow(b, P, hm, p, tas, T)
         if record and nd < dbuf.shape[0]:
             nd = _rec(dbuf, nd, t, s, lat, lon, h, cas, tas_a, isa.tas_to_mach(tas_a, T), gs, m, ff, PH_DESCENT)
         s -= gs * dt * R_EARTH / (R_EARTH + hm)
