@@ -46,7 +46,7 @@ def test_eleven_ok_and_one_error_row(full):
     df = _results(full)
     assert len(df) == 12 and (df.status == "ok").sum() == 11
     bad = df[df.status == "error"].iloc[0]
-    assert bad.id == "F000" and "XXXX" in bad.error and "not a known ICAO code" in bad.error
+    assert bad.id == "F000" and batch.UNKNOWN_AIRPORT in bad.error and "not a known ICAO code" in bad.error
     ok = df[df.status == "ok"]
     assert (ok.fuel_kg > 1000).all() and (ok.time_s > 1800).all() and ok.route.str.len().gt(10).all()
     for i in ok.id:

@@ -289,10 +289,14 @@ def run(flights_csv: str, out_dir: str, *, mode: str = "optimize", workers: int 
             "planned": len(todo), "wall_s": time.perf_counter() - t0, "out": out_dir}
 
 
+# an ICAO-shaped code no airport has: the destination of the synthetic set's bad rows
+UNKNOWN_AIRPORT = "QZZZ"
+
+
 def synthetic_flights(path: str, n: int = 12, bad: int = 1, seed: int = 0) -> str:
     """A CSV of ``n`` short A320 flights between European airports on the
     embedded forecast, ``bad`` of them with an unknown airport (for tests and
-    the benchmark)."""
+    the benchmark): those rows fly to :data:`UNKNOWN_AIRPORT`."""
     pairs = [("EGLL", "LEMD"), ("EGLL", "LIRF"), ("LFPG", "LPPT"), ("EDDF", "LEBL"), ("EHAM", "LIRF"),
              ("EGLL", "LGAV"), ("LFPG", "EKCH"), ("EDDM", "EGLL"), ("LSZH", "EGLL"), ("EIDW", "LFPG"),
              ("EGLL", "ENGM"), ("LEMD", "EDDF"), ("LIRF", "EGLL"), ("EHAM", "LEMD"), ("EKCH", "LFPG"),
@@ -302,7 +306,7 @@ def synthetic_flights(path: str, n: int = 12, bad: int = 1, seed: int = 0) -> st
     for k in range(n):
         o, d = pairs[k % len(pairs)]
         if k < bad:
-            d = "XXXX"
+            d = UNKNOWN_AIRPORT
         mass = 64000 + int(rng.integers(0, 6)) * 1000
         lines.append(f"F{k:03d},A320,{o},{d},2011-01-15T{8 + k % 8:02d}:00:00Z,{mass},9000,{10 + 5 * (k % 4)}")
     with open(path, "w") as fh:
