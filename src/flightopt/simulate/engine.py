@@ -50,7 +50,7 @@ FPM = 0.3048 / 60.0
 (IC_N, IC_SIDE, IC_NW, IC_INIT_NODE, IC_EOC, IC_NCHANGE, IC_NLEVELS, N_IC) = range(8)
 # result vector
 (R_VALID, R_REASON, R_FUEL, R_TIME, R_TC, R_MASS, R_S_TOC, R_T_TOC, R_S_EOC, R_T_EOC, R_S_TOD, R_T_TOD, R_ITER,
- R_H_TOC, R_WHERE, R_NREC, R_M_TOC, N_RESULT) = range(18)
+ R_H_TOC, R_WHERE, R_NREC, R_M_TOC, R_EARLY, N_RESULT) = range(19)
 # trajectory columns
 (C_T, C_S, C_LAT, C_LON, C_H, C_CAS, C_TAS, C_MACH, C_GS, C_MASS, C_FF, C_PHASE, N_COLS) = range(13)
 PH_CLIMB, PH_CRUISE, PH_STEP, PH_ACCEL, PH_DECEL, PH_DESCENT = range(6)
@@ -132,11 +132,16 @@ def ground_speed(tas, track, u, v):
 @njit(cache=True, inline='always', error_model='numpy', fastmath=FAST)
 def _wx(w4, adm, s, h, p, t, cum, plat, plon, azd, aza, nid, level):
     """Temperature, wind and track at (s, h, t): ADM at a grid node on a cruise
-    level, 4D interpolation elsewhere."""
+    level, 4D interpolation elsewhere. At the path's last node the track is the
+    arriving one."""
     k = cell(cum, s)
-    if level >= 0 and abs(s - cum[k]) < 1e-3:          # at a grid node on a cruise level: ADM
-        T, U, V = adm_point(adm[0], adm[1], adm[2], adm[3], nid[k], level, t)
-        return T, U, V, plat[k], plon[k], azd[k]
+    if level >= 0:
+        if abs(s - cum[k]) < 1e-3:                      # at a grid node on a cruise level: ADM
+            T, U, V = adm_point(adm[0], adm[1], adm[2], adm[3], nid[k], level, t)
+            return T, U, V, plat[k], plon[k], azd[k]
+        if abs(s - cum[k + 1]) < 1e-3:                  # the path's last node
+            T, U, V = adm_point(adm[0], adm[1], adm[2], adm[3], nid[k + 1], level, t)
+            return T, U, V, plat[k + 1], plon[k + 1], aza[k]
     lat, lon, trk, k, f = position(s, cum, plat, plon, azd, aza)
     T, U, V = interp_point(w4[0], w4[1], w4[2], w4[3], w4[4], lat, lon, p, t)
     return T, U, V, lat, lon, trk
@@ -272,92 +277,19 @@ def run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
     trajectory rows into ``buf`` (``dbuf`` is scratch for the descent)."""
     for q in range(res.size):
         res[q] = 0.0
-    nocache = np.empty((0, 5))
+    nocache = np.empty((0, 3))
     L, cum, azd, aza, nid, plat, plon = path(offsets, grid[2], grid[3], grid[4], grid[0], grid[1], grid[5],
                                              ic[IC_SIDE], ic[IC_NW])
     K = ic[IC_NCHANGE] + 1
-    kt = 0.514444
-    climb_cas = vert[0] * kt
     climb_mach = vert[1] / 1000.0
-    desc_mach = vert[3 + 2 * K] / 1000.0
-    desc_cas = vert[4 + 2 * K] * kt
-    final_mach = vert[2 + 2 * K] / 1000.0
-    s_total = cum[cum.size - 1]
-    m = cf[M0]
-    t = cf[T0]
-    s = 0.0
-    h = cf[H0]
-    nrec = 0
-    h_toc = vert[2] * 1000.0 * 0.3048
-
-    # ------------------------------------------------ climb: accelerating, constant CAS, constant Mach
-    p = isa.pressure_s(h)
-    T, U, V, lat, lon, trk = _wx(w4, adm, s, h, p, t, cum, plat, plon, azd, aza, nid, -1)
-    if T != T:
-        res[R_REASON] = 9
-        return
-    cas = cf[CAS0]
-    tas = isa.cas_to_tas(cas, p, T)
-    roc = cf[ACCEL_ROC]
-    # accelerating climb at a fixed rate, CAS steps of at most DV_STEP; forces at
-    # each step's middle (CAS and altitude, the latter predicted from the step's
-    # duration: twice on the first step, then from the previous step)
-    n_acc = max(math.ceil((climb_cas - cas) / cf[DV_STEP] - 1e-9), 0)
-    dcas = (climb_cas - cas) / max(n_acc, 1)
-    dt = -1.0
-    for i in range(n_acc):
-        dt, tas, tas_a, hm, T, lat, lon, gs, ff, code = _speed_step(
-            b, P, w4, adm, cum, plat, plon, azd, aza, nid, m, t, s, h, cas, dcas, roc, dt, True)
-        if code:
-            res[R_REASON] = code
-            return
-        if record:
-            nrec = _rec(buf, nrec, t, s, lat, lon, h, cas, tas_a, isa.tas_to_mach(tas_a, T), gs, m, ff, PH_CLIMB)
-        s += gs * dt * R_EARTH / (R_EARTH + hm)
-        m -= ff * dt
-        t += dt
-        h += roc * dt
-        cas += dcas
-        if h >= h_toc:
-            break
-    cas = min(cas, climb_cas)
-    h_x = min(isa.crossover_altitude_s(climb_cas, climb_mach), h_toc)
-    for mode in range(2):                   # 0: constant CAS to the crossover, 1: constant Mach to TOC
-        top = h_x if mode == 0 else h_toc
-        while h < top - 1e-6:
-            dh = min(cf[CLIMB_DH], top - h)
-            hm = h + 0.5 * dh
-            p = isa.pressure_s(hm)
-            T, U, V, lat, lon, trk = _wx(w4, adm, s, hm, p, t, cum, plat, plon, azd, aza, nid, -1)
-            if T != T:
-                res[R_REASON] = 9
-                return
-            tas, mach, dvdh = _schedule(mode, climb_cas, climb_mach, h, dh, p, T)
-            if mach > cf[MMO] - 0.01 + 1e-9:
-                res[R_REASON] = 1
-                return
-            F = ak.thrust(b, P, 0, hm, p, tas, T)
-            D = ak.drag(b, P, m, hm, p, tas, T, 1.0)
-            rate = (F - D) * tas / (m * G * (1.0 + tas * dvdh / G))
-            if rate < 100.0 * FPM:
-                res[R_REASON] = 3
-                return
-            dt = dh / rate
-            gs = ground_speed(tas, trk, U, V)
-            if gs <= 0.0:
-                res[R_REASON] = 8
-                return
-            ff = ak.fuel_flow(b, P, F, hm, p, tas, T)
-            if record:
-                nrec = _rec(buf, nrec, t, s, lat, lon, h, isa.tas_to_cas(tas, p, T), tas, mach, gs, m, ff, PH_CLIMB)
-            s += gs * dt * R_EARTH / (R_EARTH + hm)
-            m -= ff * dt
-            t += dt
-            h += dh
+    m, t, s, h, nrec, code = _climb(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, vert, buf, 0, record)
     res[R_S_TOC] = s
     res[R_T_TOC] = t
     res[R_H_TOC] = h
     res[R_M_TOC] = m
+    if code:
+        res[R_REASON] = code
+        return
     if s >= cum[ic[IC_INIT_NODE]]:
         res[R_REASON] = 5
         return
@@ -365,34 +297,20 @@ def run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
     # ------------------------------------------------ cruise sections up to EOC
     cur_mach = climb_mach
     cur_alt_ft = vert[2] * 1000.0
-    gs_last = 200.0
-    ff_last = 2.0
+    level = -1
     for sec in range(K):
         alt_ft = vert[2 + sec] * 1000.0
         mach = vert[2 + K + sec] / 1000.0
         end_s = cum[ic[IC_EOC]] if sec == K - 1 else cum[cn[sec]]
-        if sec == 0:
-            h = alt_ft * 0.3048
-        # level speed change, then step climb
-        m, t, s, nrec, code = _speed_change(b, P, w4, adm, cf, cum, plat, plon, azd,
-                                            aza, nid, m, t, s, cur_alt_ft * 0.3048, cur_mach, mach, buf, nrec,
-                                            record)
+        m, t, s, nrec, code = _section_start(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s,
+                                             cur_alt_ft, cur_mach, alt_ft, mach, buf, nrec, record)
         if code:
             res[R_REASON] = code
             return
         cur_mach = mach
-        if alt_ft > cur_alt_ft:
-            m, t, s, nrec, code = _step_climb(b, P, w4, adm, cf, cum, plat, plon, azd, aza,
-                                              nid, m, t, s, cur_alt_ft * 0.3048, alt_ft * 0.3048, mach, buf, nrec,
-                                              record)
-            if code:
-                res[R_REASON] = code
-                return
         cur_alt_ft = alt_ft
         h = alt_ft * 0.3048
-        level = int(round((alt_ft - cf[LEVEL0_FT]) / 1000.0))
-        if level < 0 or level >= ic[IC_NLEVELS]:
-            level = -1
+        level = level_index(cf, ic, alt_ft)
         # CFP: correct the section's level/speed at its start
         if cf[POLICY] > 0.5 and s < end_s:
             p = isa.pressure_s(h)
@@ -412,57 +330,164 @@ def run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
                     alt_ft = best_alt
                     h = alt_ft * 0.3048
                     cur_alt_ft = alt_ft
-                    level = int(round((alt_ft - cf[LEVEL0_FT]) / 1000.0))
-                    if level < 0 or level >= ic[IC_NLEVELS]:
-                        level = -1
+                    level = level_index(cf, ic, alt_ft)
                 cur_mach = mach
-        m, t, s, nrec, code, gs_last, ff_last = _cruise(b, P, w4, adm, cf, cum, plat, plon,
-                                                        azd, aza, nid, m, t, s, end_s, h, mach, level, buf, nrec,
-                                                        record, True, nocache)
+        m, t, s, nrec, code, gs_l, ff_l = _cruise(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s,
+                                                  end_s, h, mach, level, buf, nrec, record, 2, nocache)
         if code:
             res[R_REASON] = code
             res[R_WHERE] = s
             return
-    # speed change to the final-segment Mach at EOC
-    m, t, s, nrec, code = _speed_change(b, P, w4, adm, cf, cum, plat, plon, azd, aza,
-                                        nid, m, t, s, cur_alt_ft * 0.3048, cur_mach, final_mach, buf, nrec, record)
+    _finish(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, cur_alt_ft * 0.3048, level, cur_mach,
+            vert[2 + 2 * K] / 1000.0, vert[3 + 2 * K] / 1000.0, vert[4 + 2 * K] * 0.514444, res, buf, dbuf, nrec,
+            record)
+
+
+@njit(cache=True, error_model='numpy', fastmath=FAST, _nrt=False)
+def level_index(cf, ic, alt_ft):
+    """Index of a cruise altitude among the ADM's levels (-1: not one of them)."""
+    level = int(round((alt_ft - cf[LEVEL0_FT]) / 1000.0))
+    if level < 0 or level >= ic[IC_NLEVELS]:
+        return -1
+    return level
+
+
+@njit(cache=True, error_model='numpy', fastmath=FAST, _nrt=False)
+def _climb(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, vert, buf, nrec, record):
+    """Climb from WPT_init (10,000 ft, 250 kt): accelerating at a fixed rate to
+    the climb CAS, constant CAS to the crossover altitude, constant Mach to the
+    initial cruise altitude (the TOC). Returns (m, t, s, h, nrec, code)."""
+    kt = 0.514444
+    climb_cas = vert[0] * kt
+    climb_mach = vert[1] / 1000.0
+    h_toc = vert[2] * 1000.0 * 0.3048
+    m = cf[M0]
+    t = cf[T0]
+    s = 0.0
+    h = cf[H0]
+    p = isa.pressure_s(h)
+    T, U, V, lat, lon, trk = _wx(w4, adm, s, h, p, t, cum, plat, plon, azd, aza, nid, -1)
+    if T != T:
+        return m, t, s, h, nrec, 9
+    cas = cf[CAS0]
+    roc = cf[ACCEL_ROC]
+    # accelerating climb at a fixed rate, CAS steps of at most DV_STEP; forces at
+    # each step's middle (CAS and altitude, the latter predicted from the step's
+    # duration: twice on the first step, then from the previous step)
+    n_acc = max(math.ceil((climb_cas - cas) / cf[DV_STEP] - 1e-9), 0)
+    dcas = (climb_cas - cas) / max(n_acc, 1)
+    dt = -1.0
+    for i in range(n_acc):
+        dt, tas, tas_a, hm, T, lat, lon, gs, ff, code = _speed_step(
+            b, P, w4, adm, cum, plat, plon, azd, aza, nid, m, t, s, h, cas, dcas, roc, dt, True)
+        if code:
+            return m, t, s, h, nrec, code
+        if record:
+            nrec = _rec(buf, nrec, t, s, lat, lon, h, cas, tas_a, isa.tas_to_mach(tas_a, T), gs, m, ff, PH_CLIMB)
+        s += gs * dt * R_EARTH / (R_EARTH + hm)
+        m -= ff * dt
+        t += dt
+        h += roc * dt
+        cas += dcas
+        if h >= h_toc:
+            break
+    h_x = min(isa.crossover_altitude_s(climb_cas, climb_mach), h_toc)
+    for mode in range(2):                   # 0: constant CAS to the crossover, 1: constant Mach to TOC
+        top = h_x if mode == 0 else h_toc
+        while h < top - 1e-6:
+            dh = min(cf[CLIMB_DH], top - h)
+            hm = h + 0.5 * dh
+            p = isa.pressure_s(hm)
+            T, U, V, lat, lon, trk = _wx(w4, adm, s, hm, p, t, cum, plat, plon, azd, aza, nid, -1)
+            if T != T:
+                return m, t, s, h, nrec, 9
+            tas, mach, dvdh = _schedule(mode, climb_cas, climb_mach, h, dh, p, T)
+            if mach > cf[MMO] - 0.01 + 1e-9:
+                return m, t, s, h, nrec, 1
+            F = ak.thrust(b, P, 0, hm, p, tas, T)
+            D = ak.drag(b, P, m, hm, p, tas, T, 1.0)
+            rate = (F - D) * tas / (m * G * (1.0 + tas * dvdh / G))
+            if rate < 100.0 * FPM:
+                return m, t, s, h, nrec, 3
+            dt = dh / rate
+            gs = ground_speed(tas, trk, U, V)
+            if gs <= 0.0:
+                return m, t, s, h, nrec, 8
+            ff = ak.fuel_flow(b, P, F, hm, p, tas, T)
+            if record:
+                nrec = _rec(buf, nrec, t, s, lat, lon, h, isa.tas_to_cas(tas, p, T), tas, mach, gs, m, ff, PH_CLIMB)
+            s += gs * dt * R_EARTH / (R_EARTH + hm)
+            m -= ff * dt
+            t += dt
+            h += dh
+    return m, t, s, h, nrec, 0
+
+
+@njit(cache=True, error_model='numpy', fastmath=FAST, _nrt=False)
+def _section_start(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, cur_alt_ft, cur_mach, alt_ft,
+                   mach, buf, nrec, record):
+    """The manoeuvres that open a cruise section: the level speed change from
+    ``cur_mach`` to ``mach``, then the step climb from ``cur_alt_ft`` to
+    ``alt_ft`` (if higher). Returns (m, t, s, nrec, code)."""
+    m, t, s, nrec, code = _speed_change(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s,
+                                        cur_alt_ft * 0.3048, cur_mach, mach, buf, nrec, record)
+    if code or alt_ft <= cur_alt_ft:
+        return m, t, s, nrec, code
+    return _step_climb(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, cur_alt_ft * 0.3048,
+                       alt_ft * 0.3048, mach, buf, nrec, record)
+
+
+@njit(cache=True, error_model='numpy', fastmath=FAST, inline='always')
+def _finish(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, h_c, level, cur_mach, final_mach,
+            desc_mach, desc_cas, res, buf, dbuf, nrec, record):
+    """From the end of the last section (state m, t, s at the EOC): the speed
+    change to the final Mach, then the top-of-descent loop and the totals,
+    written to ``res``. Everything here depends only on that state and the
+    route from it on (the routing-grid DP finishes its labels with it).
+    ``res[R_EARLY]`` = 1 marks a failure at or before the EOC point (the TOD
+    before it, or the final cruise failing at its very start)."""
+    m, t, s, nrec, code = _speed_change(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, h_c,
+                                        cur_mach, final_mach, buf, nrec, record)
     if code:
         res[R_REASON] = code
+        res[R_WHERE] = s
         return
+    s_total = cum[cum.size - 1]
     s_eoc, t_eoc, m_eoc = s, t, m
     res[R_S_EOC] = s_eoc
     res[R_T_EOC] = t_eoc
-    h_c = cur_alt_ft * 0.3048
-    level = int(round((cur_alt_ft - cf[LEVEL0_FT]) / 1000.0))
-    if level < 0 or level >= ic[IC_NLEVELS]:
-        level = -1
 
-    # ------------------------------------------------ TOD loop
     # the final cruise is flown once from EOC to WPT_final, its step starts
     # cached: each iteration then costs one descent and one partial step
-    cache = np.empty((cum.size * 4 + 8, 5))
+    cache = np.empty((cum.size * 4 + 8, 3))
+    nocache = np.empty((0, 3))
     m_x, t_x, fail_s, nc, fcode, gs_l, ff_l = _cruise(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m_eoc,
                                                       t_eoc, s_eoc, s_total, h_c, final_mach, level, buf, 0, False,
-                                                      True, cache)
+                                                      2, cache)
     if fcode == 0:
         fail_s = np.inf
     elif nc == 0:
         res[R_REASON] = fcode
         res[R_WHERE] = s_eoc
+        res[R_EARLY] = 1.0
         return
     # first estimate at WPT_final: the state there had the cruise gone on, plus
     # the fuel a descent saves and the time it loses (empirical: for a descent
     # of (h_c - h_end) the cruise fuel and time of 18 and 9 times that
-    # distance; a better first estimate only saves iterations)
-    t_f = t_x
-    m_f = m_x
+    # distance; a better first estimate only saves iterations). If the cruise
+    # failed on the way: from its last step start at the average ground speed
+    # and fuel flow since WPT_init (a function of that state alone).
     if fcode == 0:
         tau = (h_c - cf[H_END]) / max(gs_l, 50.0)
         t_f = t_x + 9.0 * tau
         m_f = m_x + 18.0 * ff_l * tau
     else:
-        t_f = t_eoc + (s_total - s_eoc) / max(gs_last, 50.0)
-        m_f = m_eoc - 0.6 * ff_last * (t_f - t_eoc)
+        s_l = cache[nc - 1, 0]
+        m_l = cache[nc - 1, 1]
+        t_l = cache[nc - 1, 2]
+        el = max(t_l - cf[T0], 1.0)
+        t_f = t_l + (s_total - s_l) / max(s_l / el, 50.0)
+        m_f = m_l - 0.6 * (cf[M0] - m_l) / el * (t_f - t_l)
     converged = False
     nd = 0
     it = 0
@@ -474,12 +499,15 @@ def run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
                                                 dbuf, record)
         if code:
             res[R_REASON] = code
+            res[R_WHERE] = s_b
             return
         if s_b < s_eoc:
             res[R_REASON] = 6
+            res[R_WHERE] = s_b
+            res[R_EARLY] = 1.0
             return
-        m_c, t_c, code = _cruise_from_cache(b, P, w4, adm, cum, plat, plon, azd, aza, nid, cache, nc, fail_s, h_c,
-                                            final_mach, level, s_b)
+        m_c, t_c, code = _cruise_from_cache(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, cache, nc, fail_s,
+                                            h_c, final_mach, level, s_b, buf, nocache)
         if code:
             res[R_REASON] = fcode if code < 0 else code
             res[R_WHERE] = fail_s if code < 0 else s_b
@@ -496,11 +524,12 @@ def run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
     res[R_ITER] = it + 1
     if not converged:
         res[R_REASON] = 7
+        res[R_WHERE] = s_tod
         return
     if record:
         m_c, t_c, s_c, nrec, code, gs_l, ff_l = _cruise(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m_eoc,
                                                         t_eoc, s_eoc, s_tod, h_c, final_mach, level, buf, nrec,
-                                                        record, False, nocache)
+                                                        record, 0, nocache)
         for q in range(nd - 1, -1, -1):
             if nrec < buf.shape[0]:
                 buf[nrec, :] = dbuf[q, :]
@@ -513,6 +542,7 @@ def run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
     res[R_MASS] = m_f
     res[R_TC] = fuel + cf[CI] * (t_f - cf[T0]) / 60.0
     res[R_NREC] = nrec
+    res[R_WHERE] = s_total
     if fuel > cf[FUEL0]:
         res[R_REASON] = 4
         return
@@ -544,105 +574,105 @@ def _step_end(cum, s, end_s, max_ds):
 def _advance(b, P, w4, adm, cum, plat, plon, azd, aza, nid, m, t, s, ff, gs, s1, h, p, mach, level):
     """One level constant-Mach step from s (fuel flow ``ff`` and ground speed
     ``gs`` evaluated there) to s1, trapezoidal in time and fuel: predict the
-    mass at s1, evaluate weather, drag, fuel flow and ground speed there, then
-    average the rates. Returns the state at s1, its evaluation (reused as the
-    next step's start: its fuel flow, and the drag at load factor 1.2 for the
-    climb-margin check, are at the predicted mass, which differs from the
-    corrected one by a second-order amount) and a code."""
+    mass and time at s1, evaluate weather, drag, fuel flow and ground speed
+    there, then average the rates. Returns the state at s1, the end point's
+    fuel flow and ground speed (at the predicted mass; the next step evaluates
+    its start afresh) and a code."""
     dsa = (s1 - s) * (R_EARTH + h) / R_EARTH
     dt0 = dsa / gs
     m_p = m - ff * dt0
     T, U, V, lat, lon, trk = _wx(w4, adm, s1, h, p, t + dt0, cum, plat, plon, azd, aza, nid, level)
     if T != T:
-        return m, t, ff, gs, T, -1.0, 9
+        return m, t, ff, gs, 9
     tas = isa.mach_to_tas(mach, T)
-    d1, d12 = ak.drag_pair(b, P, m_p, 1.2 * m_p, h, p, tas, T)
-    ff1 = ak.fuel_flow(b, P, d1, h, p, tas, T)
-    gs1 = ground_speed(tas, trk, U, V)           # along the track leaving s1
-    gs_end = gs1
+    ff1 = ak.fuel_flow(b, P, ak.drag(b, P, m_p, h, p, tas, T, 1.0), h, p, tas, T)
     k = cell(cum, s)
+    gs1 = ground_speed(tas, trk, U, V)
+    gs_end = gs1
     if abs(s1 - cum[k + 1]) < 1e-3:              # s1 is a waypoint: arrive on this leg's track
         gs_end = ground_speed(tas, aza[k], U, V)
-    if gs1 <= 0.0 or gs_end <= 0.0:
-        return m, t, ff, gs, T, d12, 8
+    if gs_end <= 0.0:
+        return m, t, ff, gs, 8
     dt = 0.5 * dsa * (1.0 / gs + 1.0 / gs_end)
-    return m - 0.5 * (ff + ff1) * dt, t + dt, ff1, gs1, T, d12, 0
+    return m - 0.5 * (ff + ff1) * dt, t + dt, ff1, gs1, 0
 
 
 @njit(cache=True, error_model='numpy', fastmath=FAST, _nrt=False)
 def _cruise(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, end_s, h, mach, level,
             buf, nrec, record, check, cache):
     """Level flight at constant Mach from s to end_s; steps end at waypoints
-    (and split legs longer than MAX_DS), integrated by :func:`_advance`.
+    (and split legs longer than MAX_DS), integrated by :func:`_advance`. Every
+    step starts with a fresh evaluation at its actual state (weather, drag at
+    load factors 1 and 1.2, fuel flow, ground speed), so the flight from a
+    waypoint on depends only on the time and mass there.
 
-    Envelope: the speed and altitude limits are constant along a level,
-    constant-Mach section and are checked once; speed stability is checked at
-    the section's first point (the minimum-drag Mach only falls as the mass
-    falls); the climb margin, which depends on the temperature met, at the
-    start of every step.
+    Envelope (``check``: 0 none, 1 the climb margin at every step start, 2 also
+    the section-start checks): the speed and altitude limits are constant along
+    a level, constant-Mach section and are checked once; speed stability is
+    checked at the section's first point (the minimum-drag Mach only falls as
+    the mass falls); the climb margin, which depends on the temperature met,
+    at the start of every step.
 
-    ``cache`` (rows s, m, t, ff, gs; or a 0-row array): the state at the start
-    of every step is stored there, for :func:`_cruise_from_cache`; the row
-    count is returned in place of ``nrec``. Returns (m, t, s, nrec, code, gs,
-    ff)."""
+    ``cache`` (rows s, m, t; or a 0-row array): the state at the start of every
+    step is stored there, for :func:`_cruise_from_cache`; the row count is
+    returned in place of ``nrec``. Returns (m, t, s, nrec, code, gs, ff), the
+    last two at the last step's end."""
     p = isa.pressure_s(h)
-    gs = 200.0
-    ff = 0.0
+    gs1 = 200.0
+    ff1 = 0.0
     if s >= end_s - 1e-3:
-        return m, t, s, nrec, 0, gs, ff
-    if check:
+        return m, t, s, nrec, 0, gs1, ff1
+    if check >= 2:
         code = limits_code(cf, h, p, mach)
         if code:
-            return m, t, s, nrec, code, gs, ff
-    T, U, V, lat, lon, trk = _wx(w4, adm, s, h, p, t, cum, plat, plon, azd, aza, nid, level)
-    if T != T:
-        return m, t, s, nrec, 9, gs, ff
-    tas = isa.mach_to_tas(mach, T)
-    D = ak.drag(b, P, m, h, p, tas, T, 1.0)
-    if check:
-        code = stability_code(b, P, m, h, p, tas, T, mach, D)
-        if code:
-            return m, t, s, nrec, code, gs, ff
-    ff = ak.fuel_flow(b, P, D, h, p, tas, T)
-    gs = ground_speed(tas, trk, U, V)
-    if gs <= 0.0:
-        return m, t, s, nrec, 8, gs, ff
+            return m, t, s, nrec, code, gs1, ff1
     nc = 0
-    d12 = -1.0
+    first = check >= 2
     while True:
-        if check:
+        T, U, V, lat, lon, trk = _wx(w4, adm, s, h, p, t, cum, plat, plon, azd, aza, nid, level)
+        if T != T:
+            return m, t, s, nc if cache.shape[0] > 0 else nrec, 9, gs1, ff1
+        tas = isa.mach_to_tas(mach, T)
+        d1, d12 = ak.drag_pair(b, P, m, 1.2 * m, h, p, tas, T)
+        if first:
+            first = False
+            code = stability_code(b, P, m, h, p, tas, T, mach, d1)
+            if code:
+                return m, t, s, nc if cache.shape[0] > 0 else nrec, code, gs1, ff1
+        ff = ak.fuel_flow(b, P, d1, h, p, tas, T)
+        gs = ground_speed(tas, trk, U, V)
+        if gs <= 0.0:
+            return m, t, s, nc if cache.shape[0] > 0 else nrec, 8, gs1, ff1
+        if check >= 1:
             code = margin_code(b, P, m, h, p, tas, T, d12)
             if code:
-                return m, t, s, nc if cache.shape[0] > 0 else nrec, code, gs, ff
+                return m, t, s, nc if cache.shape[0] > 0 else nrec, code, gs1, ff1
         if nc < cache.shape[0]:
             cache[nc, 0] = s
             cache[nc, 1] = m
             cache[nc, 2] = t
-            cache[nc, 3] = ff
-            cache[nc, 4] = gs
             nc += 1
         if record:
-            lat, lon, trk, k, f = position(s, cum, plat, plon, azd, aza)
             nrec = _rec(buf, nrec, t, s, lat, lon, h, isa.mach_to_cas(mach, p), tas, mach, gs, m, ff, PH_CRUISE)
         s1 = _step_end(cum, s, end_s, cf[MAX_DS])
-        m, t, ff, gs, T, d12, code = _advance(b, P, w4, adm, cum, plat, plon, azd, aza, nid, m, t, s, ff, gs,
-                                              s1, h, p, mach, level)
+        m, t, ff1, gs1, code = _advance(b, P, w4, adm, cum, plat, plon, azd, aza, nid, m, t, s, ff, gs, s1, h, p,
+                                        mach, level)
         if code:
-            return m, t, s1, nc if cache.shape[0] > 0 else nrec, code, gs, ff
+            return m, t, s1, nc if cache.shape[0] > 0 else nrec, code, gs1, ff1
         s = s1
-        tas = isa.mach_to_tas(mach, T)
         if s >= end_s - 1e-3:
             break
-    return m, t, s, nc if cache.shape[0] > 0 else nrec, 0, gs, ff
+    return m, t, s, nc if cache.shape[0] > 0 else nrec, 0, gs1, ff1
 
 
 @njit(cache=True, error_model='numpy', fastmath=FAST, _nrt=False)
-def _cruise_from_cache(b, P, w4, adm, cum, plat, plon, azd, aza, nid, cache, nc, fail_s, h, mach, level, end_s):
+def _cruise_from_cache(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, cache, nc, fail_s, h, mach, level,
+                       end_s, buf, nocache):
     """The state a :func:`_cruise` from the cache's first row to end_s would
     reach, from the stored step starts: the last stored step start before
     end_s, then one step to end_s. ``fail_s``: where the stored run stopped
-    with an error (its step-start margin check, or the evaluation at a step's
-    end); the error applies when the cruise to end_s would meet it."""
+    with an error (its step-start checks, or the evaluation at a step's end);
+    the error applies when the cruise to end_s would meet it."""
     if end_s <= cache[0, 0] + 1e-3:
         return cache[0, 1], cache[0, 2], 0
     k = 0
@@ -650,12 +680,11 @@ def _cruise_from_cache(b, P, w4, adm, cum, plat, plon, azd, aza, nid, cache, nc,
         k += 1
     if fail_s < end_s - 1e-3 and k + 1 >= nc:
         return cache[k, 1], cache[k, 2], -1
-    s = cache[k, 0]
     if k + 1 < nc and cache[k + 1, 0] <= end_s + 1e-3:
         return cache[k + 1, 1], cache[k + 1, 2], 0
-    p = isa.pressure_s(h)
-    m, t, ff, gs, T, d12, code = _advance(b, P, w4, adm, cum, plat, plon, azd, aza, nid, cache[k, 1], cache[k, 2],
-                                          s, cache[k, 3], cache[k, 4], end_s, h, p, mach, level)
+    m, t, s, n, code, gs, ff = _cruise(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, cache[k, 1],
+                                       cache[k, 2], cache[k, 0], end_s, h, mach, level, buf, 0, False, 0,
+                                       nocache)
     return m, t, code
 
 
