@@ -1,0 +1,199 @@
+"""The routing-grid DP against brute force: on small grids every lateral plan
+is simulated, and the DP must return the best one (and the best per window)."""
+
+import numpy as np
+import pytest
+
+from flightopt import simulate
+from flightopt.errors import PlanError
+from flightopt.optimize import dp
+from flightopt.optimize.rta import Windows
+from flightopt.plan import FlightPlan, LateralPlan, VerticalPlan, encode
+from flightopt.scenario import load_scenario
+from flightopt.weather.synthetic import moving_jet, write_grib2
+
+from conftest import T_START, T_START_S
+
+# TOD convergence of the simulator (1 kg, 1 s): a plan's numbers carry that noise, so a pruned plan can beat the
+# kept one by at most about this much
+TOL_KG = 1.0 + 30.0 / 60.0
+
+SMALL = """
+name = "dp-small"
+[aircraft]
+type = "B77W"
+[start]
+lat = 50.0
+lon = -10.0
+alt_ft = 10000
+cas_kt = 250
+time_utc = 2011-01-15T12:00:00Z
+mass_kg = 250000
+fuel_kg = 40000
+[end]
+lat = 50.0
+lon = -22.0
+alt_ft = 10000
+cas_kt = 250
+[weather]
+files = ["{wx}"]
+[grid]
+step_nm = 60
+max_dev_nm = {dev}
+lateral_step_nm = 10
+max_lateral_steps = {nw}
+[vertical]
+cruise_alt_ft = [29000, 41000]
+initial_cruise_node = 3
+change_nodes = [{cn}]
+eoc_node = {eoc}
+step_climb_fpm = 500
+[cost]
+ci = 30
+"""
+
+
+def _scenario(tmp_path, wx, nw, dev=40, cn="4", eoc=5):
+    p = tmp_path / f"s-{nw}-{dev}-{eoc}.toml"
+    p.write_text(SMALL.format(wx=wx, nw=nw, dev=dev, cn=cn, eoc=eoc))
+    return load_scenario(str(p))
+
+
+@pytest.fixture(scope="module")
+def jet_grib(tmp_path_factory):
+    """A moving jet (3-hourly) over the small route, levels down to 750 hPa."""
+    path = tmp_path_factory.mktemp("dpwx") / "jet.grib2"
+    t = [T_START + np.timedelta64(3 * k, "h") for k in range(3)]
+    write_grib2(str(path), t, [150, 200, 250, 300, 400, 500, 700, 750], np.arange(62.0, 38.0, -1.0),
+                np.arange(-30.0, 0.1, 1.0), moving_jet(T_START_S, lat0=50.0, drift_deg_per_h=2.0))
+    return path
+
+
+def all_laterals(grid):
+    """Every lateral plan of the grid (walks from offset 0 to 0 in the diamond)."""
+    n, nw = grid.n_seg, grid.nw
+    lim = grid.max_offset(np.arange(n + 1))
+    out = []
+
+    def walk(path):
+        i = len(path)
+        if i == n + 1:
+            out.append(list(path))
+            return
+        for d in range(-nw, nw + 1):
+            j = path[-1] + d
+            if abs(j) <= lim[i]:
+                walk(path + [j])
+
+    walk([0])
+    return np.array(out, dtype=np.int16)
+
+
+def brute_force(ctx, vertical, ci):
+    lat = all_laterals(ctx.grid)
+    _, v = encode([FlightPlan(LateralPlan(lat[0]), vertical)])
+    vert = np.repeat(v, lat.shape[0], axis=0)
+    r = simulate.simulate_many(lat, vert, ctx.with_policy("ncfp"), ci=ci)
+    return lat, r
+
+
+def vplan(alts, machs, final=0.84):
+    k = len(alts)
+    return VerticalPlan(climb_cas_kt=310, climb_mach=machs[0], cruise_alt_ft=alts, cruise_mach=machs,
+                        final_mach=final, descent_mach=0.84, descent_cas_kt=290)
+
+
+CASES = [  # (weather, Nw, vertical plan, change nodes, EOC)
+    ("jet", 1, vplan([33000, 35000], [0.84, 0.85]), "4", 5),
+    ("jet", 2, vplan([31000, 35000], [0.83, 0.86], final=0.82), "4", 5),
+    ("jet", 2, vplan([35000], [0.85]), "", 4),
+    ("gfs", 1, vplan([33000, 37000], [0.84, 0.84]), "4", 5),
+    ("gfs", 2, vplan([37000], [0.86], final=0.84), "", 4),
+]
+
+
+@pytest.mark.parametrize("case", range(len(CASES)))
+@pytest.mark.parametrize("depth", [3, 1])
+def test_dp_returns_the_best_lateral_plan(tmp_path, jet_grib, case, depth):
+    wx, nw, v, cn, eoc = CASES[case]
+    sc = _scenario(tmp_path, str(jet_grib) if wx == "jet" else "embedded", nw, cn=cn, eoc=eoc)
+    ctx = simulate.context(sc)
+    assert 6 <= ctx.grid.n_seg <= 8
+    lat, r = brute_force(ctx, v, 30.0)
+    assert r["valid"].sum() > 100, "the case must have many valid plans"
+    best = np.nanmin(np.where(r["valid"], r["total_cost_kg"], np.nan))
+    res = dp.solve(ctx, v, ci=30.0, finish_depth=depth)
+    assert res.certified, res.reasons
+    # the DP's plan is a real plan (its numbers are the simulator's) and no plan beats it beyond the TOD noise
+    assert res.total_cost_kg >= best - 1e-9
+    assert res.total_cost_kg <= best + TOL_KG, (res.total_cost_kg, best, lat.shape[0])
+    k = int(np.argmin(np.where(r["valid"], r["total_cost_kg"], np.inf)))
+    print(f"case {case} depth {depth}: {lat.shape[0]} plans, best {best:.3f}, DP {res.total_cost_kg:.3f}, "
+          f"same route {tuple(lat[k]) == res.plan.lateral.offsets}, stats {res.stats}")
+
+
+def test_dp_windows_match_brute_force(tmp_path, jet_grib):
+    wx, nw, v, cn, eoc = CASES[1]
+    ctx = simulate.context(_scenario(tmp_path, str(jet_grib), nw, cn=cn, eoc=eoc))
+    lat, r = brute_force(ctx, v, 0.0)
+    ok = r["valid"]
+    ft = r["time_s"]
+    lo, hi = np.nanmin(ft[ok]), np.nanmax(ft[ok])
+    win = Windows.contiguous(0.5 * (lo + hi), n=9, width_s=(hi - lo) / 8.0)
+    res = dp.solve(ctx, v, windows=win, bucket_s=1.0)
+    k_of = np.where(ok, win.index(np.nan_to_num(ft)), -1)
+    n_cert = 0
+    for k, w in enumerate(res.windows):
+        inw = k_of == k
+        if not inw.any():
+            assert w.plan is None
+            continue
+        best = r["fuel_kg"][inw].min()
+        assert w.plan is not None, f"window {k} has plans but the DP found none"
+        assert win.index(np.array([w.time_s]))[0] == k
+        assert w.fuel_kg >= best - 1e-9
+        if w.certified:
+            n_cert += 1
+            assert w.fuel_kg <= best + 1.0, (k, w.fuel_kg, best)
+        else:                                           # 1 s buckets: near-optimal (seen: within 3.1 kg)
+            assert w.fuel_kg <= best + 5e-4 * best, (k, w.fuel_kg, best)
+    # the fastest route is also the lightest here: only the first window is the best plan arriving by its end
+    assert n_cert >= 1 and res.windows[0].certified
+
+
+def test_dp_matches_or_beats_the_ga_on_demo():
+    """On the demo grid (60 segments, +-50 lateral nodes) the DP's route for
+    the GA optimum's vertical plan is no worse than the GA's own route."""
+    from flightopt.optimize import ga
+
+    ctx = simulate.context(load_scenario("demo"))
+    g = ga.run(ctx, 30.0, ga.GASettings(generations=60), seed=3)
+    plan = g.plan()
+    res = dp.solve(ctx, plan.vertical, ci=30.0)
+    assert res.certified, res.reasons
+    assert res.total_cost_kg <= g.best_cost + 1e-6
+    again = simulate.simulate(res.plan, ctx, ci=30.0)
+    assert again.total_cost_kg == pytest.approx(res.total_cost_kg, abs=1e-6)
+
+
+def test_dp_refuses_bad_input(tmp_path, jet_grib):
+    ctx = simulate.context(_scenario(tmp_path, str(jet_grib), 1))
+    with pytest.raises(PlanError, match="must be >= 0"):
+        dp.solve(ctx, CASES[0][2], ci=-5)
+    with pytest.raises(PlanError, match="cruise altitudes"):
+        dp.solve(ctx, vplan([33000], [0.84]), ci=30)
+    with pytest.raises(PlanError, match="label cap"):
+        dp.solve(ctx, CASES[0][2], cap=-1)
+
+
+def test_label_cap_is_reported_not_certified(tmp_path, jet_grib):
+    wx, nw, v, cn, eoc = CASES[1]
+    ctx = simulate.context(_scenario(tmp_path, str(jet_grib), nw, cn=cn, eoc=eoc))
+    res = dp.solve(ctx, v, ci=30.0, cap=1)
+    assert res.certified and res.stats["max_labels_per_node"] == 1     # the cap never bit
+    lat, r = brute_force(ctx, v, 0.0)
+    ft = r["time_s"][r["valid"]]
+    win = Windows.contiguous(0.5 * (ft.min() + ft.max()), n=5, width_s=(ft.max() - ft.min()) / 4.0)
+    res = dp.solve(ctx, v, windows=win, bucket_s=1.0, cap=2)
+    assert not res.certified and "label cap" in res.reasons[0]
+    assert not any(w.certified for w in res.windows) and res.stats["max_labels_per_node"] == 2
