@@ -1,6 +1,8 @@
 """The routing-grid DP against brute force: on small grids every lateral plan
 is simulated, and the DP must return the best one (and the best per window)."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -197,3 +199,111 @@ def test_label_cap_is_reported_not_certified(tmp_path, jet_grib):
     res = dp.solve(ctx, v, windows=win, bucket_s=1.0, cap=2)
     assert not res.certified and "label cap" in res.reasons[0]
     assert not any(w.certified for w in res.windows) and res.stats["max_labels_per_node"] == 2
+
+
+# ---------------------------------------------------------------- hybrid and command line
+def _cli(*args):
+    from click.testing import CliRunner
+
+    from flightopt.cli import cli
+
+    return CliRunner().invoke(cli, list(map(str, args)))
+
+
+@pytest.fixture()
+def small(tmp_path, jet_grib):
+    """A small scenario file (Nw 2) and the vertical plan of CASES[1] as a plan file."""
+    wx, nw, v, cn, eoc = CASES[1]
+    p = tmp_path / "small.toml"
+    p.write_text(SMALL.format(wx=jet_grib, nw=nw, dev=40, cn=cn, eoc=eoc))
+    plan = tmp_path / "plan.json"
+    plan.write_text(FlightPlan(LateralPlan([0, 1, 2, 2, 1, 1, 0, 0, 0]), v).to_json())
+    return p, plan, v
+
+
+def test_refined_population_takes_the_dp_routes(small):
+    from flightopt.optimize import hybrid
+
+    p, _, v = small
+    ctx = simulate.context(load_scenario(str(p)))
+    lat, vert = encode([FlightPlan(LateralPlan([0, 1, 2, 2, 1, 1, 0, 0, 0]), v)] * 3)
+    r = simulate.simulate_many(lat, vert, ctx, ci=30.0)
+    row, v_row, tc = hybrid.refine_population(ctx, 30.0, lat.astype(np.int64), vert.astype(np.int64),
+                                              r["total_cost_kg"])
+    best = dp.solve(ctx, v, ci=30.0)
+    assert tc == pytest.approx(best.total_cost_kg, abs=1e-9) and tc < r["total_cost_kg"].min()
+    assert tuple(row) == best.plan.lateral.offsets
+
+
+def test_hybrid_ga_is_never_worse_than_the_plain_ga(small):
+    from flightopt.optimize import ga
+
+    p, _, _ = small
+    ctx = simulate.context(load_scenario(str(p)))
+    for seed in (2, 3):
+        plain = ga.run(ctx, 30.0, ga.GASettings(generations=30), seed=seed)
+        h = ga.run(ctx, 30.0, ga.GASettings(generations=30, hybrid=True), seed=seed)
+        again = ga.run(ctx, 30.0, ga.GASettings(generations=30, hybrid=True), seed=seed)
+        assert h.best_cost == again.best_cost and np.array_equal(h.best_lat, again.best_lat)      # reproducible
+        assert h.history == plain.history            # the GA's own course is the plain GA's
+        assert h.best_cost <= plain.best_cost
+        d = dp.solve(ctx, h.plan().vertical, ci=30.0)
+        assert h.best_cost <= d.total_cost_kg + TOL_KG   # its route is the DP's for its vertical plan
+
+
+def test_dp_command_writes_the_optimize_outputs(small, tmp_path):
+    p, plan, _ = small
+    out = tmp_path / "dp"
+    r = _cli("dp", "--scenario", p, "--plan", plan, "--ci", 30, "--out", out)
+    assert r.exit_code == 0, r.output
+    for f in ("summary.json", "plan.json", "trajectory.csv", "route.geojson", "map.png", "profile.png", "dp.json"):
+        assert (out / f).exists(), f
+    s = json.loads((out / "summary.json").read_text())
+    assert s["certified"] and s["total_cost_kg"] <= s["input_plan_total_cost_kg"]
+    assert "certified optimum" in r.output and "gap of the input route" in r.output
+    again = simulate.simulate(FlightPlan.load(out / "plan.json"), simulate.context(load_scenario(str(p))), ci=30.0)
+    assert again.total_cost_kg == pytest.approx(s["total_cost_kg"], abs=1e-6)
+    # windows: the vertical part alone is enough
+    vert_only = tmp_path / "vertical.json"
+    d = json.loads(plan.read_text())
+    del d["lateral"]
+    vert_only.write_text(json.dumps(d))
+    out2 = tmp_path / "dpr"
+    r = _cli("dp", "--scenario", p, "--plan", vert_only, "--rta", "--windows", 5, "--window-s", 20, "--out", out2)
+    assert r.exit_code == 0, r.output
+    rows = (out2 / "rta_options.csv").read_text().splitlines()
+    assert len(rows) == 6 and "certified" in rows[3]          # the centre window: the optimum's own arrival
+    assert json.loads((out2 / "summary.json").read_text())["windows_filled"] >= 3
+
+
+def test_dp_command_bad_input_is_one_line(small, tmp_path):
+    p, plan, _ = small
+    bad = tmp_path / "bad.json"
+    bad.write_text("{nope")
+    r = _cli("dp", "--scenario", p, "--plan", bad, "--out", tmp_path / "x")
+    assert r.exit_code == 2 and "not valid JSON" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    r = _cli("dp", "--scenario", p, "--plan", tmp_path / "missing.json", "--out", tmp_path / "x")
+    assert r.exit_code == 2 and "cannot read" in r.stderr
+
+
+def test_hybrid_commands_and_gap_experiment(small, tmp_path):
+    p, _, _ = small
+    r = _cli("optimize", "--scenario", p, "--generations", 30, "--hybrid", "--out", tmp_path / "o")
+    assert r.exit_code == 0, r.output
+    s = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert s["hybrid"] is True and "GA + DP" in r.output
+    r = _cli("rta", "--scenario", p, "--windows", 5, "--window-s", 30, "--rta0", "auto", "--generations", 20,
+             "--hybrid", "--out", tmp_path / "r")
+    assert r.exit_code == 0, r.output
+    assert "windows_improved" in json.loads((tmp_path / "r" / "summary.json").read_text())["hybrid"]
+    r = _cli("experiment", "gap", "--scenario", p, "--runs", 2, "--generations", 20, "--out", tmp_path / "g")
+    assert r.exit_code == 0, r.output
+    md = (tmp_path / "g" / "gap_experiment.md").read_text()
+    assert "GA gap: max" in md and "RTA window gap: max" in md
+    import csv
+
+    rows = list(csv.DictReader((tmp_path / "g" / "gap_runs.csv").read_text().splitlines()))
+    assert len(rows) == 2 and all(float(x["gap_kg"]) >= -TOL_KG for x in rows)
+    for x in csv.DictReader((tmp_path / "g" / "gap_windows.csv").read_text().splitlines()):
+        if x["certified"] == "True":
+            assert float(x["gap_kg"]) >= -1.0

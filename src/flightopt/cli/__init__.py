@@ -536,7 +536,7 @@ def bench_simulate(scenario_name, plans, seed):
 
 # ---------------------------------------------------------------- optimisation
 def _optimize(scenario_name, ci, seed, population, generations, policy, out_dir, quiet=False, checkpoint_every=None,
-              resume=False, max_wall_s=None):
+              resume=False, max_wall_s=None, hybrid=False):
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     from flightopt import simulate as sim
@@ -546,7 +546,7 @@ def _optimize(scenario_name, ci, seed, population, generations, policy, out_dir,
 
     sc = load_scenario(scenario_name)
     ci = sc.cost.ci if ci is None else ci
-    settings = ga.GASettings(population=population, generations=generations, policy=policy,
+    settings = ga.GASettings(population=population, generations=generations, policy=policy, hybrid=bool(hybrid),
                              children=2 * ((population - 2 - 2 * (population // 5)) // 2),
                              mutants=population // 5, randoms=population - 2 - population // 5
                              - 2 * ((population - 2 - 2 * (population // 5)) // 2))
@@ -564,6 +564,7 @@ def _optimize(scenario_name, ci, seed, population, generations, policy, out_dir,
     summary = {"scenario": sc.name, "aircraft": ctx.aircraft.type, "backend": ctx.aircraft.backend,
                "backend_version": ctx.aircraft.backend_version, "ci": ci, "seed": seed, "policy": policy,
                "population": population, "generations": res.generations_done, "evaluations": res.evaluations,
+               "hybrid": bool(hybrid),
                "wall_s": round(res.wall_s, 3), "interrupted": res.interrupted, "valid": res.best_valid,
                "start_mass_kg": ctx.mass_kg, "fuel_on_board_kg": ctx.fuel_kg}
     from flightopt import simulate as sim2
@@ -640,8 +641,11 @@ def _run_options(out_dir, resume, given: dict, defaults: dict, command: str) -> 
 @click.option("--generations", type=click.IntRange(0, 100_000), default=None, help="GA generations [default: 500].")
 @click.option("--policy", type=click.Choice(["ncfp", "cfp"]), default=None,
               help="Envelope violations: ncfp = penalty; cfp = corrected plans [default: ncfp].")
+@click.option("--hybrid", is_flag=True, default=None,
+              help="GA + DP: every 25 generations the best member's route becomes the exact DP route for its "
+                   "vertical plan, and the 5 best vertical plans at the end get theirs (never worse than the GA).")
 @_resumable
-def optimize_cmd(scenario_name, ci, seed, population, generations, policy, out_dir, checkpoint_every, resume,
+def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybrid, out_dir, checkpoint_every, resume,
                  max_wall_s):
     """Find the flight plan (route through the grid and altitude/speed profile)
     of minimum total cost = fuel [kg] + CI [kg/min] x time [min] with the
@@ -656,12 +660,14 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, out_d
     """
     o = _run_options(out_dir, resume, {"scenario_name": scenario_name, "ci": ci, "seed": seed,
                                        "population": population, "generations": generations, "policy": policy,
-                                       "out_dir": out_dir},
-                     {"seed": 1, "population": 30, "generations": 500, "policy": "ncfp"}, "optimize")
+                                       "hybrid": hybrid, "out_dir": out_dir},
+                     {"seed": 1, "population": 30, "generations": 500, "policy": "ncfp", "hybrid": False}, "optimize")
     s = _optimize(o["scenario_name"], o["ci"], o["seed"], o["population"], o["generations"], o["policy"],
-                  o["out_dir"], checkpoint_every=checkpoint_every, resume=resume is not None, max_wall_s=max_wall_s)
+                  o["out_dir"], checkpoint_every=checkpoint_every, resume=resume is not None, max_wall_s=max_wall_s,
+                  hybrid=o.get("hybrid", False))
     out_dir = o["out_dir"]
-    table = Table(title=f"{s['scenario']}: CI {s['ci']:g}, seed {s['seed']}, {s['policy']}", show_header=True)
+    table = Table(title=f"{s['scenario']}: CI {s['ci']:g}, seed {s['seed']}, {s['policy']}"
+                  + (", GA + DP" if s["hybrid"] else ""), show_header=True)
     for col in ("plan", "fuel kg", "time", "total cost kg"):
         table.add_column(col, justify="right")
     fmt_t = hours_minutes
@@ -700,9 +706,12 @@ def _utc(s: str, what: str) -> float:
 @click.option("--seed", type=int, default=None, help="Random seed (same seed, same result) [default: 1].")
 @click.option("--population", type=click.IntRange(8, 2000), default=None, help="Population [default: 62].")
 @click.option("--generations", type=click.IntRange(1, 100_000), default=None, help="Generations (default 300; variant 7: 1000).")
+@click.option("--hybrid", is_flag=True, default=None,
+              help="GA + DP: each filled window's vertical plan then gets the DP's minimum-fuel route for that "
+                   "window; the window keeps the better plan.")
 @_resumable
-def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, population, generations, out_dir,
-            checkpoint_every, resume, max_wall_s):
+def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, population, generations, hybrid,
+            out_dir, checkpoint_every, resume, max_wall_s):
     """One minimum-fuel plan per Required-Time-of-Arrival window at WPT_final
     (the thesis' NSGA-II variant): a dispatcher can pick the next window's plan
     when ATC refuses one. Writes rta_options.csv (window, arrival UTC, fuel kg,
@@ -716,20 +725,36 @@ def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, 
     """
     o = _run_options(out_dir, resume, {"scenario_name": scenario_name, "windows": windows, "window_s": window_s,
                                        "rta0": rta0, "window_list": window_list, "variant": variant, "seed": seed,
-                                       "population": population, "generations": generations, "out_dir": out_dir},
-                     {"variant": 1, "seed": 1, "population": 62}, "rta")
+                                       "population": population, "generations": generations, "hybrid": hybrid,
+                                       "out_dir": out_dir},
+                     {"variant": 1, "seed": 1, "population": 62, "hybrid": False}, "rta")
     summary, rows, _, _ = _rta(o["scenario_name"], o["windows"], o["window_s"], o["rta0"], o["window_list"],
                                o["variant"], o["seed"], o["population"], o["generations"], o["out_dir"],
-                               checkpoint_every=checkpoint_every, resume=resume is not None, max_wall_s=max_wall_s)
+                               checkpoint_every=checkpoint_every, resume=resume is not None, max_wall_s=max_wall_s,
+                               hybrid=o.get("hybrid", False))
     _print_rta(summary, rows, o["variant"], o["seed"], o["out_dir"])
 
 
+def _build_windows(window_list, t0, ft0, n_win, width):
+    """Arrival windows (flight-time bounds [s]): the explicit START/END UTC
+    pairs of ``window_list``, or ``n_win`` contiguous windows of ``width`` s
+    centred on the flight time ``ft0``."""
+    from flightopt.optimize import rta
+
+    if window_list:
+        pairs = []
+        for item in window_list.split(","):
+            a, _, b = item.strip().partition("/")
+            pairs.append((_utc(a, "--window-list start") - t0, _utc(b, "--window-list end") - t0))
+        return rta.Windows.explicit(pairs)
+    return rta.Windows.contiguous(ft0, n_win, width)
+
+
 def _rta(scenario_name, windows, window_s, rta0, window_list, variant, seed, population, generations, out_dir,
-         ft0=None, checkpoint_every=None, resume=False, max_wall_s=None):
+         ft0=None, checkpoint_every=None, resume=False, max_wall_s=None, hybrid=False):
     """Run the RTA optimiser and write its outputs; ``ft0``: ft_RTA0 [s] if
     already known (the demo passes its CI-optimal plan's flight time, which is
     what rta0 = auto computes). Returns (summary, rows, result, context)."""
-    import csv as _csv
     import datetime as _dt
     import os
 
@@ -758,14 +783,7 @@ def _rta(scenario_name, windows, window_s, rta0, window_list, variant, seed, pop
         ft0 = sim.simulate(opt.plan(), ctx).time_s
     elif ft0 is None:
         ft0 = (_utc(rta0_s, "--rta0") if isinstance(rta0_s, str) else float(rta0_s)) - t0
-    if window_list:
-        pairs = []
-        for item in window_list.split(","):
-            a, _, b = item.strip().partition("/")
-            pairs.append((_utc(a, "--window-list start") - t0, _utc(b, "--window-list end") - t0))
-        W = rta.Windows.explicit(pairs)
-    else:
-        W = rta.Windows.contiguous(ft0, n_win, width)
+    W = _build_windows(window_list, t0, ft0, n_win, width)
     st = rta.RTASettings.variant(variant, population=population,
                                  **({"generations": generations} if generations else {}))
     if stored is not None:
@@ -783,31 +801,20 @@ def _rta(scenario_name, windows, window_s, rta0, window_list, variant, seed, pop
                       checkpoint_dir=out_dir if checkpoint_every else None, checkpoint_every=checkpoint_every or 25,
                       resume=resume,
                       deadline=None if max_wall_s is None else __import__("time").perf_counter() + max_wall_s)
-    os.makedirs(os.path.join(out_dir, "plans"), exist_ok=True)
-    utc = lambda s: _dt.datetime.fromtimestamp(t0 + s, _dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")  # noqa: E731
-    rows = []
-    for k in range(W.n):
-        row = {"k": k, "window_start_utc": utc(W.lo[k]), "window_end_utc": utc(W.hi[k])}
-        if res.filled[k]:
-            plan = res.plan(k)
-            name = f"plans/window_{k:03d}"
-            with open(os.path.join(out_dir, name + ".plan.json"), "w") as fh:
-                fh.write(plan.to_json())
-            with open(os.path.join(out_dir, name + ".route.geojson"), "w") as fh:
-                json.dump(plan.to_geojson(ctx.grid, {"window": k, "fuel_kg": float(res.ts_fuel[k])}), fh)
-            row.update(status="filled", fuel_kg=round(float(res.ts_fuel[k]), 1),
-                       flight_time_s=round(float(res.ts_time[k]), 1), arrival_utc=utc(res.ts_time[k]),
-                       total_cost_kg=round(float(res.ts_fuel[k] + sc.cost.ci * res.ts_time[k] / 60.0), 1),
-                       plan_file=name + ".plan.json")
-        else:
-            row.update(status="unreachable" if not res.reachable[k] else "not found",
-                       fuel_kg="", flight_time_s="", arrival_utc="", total_cost_kg="", plan_file="")
-        rows.append(row)
-    with open(os.path.join(out_dir, "rta_options.csv"), "w", newline="") as fh:
-        w = _csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+    dp_gain = None
+    if hybrid and not res.interrupted:
+        from flightopt.optimize import hybrid as hy
+
+        t_dp = __import__("time").perf_counter()
+        n_better, saved = hy.refine_windows(ctx, res)
+        dp_gain = {"windows_improved": n_better, "fuel_saved_kg": round(saved, 1),
+                   "dp_wall_s": round(__import__("time").perf_counter() - t_dp, 3)}
+    rows = write_windows(out_dir, ctx, W, [res.plan(k) if res.filled[k] else None for k in range(W.n)],
+                         res.ts_fuel, res.ts_time, ["filled" if res.filled[k] else
+                                                     ("unreachable" if not res.reachable[k] else "not found")
+                                                     for k in range(W.n)])
     rta_plots(res, ft0, os.path.join(out_dir, "objective_space.png"), os.path.join(out_dir, "evolution.png"))
+    utc = lambda s: _dt.datetime.fromtimestamp(t0 + s, _dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")  # noqa: E731
     summary = {"scenario": sc.name, "windows": W.n, "filled": int(res.filled.sum()),
                "unreachable": int((~res.reachable).sum()), "not_found": int((res.reachable & ~res.filled).sum()),
                "reachable_flight_time_s": [round(res.reach_range[0], 1), round(res.reach_range[1], 1)],
@@ -815,7 +822,7 @@ def _rta(scenario_name, windows, window_s, rta0, window_list, variant, seed, pop
                "search_wall_s": round(res.wall_s, 3), "evaluations": res.evaluations, "seed": seed, "variant": variant,
                "interrupted": res.interrupted, "aircraft": ctx.aircraft.type, "backend": ctx.aircraft.backend,
                "backend_version": ctx.aircraft.backend_version,
-               "reachable_utc": [utc(res.reach_range[0]), utc(res.reach_range[1])]}
+               "reachable_utc": [utc(res.reach_range[0]), utc(res.reach_range[1])], "hybrid": dp_gain}
     with open(os.path.join(out_dir, "summary.json"), "w") as fh:
         json.dump(summary, fh, indent=2)
     if checkpoint_every and not res.interrupted:
@@ -823,6 +830,41 @@ def _rta(scenario_name, windows, window_s, rta0, window_list, variant, seed, pop
 
         ckpt.remove(out_dir)           # finished: nothing to resume
     return summary, rows, res, ctx
+
+
+def write_windows(out_dir, ctx, W, plans, fuel, time_s, status) -> list:
+    """rta_options.csv and plans/ (plan JSON and route GeoJSON per filled
+    window) for windows ``W`` (flight-time bounds [s]); returns the rows."""
+    import csv as _csv
+    import datetime as _dt
+    import os
+
+    os.makedirs(os.path.join(out_dir, "plans"), exist_ok=True)
+    t0 = ctx.scenario.start.time_s
+    ci = ctx.scenario.cost.ci
+    utc = lambda s: _dt.datetime.fromtimestamp(t0 + s, _dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")  # noqa: E731
+    rows = []
+    for k in range(W.n):
+        row = {"k": k, "window_start_utc": utc(W.lo[k]), "window_end_utc": utc(W.hi[k])}
+        if plans[k] is not None:
+            name = f"plans/window_{k:03d}"
+            with open(os.path.join(out_dir, name + ".plan.json"), "w") as fh:
+                fh.write(plans[k].to_json())
+            with open(os.path.join(out_dir, name + ".route.geojson"), "w") as fh:
+                json.dump(plans[k].to_geojson(ctx.grid, {"window": k, "fuel_kg": float(fuel[k])}), fh)
+            row.update(status=status[k], fuel_kg=round(float(fuel[k]), 1),
+                       flight_time_s=round(float(time_s[k]), 1), arrival_utc=utc(time_s[k]),
+                       total_cost_kg=round(float(fuel[k] + ci * time_s[k] / 60.0), 1),
+                       plan_file=name + ".plan.json")
+        else:
+            row.update(status=status[k], fuel_kg="", flight_time_s="", arrival_utc="", total_cost_kg="",
+                       plan_file="")
+        rows.append(row)
+    with open(os.path.join(out_dir, "rta_options.csv"), "w", newline="") as fh:
+        w = _csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    return rows
 
 
 def _print_rta(summary, rows, variant, seed, out_dir):
@@ -841,6 +883,10 @@ def _print_rta(summary, rows, variant, seed, out_dir):
         lo_r, hi_r = summary["reachable_flight_time_s"]
         console.print(f"{summary['unreachable']} window(s) unreachable: achievable flight times "
                       f"{lo_r:,.0f}-{hi_r:,.0f} s (arrival {utc_lo} .. {utc_hi})")
+    if summary.get("hybrid"):
+        h = summary["hybrid"]
+        console.print(f"GA + DP: {h['windows_improved']} window(s) improved by the DP routes, "
+                      f"{h['fuel_saved_kg']:,.0f} kg in all ({h['dp_wall_s']:.1f} s)")
     console.print(f"{summary['filled']}/{W_n} windows filled; {summary['evaluations']:,} plans in "
                   f"{summary['wall_s']:.1f} s" + (" (interrupted: the TS so far is written)" if summary["interrupted"]
                                                  else ""))
@@ -1398,3 +1444,4 @@ def main(argv=None):
 
 if __name__ == "__main__":
     main()
+from flightopt.cli import dp_cmds  # noqa: E402,F401  (registers `dp`, `bench dp` and `experiment gap`)

@@ -56,19 +56,19 @@ from flightopt.plan import FlightPlan, LateralPlan, VerticalPlan, encode
 from flightopt.simulate import engine as E
 
 FINISH_DEPTH = 3          # labels this many segments before WPT_final are finished along every remaining path
-MAX_SUPER = 12            # deepest continuation of a manoeuvre (segments)
+MAX_SUPER = 6             # deepest continuation of a manoeuvre (segments)
 LATE_MARGIN_S = 60.0      # windows: labels later than the last window by more than their time to go + this are dropped
 
 # label columns
 (L_I, L_J, L_PAR, L_S, L_T, L_M, L_FLAG, L_NEXT, N_L) = range(9)
-F_VIRTUAL, F_PRUNED, F_MARKED = 1, 2, 4
+F_VIRTUAL, F_PRUNED, F_MARKED, F_SPILL = 1, 2, 4, 8       # F_SPILL: landed past the EOC by a manoeuvre
 # final columns: start label, arrival time, final mass, path pointer, path length
 (G_LAB, G_T, G_M, G_PTR, G_LEN, N_G) = range(6)
 # statistics
 (S_ERROR, S_ERR_NODE, S_EXPANSIONS, S_PRUNED, S_CAPPED, S_FINAL_KILLS, S_MARKED_FAILS, S_MAX_LABELS, S_FINISHES,
- S_FALLBACKS, S_LABELS, S_LATE, N_S) = range(13)
-ERRORS = {1: "a manoeuvre (speed change / step climb) reaches past the next change node",
-          2: "a manoeuvre reaches more than MAX_SUPER segments"}
+ S_FALLBACKS, S_LABELS, S_LATE, S_SPILL_FAILS, N_S) = range(14)
+ERRORS = {1: "a manoeuvre (speed change / step climb) reaches WPT_final's segment",
+          2: f"a manoeuvre (speed change / step climb) reaches more than {MAX_SUPER} segments"}
 # node kinds
 K_PLAIN, K_START, K_EOC, K_FINAL = range(4)
 
@@ -106,6 +106,23 @@ def _set_node(grid, i0, side, nw, cols, q, cum, plat, plon, azd, aza, nid, L):
         a = math.radians(grid[4][i - 1, jp, s])
         aza[q - 1] = complex(math.cos(a), math.sin(a))
         cum[q] = cum[q - 1] + L[q - 1]
+
+
+@njit(cache=True, error_model='numpy', fastmath=E.FAST, _nrt=False)
+def _open_section(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, cs, alt, mach, level, final_mach,
+                  buf):
+    """End section cs and open the next one at s: its speed change and step
+    climb, or after the last section the speed change to the final Mach at
+    the EOC. Returns (m, t, s, code) and the new section's altitude [m], Mach
+    and ADM level."""
+    K = alt.size
+    if cs + 1 < K:
+        m, t, s, nr, code = E._section_start(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, alt[cs],
+                                             mach[cs], alt[cs + 1], mach[cs + 1], buf, 0, False)
+        return m, t, s, code, alt[cs + 1] * 0.3048, mach[cs + 1], level[cs + 1]
+    m, t, s, nr, code = E._speed_change(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s,
+                                        alt[K - 1] * 0.3048, mach[K - 1], final_mach, buf, 0, False)
+    return m, t, s, code, alt[K - 1] * 0.3048, final_mach, level[K - 1]
 
 
 @njit(cache=True, error_model='numpy', fastmath=E.FAST, _nrt=False)
@@ -215,7 +232,7 @@ def _dp(b, P, w4, adm, grid, maxoff, kind, sec_of, sec_end, vert, cf, ic, cn, bu
                 cum[0] = s0
                 _set_node(grid, i, side, nw, cols, 0, cum, plat, plon, azd, aza, nid, L)
                 sec = 0 if i == 0 else sec_of[i]
-                last = sec_end[sec] if kd != K_EOC else n - 1
+                last = n - 1
                 d = -1
                 while True:
                     d = _dfs_next(cols, cur, d, i, side, nw, maxoff)
@@ -244,19 +261,18 @@ def _dp(b, P, w4, adm, grid, maxoff, kind, sec_of, sec_end, vert, cf, ic, cn, bu
                         hs = alt[0] * 0.3048
                         mq = mach[0]
                         lv = level[0]
-                    elif kd == K_START:
-                        m, t, s, nr, code = E._section_start(b, P, w4, adm, cf, c1, la, lo, ad, aa, ni, m0, t0, s0,
-                                                             alt[sec - 1], mach[sec - 1], alt[sec], mach[sec], buf,
-                                                             0, False)
-                        hs = alt[sec] * 0.3048
-                        mq = mach[sec]
-                        lv = level[sec]
-                    else:
-                        m, t, s, nr, code = E._speed_change(b, P, w4, adm, cf, c1, la, lo, ad, aa, ni, m0, t0, s0,
-                                                            h_c, mach[K - 1], final_mach, buf, 0, False)
-                        hs = h_c
-                        mq = final_mach
-                        lv = level[K - 1]
+                    else:                                   # K_START: section sec; K_EOC: the final one
+                        m, t, s, code, hs, mq, lv = _open_section(b, P, w4, adm, cf, c1, la, lo, ad, aa, ni, m0, t0,
+                                                                  s0, (sec if kd == K_START else K) - 1, alt,
+                                                                  mach, level, final_mach, buf)
+                    # a manoeuvre that ends past its section's end opens the next section(s) there, as in
+                    # the simulator (the last one: the speed change to the final Mach at the EOC)
+                    cs = 0 if i == 0 else (sec if kd == K_START else K)
+                    while code == 0 and cs < K and sec_end[cs] - i <= d and s >= c1[sec_end[cs] - i] - 1e-3:
+                        m, t, s, code, hs, mq, lv = _open_section(b, P, w4, adm, cf, c1, la, lo, ad, aa, ni, m, t,
+                                                                  s, cs, alt, mach, level, final_mach, buf)
+                        cs += 1
+                    spill = F_SPILL if cs == K and kd != K_EOC else 0
                     if s >= c1[d] - 1e-3:                   # reaches past this path: continue it
                         if i + d >= last or d >= MAX_SUPER:
                             stats[S_ERROR] = 1 if i + d >= last else 2
@@ -268,7 +284,7 @@ def _dp(b, P, w4, adm, grid, maxoff, kind, sec_of, sec_end, vert, cf, ic, cn, bu
                     if code == 0:
                         m, t, s, nr, code, g1, f1 = E._cruise(b, P, w4, adm, cf, c1, la, lo, ad, aa, ni, m, t, s,
                                                               c1[d], hs, mq, lv, buf, 0, False, 2, nocache)
-                        if code and kd == K_EOC and s >= c1[d] - 1e-3:
+                        if code and cs == K and s >= c1[d] - 1e-3:
                             stats[S_FINAL_KILLS] += 1
                     if code:
                         if flag:
@@ -279,7 +295,7 @@ def _dp(b, P, w4, adm, grid, maxoff, kind, sec_of, sec_end, vert, cf, ic, cn, bu
                             lab, n_lab = _add(lab, n_lab, head, i + q, cols[q], par, cum[q], -1.0, -1.0,
                                               F_VIRTUAL | flag)
                             par = n_lab - 1
-                        lab, n_lab = _add(lab, n_lab, head, i + d, jj, par, s, t, m, flag)
+                        lab, n_lab = _add(lab, n_lab, head, i + d, jj, par, s, t, m, flag | spill)
                     cur[d] += 1
                 continue
             if kd == K_EOC or (kd == K_FINAL and i >= n - fd):
@@ -453,6 +469,9 @@ def _finish_all(b, P, w4, adm, grid, maxoff, cf, ic, lab, li, i, j0, n, side, nw
                       lab[a, L_M], lab[a, L_T], lab[a, L_S], h_c, lv, cm, final_mach, desc_mach, desc_cas, res,
                       buf, dbuf, 0, False)
             if res[E.R_VALID] > 0.5 or res[E.R_EARLY] < 0.5 or ia == eoc:
+                break
+            if int(lab[a, L_FLAG]) & F_SPILL:       # its EOC lies inside the manoeuvre that brought it here
+                stats[S_SPILL_FAILS] += 1
                 break
             # the TOD lies before this label's node: start from the label before it
             a = int(lab[a, L_PAR])
@@ -676,6 +695,9 @@ def solve(ctx, vertical: VerticalPlan, *, ci: float | None = None, windows=None,
     if st[S_MARKED_FAILS]:
         reasons.append(f"{int(st[S_MARKED_FAILS])} flights that had pruned another failed later "
                        "(the pruned one might not have)")
+    if st[S_SPILL_FAILS]:
+        reasons.append(f"{int(st[S_SPILL_FAILS])} flights had their TOD inside the manoeuvre that passed the EOC "
+                       "(not represented by the DP)")
     if st[S_FINAL_KILLS]:
         reasons.append(f"{int(st[S_FINAL_KILLS])} final-level cruises failed before WPT_final (a plan whose "
                        "TOD comes first would still be valid)")

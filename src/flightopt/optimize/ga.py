@@ -15,6 +15,7 @@ import numpy as np
 
 from flightopt import simulate
 from flightopt.errors import FlightoptError
+from flightopt.optimize import hybrid
 from flightopt.optimize import operators as op
 from flightopt.plan import decode, encode
 
@@ -31,6 +32,7 @@ class GASettings:
     penalty_fuel_factor: float = 2.0        # x fuel on board
     penalty_time_h: float = 48.0
     fixed_alts: tuple | None = None         # speeds only: the cruise altitudes (thousands of ft) stay these
+    hybrid: bool = False                    # GA + DP: optimal routes for the best vertical plans (optimize.hybrid)
 
     def __post_init__(self):
         if self.population < 4 or self.generations < 0:
@@ -185,6 +187,12 @@ def run(ctx, ci: float, settings: GASettings = GASettings(), seed: int = 1, prog
             if cost[0] < res.best_cost:
                 res.best_lat, res.best_vert, res.best_cost, res.best_valid = lat[0].copy(), vert[0].copy(), \
                     float(cost[0]), bool(valid[0])
+            if settings.hybrid and gen % hybrid.DP_EVERY == 0:
+                # the DP route of the best member's vertical plan: a candidate for the result only (the
+                # population, and so the GA's own course, stay those of the plain GA)
+                row, tc, _ = hybrid.dp_route(prob.ctx, vert[0], ci)
+                if row is not None and tc < res.best_cost:
+                    res.best_lat, res.best_vert, res.best_cost, res.best_valid = row, vert[0].copy(), tc, True
             res.history.append((gen, float(cost[0]), float(np.median(cost)), float(valid.mean())))
             if progress is not None:
                 progress(gen, float(cost[0]), float(valid.mean()))
@@ -228,6 +236,10 @@ def run(ctx, ci: float, settings: GASettings = GASettings(), seed: int = 1, prog
                           {"next_gen": gen + 1, "best_cost": res.best_cost, "best_valid": res.best_valid,
                            "rng": rng.bit_generator.state, "evaluations": prob.evaluations,
                            "wall_s": time.perf_counter() - t0})
+        if settings.hybrid:
+            row, v_row, tc = hybrid.refine_population(prob.ctx, ci, lat, vert, cost)
+            if tc < res.best_cost:
+                res.best_lat, res.best_vert, res.best_cost, res.best_valid = row, v_row, tc, True
     except KeyboardInterrupt:
         interrupted = True
     res.evaluations = prob.evaluations
