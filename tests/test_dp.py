@@ -111,6 +111,9 @@ CASES = [  # (weather, Nw, vertical plan, change nodes, EOC)
     ("jet", 2, vplan([35000], [0.85]), "", 4),
     ("gfs", 1, vplan([33000, 37000], [0.84, 0.84]), "4", 5),
     ("gfs", 2, vplan([37000], [0.86], final=0.84), "", 4),
+    # step climbs longer than a section: they reach past the next change node (and past the EOC)
+    ("jet", 2, vplan([29000, 37000, 39000], [0.82, 0.84, 0.85]), "3, 4", 5),
+    ("jet", 1, vplan([31000, 37000], [0.84, 0.84]), "4", 5),
 ]
 
 
