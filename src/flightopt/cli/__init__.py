@@ -1377,6 +1377,11 @@ def demo(out_dir):
     t = _time.perf_counter()
     g = ctx.grid
     plan = FlightPlan.load(os.path.join(out_dir, "optimize", "plan.json"))
+    from flightopt.optimize import dp
+
+    cert = dp.solve(ctx, plan.vertical, ci=30.0)       # the exact route for the optimum's vertical plan
+    wall["DP certificate"] = _time.perf_counter() - t
+    t = _time.perf_counter()
     routes = []
     for r in rows:
         if r["status"] == "filled":
@@ -1419,6 +1424,10 @@ def demo(out_dir):
     if b:
         t.add_row(f"great circle FL{b['alt_ft'] // 100} M{b['mach']:.2f}: total cost",
                   f"{b['total_cost_kg']:,.0f} kg ({opt['improvement_pct']:.2f} % saved by the optimum)")
+    if cert.plan is not None:
+        t.add_row("exact route for that vertical plan (DP" + (", certified)" if cert.certified else ")"),
+                  f"{cert.total_cost_kg:,.0f} kg total cost: the GA's route is "
+                  f"{opt['total_cost_kg'] - cert.total_cost_kg:,.0f} kg above (optimize --hybrid takes it)")
     t.add_row("RTA windows filled", f"{rta_s['filled']}/{rta_s['windows']}")
     if filled:
         t.add_row("RTA plans: fuel range", f"{min(r['fuel_kg'] for r in filled):,.0f} - "
