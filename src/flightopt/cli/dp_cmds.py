@@ -231,8 +231,12 @@ def bench_dp(scenario_name, plans, seed):
     _result(d, [k for k in keys if k in d])
 
 
-def _experiment_options(f):
+def _experiment_options(default_out):
     """The options `experiment gap` and `experiment hybrid` share."""
+    return lambda f: _add_options(f, default_out)
+
+
+def _add_options(f, default_out):
     for opt in reversed([
         click.option("--scenario", "scenario_name", default="demo", show_default=True, help=SCENARIO_HELP),
         click.option("--runs", type=click.IntRange(1, 1000), default=10, show_default=True,
@@ -242,7 +246,8 @@ def _experiment_options(f):
         click.option("--generations", type=click.IntRange(1, 100_000), default=None,
                      help="Generations of both optimisers (default: theirs, 500 and 300)."),
         click.option("--no-rta", is_flag=True, help="Only the total-cost GA runs."),
-        click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Output folder.")]):
+        click.option("--out", "out_dir", default=default_out, show_default=True, type=click.Path(file_okay=False),
+                     help="Output folder.")]):
         f = opt(f)
     return f
 
@@ -263,7 +268,7 @@ def _experiment_setup(kind, scenario_name, ci, generations, no_rta, out_dir):
 
 
 @experiment.command("gap")
-@_experiment_options
+@_experiment_options("gap-out")
 def experiment_gap(scenario_name, runs, ci, generations, no_rta, out_dir):
     """The optimisers' lateral optimality gap: for each GA run (total cost at
     CI) fix its vertical plan and compute the DP-certified optimal route: gap
@@ -274,7 +279,7 @@ def experiment_gap(scenario_name, runs, ci, generations, no_rta, out_dir):
     finished runs are journaled in OUT/runs.jsonl and reused by the same
     command again.
 
-    Example: flightopt experiment gap --scenario demo --runs 10 --out gap/
+    Example: flightopt experiment gap --scenario demo --runs 10
     """
     import csv as _csv
 
@@ -366,7 +371,7 @@ def _write_gap(out_dir, name, ci, ga_rows, win_rows, _csv):
 
 
 @experiment.command("hybrid")
-@_experiment_options
+@_experiment_options("hybrid-out")
 def experiment_hybrid(scenario_name, runs, ci, generations, no_rta, out_dir):
     """GA + DP against the plain GA, seed by seed: total cost at CI [kg] and
     wall time [s] of `optimize` and `optimize --hybrid`, and the mean window
