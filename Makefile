@@ -26,7 +26,7 @@ demo: $(STAMP)
 	$(BIN)/flightopt demo
 
 test: $(TSTAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile
 
 fuzz: $(TSTAMP)
 	$(BIN)/python fuzz/run.py --runs $(FUZZ_RUNS)

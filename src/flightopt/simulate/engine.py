@@ -437,7 +437,7 @@ def _section_start(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, c
                        alt_ft * 0.3048, mach, buf, nrec, record)
 
 
-@njit(cache=True, error_model='numpy', fastmath=FAST, inline='always')
+@njit(cache=True, error_model="numpy", fastmath=FAST)
 def _finish(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, h_c, level, cur_mach, final_mach,
             desc_mach, desc_cas, res, buf, dbuf, nrec, record):
     """From the end of the last section (state m, t, s at the EOC): the speed
