@@ -137,6 +137,37 @@ def test_dp_returns_the_best_lateral_plan(tmp_path, jet_grib, case, depth):
           f"same route {tuple(lat[k]) == res.plan.lateral.offsets}, stats {res.stats}")
 
 
+@pytest.mark.parametrize("wx", ["jet", "gfs"])
+def test_dp_equals_brute_force_on_random_vertical_plans(tmp_path, jet_grib, wx):
+    """Random template vertical plans (any levels, Machs and step climbs the envelope allows)."""
+    from flightopt.optimize import operators as op
+    from flightopt.plan import decode
+
+    ctx = simulate.context(_scenario(tmp_path, str(jet_grib) if wx == "jet" else "embedded", 1, cn="3, 4", eoc=5))
+    rng = np.random.default_rng(11)
+    env = op.envelope_for(ctx)
+    tab, bounds = op.section_table(ctx, env), op.bounds_for(ctx)
+    lat = all_laterals(ctx.grid)
+    n_checked = 0
+    for _ in range(8):
+        row = op.random_vertical_row(rng, tab, bounds)
+        v = decode(lat[:1], row[None, :].astype(np.int32))[0].vertical
+        r = simulate.simulate_many(lat, np.repeat(row[None, :], lat.shape[0], axis=0), ctx.with_policy("ncfp"),
+                                   ci=30.0)
+        try:
+            res = dp.solve(ctx, v, ci=30.0)
+        except PlanError as e:                      # a manoeuvre longer than the DP handles: says so
+            assert "not supported" in str(e)
+            continue
+        if not r["valid"].any():
+            assert res.plan is None
+            continue
+        best = np.nanmin(np.where(r["valid"], r["total_cost_kg"], np.nan))
+        assert res.plan is not None and best - 1e-9 <= res.total_cost_kg <= best + TOL_KG, (v, best, res.reasons)
+        n_checked += 1
+    assert n_checked >= 4
+
+
 def test_dp_windows_match_brute_force(tmp_path, jet_grib):
     wx, nw, v, cn, eoc = CASES[1]
     ctx = simulate.context(_scenario(tmp_path, str(jet_grib), nw, cn=cn, eoc=eoc))

@@ -634,7 +634,7 @@ def solve(ctx, vertical: VerticalPlan, *, ci: float | None = None, windows=None,
     """The optimal lateral plan for ``vertical``: minimum total cost at ``ci``
     (default: the scenario's), or with ``windows`` (``rta.Windows``) the
     minimum-fuel plan per arrival window. ``bucket_s``: time bucket of the
-    windows objective [s] (default a tenth of the narrowest window); ``cap``:
+    windows objective [s] (default a quarter of the narrowest window); ``cap``:
     at most this many labels per node (0: no cap; a capped result is not
     certified). The returned plans' numbers are the simulator's."""
     from flightopt import simulate
@@ -653,7 +653,7 @@ def solve(ctx, vertical: VerticalPlan, *, ci: float | None = None, windows=None,
         bucket = 0.0
     else:
         widths = windows.hi - windows.lo
-        bucket = float(bucket_s) if bucket_s is not None else float(widths.min()) / 10.0
+        bucket = float(bucket_s) if bucket_s is not None else float(widths.min()) / 4.0
         if not bucket > 0:
             raise PlanError(f"dp: time bucket {bucket:g} s must be > 0")
     if finish_depth < 1:

@@ -87,7 +87,8 @@ def refine_windows(ctx, res):
     the DP's minimum-fuel route for its vertical plan (:func:`window_routes`).
     Returns the number of windows improved and the total fuel saved [kg]."""
     improved, saved = 0, 0.0
-    for k, w in window_routes(ctx, res).items():
+    widths = res.windows.hi - res.windows.lo
+    for k, w in window_routes(ctx, res, bucket_s=float(widths.min()) / 10.0).items():
         if w.plan is not None and w.fuel_kg < res.ts_fuel[k] - 1e-9:
             lat, _ = encode([w.plan])
             saved += float(res.ts_fuel[k] - w.fuel_kg)
