@@ -221,3 +221,4 @@ def test_demo_writes_a_self_contained_report(tmp_path):
     assert len(re.findall(r'<img [^>]*src="data:image/png;base64,', html)) == 5
     assert not re.search(r'(src|href)="(?!data:)', html)          # nothing loaded from elsewhere
     assert html.count("<tr>") >= 31 + 8 and "great circle" in html and "RTA options" in html
+    assert "exact best route (DP, certified)" in html and "exact route for that vertical plan" in r.output

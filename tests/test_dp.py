@@ -341,3 +341,18 @@ def test_hybrid_commands_and_gap_experiment(small, tmp_path):
     for x in csv.DictReader((tmp_path / "g" / "gap_windows.csv").read_text().splitlines()):
         if x["certified"] == "True":
             assert float(x["gap_kg"]) >= -1.0
+
+
+def test_hybrid_ga_resumes_to_the_same_result(small, tmp_path):
+    from flightopt.optimize import ga
+
+    p, _, _ = small
+    ctx = simulate.context(load_scenario(str(p)))
+    st = ga.GASettings(generations=60, hybrid=True)
+    whole = ga.run(ctx, 30.0, st, seed=4)
+    ck = tmp_path / "ck"
+    # the last checkpoint is at generation 50: the resumed run redoes 50..60, the DP step at 50 included
+    first = ga.run(ctx, 30.0, st, seed=4, checkpoint_dir=str(ck), checkpoint_every=25)
+    resumed = ga.run(ctx, 30.0, st, seed=4, checkpoint_dir=str(ck), checkpoint_every=25, resume=True)
+    assert first.best_cost == whole.best_cost == resumed.best_cost
+    assert np.array_equal(resumed.best_lat, whole.best_lat) and np.array_equal(resumed.best_vert, whole.best_vert)

@@ -1413,7 +1413,10 @@ def demo(out_dir):
     wall["maps and report"] = _time.perf_counter() - t
     wall["total"] = _time.perf_counter() - t_all
     report = demo_report(os.path.join(out_dir, "report.html"), scenario=sc, ctx=ctx, opt=opt, rta_summary=rta_s,
-                         rta_rows=rows, images=images, forecast=forecast, wall=wall)
+                         rta_rows=rows, images=images, forecast=forecast, wall=wall,
+                         dp=None if cert.plan is None else {"fuel_kg": cert.fuel_kg, "time_s": cert.time_s,
+                                                             "total_cost_kg": cert.total_cost_kg,
+                                                             "certified": cert.certified})
     filled = [r for r in rows if r["status"] == "filled"]
     t = Table(title="flightopt demo: summary")
     t.add_column("")

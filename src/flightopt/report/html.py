@@ -46,11 +46,13 @@ figcaption { font-size: .85em; color: #555; }
 
 
 def demo_report(path: str, *, scenario, ctx, opt: dict, rta_summary: dict, rta_rows: list, images: dict,
-                forecast: dict, wall: dict) -> str:
+                forecast: dict, wall: dict, dp: dict | None = None) -> str:
     """Write ``report.html``. ``opt``: the optimize summary (with its
     baseline); ``rta_summary`` / ``rta_rows``: the rta command's summary and
     rows (with a ``route`` per filled row); ``images``: title -> PNG path;
-    ``forecast``: WeatherGrid.info(); ``wall``: step -> seconds."""
+    ``forecast``: WeatherGrid.info(); ``wall``: step -> seconds; ``dp``: the
+    exact route for the optimum's vertical plan (fuel_kg, time_s,
+    total_cost_kg, certified), if computed."""
     sc = scenario
     b = opt.get("baseline")
     parts = [f"<h1>flightopt demo: {html.escape(sc.description or sc.name)}</h1>",
@@ -74,6 +76,9 @@ def demo_report(path: str, *, scenario, ctx, opt: dict, rta_summary: dict, rta_r
     parts.append("<h2>The CI-optimal plan against the great-circle baseline</h2>")
     t = [("optimum (GA: route through the grid, altitudes, speeds)", f"{opt['fuel_kg']:,.0f}", _hm(opt["time_s"]),
           f"{opt['total_cost_kg']:,.0f}")]
+    if dp:
+        t.append(("same altitudes and speeds, exact best route (DP" + (", certified)" if dp["certified"] else ")"),
+                  f"{dp['fuel_kg']:,.0f}", _hm(dp["time_s"]), f"{dp['total_cost_kg']:,.0f}"))
     if b:
         t.append((f"best great circle at one level and Mach (FL{b['alt_ft'] // 100}, M{b['mach']:.2f})",
                   f"{b['fuel_kg']:,.0f}", _hm(b["time_s"]), f"{b['total_cost_kg']:,.0f}"))
