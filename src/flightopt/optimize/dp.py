@@ -110,7 +110,7 @@ def _set_node(grid, i0, side, nw, cols, q, cum, plat, plon, azd, aza, nid, L):
 
 @njit(cache=True, error_model='numpy', fastmath=E.FAST, _nrt=False)
 def _open_section(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, cs, alt, mach, level, final_mach,
-                  buf):
+                  buf, nr0, rec0):
     """End section cs and open the next one at s: its speed change and step
     climb, or after the last section the speed change to the final Mach at
     the EOC. Returns (m, t, s, code) and the new section's altitude [m], Mach
@@ -118,10 +118,11 @@ def _open_section(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, cs
     K = alt.size
     if cs + 1 < K:
         m, t, s, nr, code = E._section_start(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, alt[cs],
-                                             mach[cs], alt[cs + 1], mach[cs + 1], buf, 0, False)
+                                             mach[cs], alt[cs + 1], mach[cs + 1], buf, nr0, rec0)
         return m, t, s, code, alt[cs + 1] * 0.3048, mach[cs + 1], level[cs + 1]
     m, t, s, nr, code = E._speed_change(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s,
-                                        alt[K - 1] * 0.3048, mach[K - 1], final_mach, buf, 0, False)
+                                        alt[K - 1] * 0.3048, mach[K - 1], final_mach, buf, nr0, rec0,
+                                        E._flag(cf, False))
     return m, t, s, code, alt[K - 1] * 0.3048, final_mach, level[K - 1]
 
 
@@ -211,6 +212,10 @@ def _dp(b, P, w4, adm, grid, maxoff, kind, sec_of, sec_end, vert, cf, ic, cn, bu
     dbuf = np.zeros((1, E.N_COLS))
     nocache = np.empty((0, 3))
     res = np.zeros(E.N_RESULT)
+    # "no trajectory rows" as typed values, not literals: the engine's phases then compile once for the
+    # simulator and the DP (numba specialises a function for every literal argument)
+    nr0 = E._int(cf, 0)
+    rec0 = E._flag(cf, False)
 
     # the root: WPT_init
     lab, n_lab = _add(lab, n_lab, head, 0, side, -1, 0.0, cf[E.T0], cf[E.M0], F_VIRTUAL)
@@ -249,28 +254,28 @@ def _dp(b, P, w4, adm, grid, maxoff, kind, sec_of, sec_end, vert, cf, ic, cn, bu
                     stats[S_EXPANSIONS] += 1
                     code = 0
                     if i == 0:
-                        m, t, s, h, nr, code = E._climb(b, P, w4, adm, cf, c1, la, lo, ad, aa, ni, vert, buf, 0,
-                                                        False)
+                        m, t, s, h, nr, code = E._climb(b, P, w4, adm, cf, c1, la, lo, ad, aa, ni, vert, buf, nr0,
+                                                        rec0)
                         if d >= init and s >= cum[init]:
                             cur[d] += 1                     # TOC beyond the initial-cruise node: invalid
                             continue
                         if code == 0 and s < c1[d] - 1e-3:
                             m, t, s, nr, code = E._section_start(b, P, w4, adm, cf, c1, la, lo, ad, aa, ni, m, t,
-                                                                 s, alt[0], climb_mach, alt[0], mach[0], buf, 0,
-                                                                 False)
+                                                                 s, alt[0], climb_mach, alt[0], mach[0], buf, nr0,
+                                                                 rec0)
                         hs = alt[0] * 0.3048
                         mq = mach[0]
                         lv = level[0]
                     else:                                   # K_START: section sec; K_EOC: the final one
                         m, t, s, code, hs, mq, lv = _open_section(b, P, w4, adm, cf, c1, la, lo, ad, aa, ni, m0, t0,
                                                                   s0, (sec if kd == K_START else K) - 1, alt,
-                                                                  mach, level, final_mach, buf)
+                                                                  mach, level, final_mach, buf, nr0, rec0)
                     # a manoeuvre that ends past its section's end opens the next section(s) there, as in
                     # the simulator (the last one: the speed change to the final Mach at the EOC)
                     cs = 0 if i == 0 else (sec if kd == K_START else K)
                     while code == 0 and cs < K and sec_end[cs] - i <= d and s >= c1[sec_end[cs] - i] - 1e-3:
                         m, t, s, code, hs, mq, lv = _open_section(b, P, w4, adm, cf, c1, la, lo, ad, aa, ni, m, t,
-                                                                  s, cs, alt, mach, level, final_mach, buf)
+                                                                  s, cs, alt, mach, level, final_mach, buf, nr0, rec0)
                         cs += 1
                     spill = F_SPILL if cs == K and kd != K_EOC else 0
                     if s >= c1[d] - 1e-3:                   # reaches past this path: continue it
@@ -283,7 +288,8 @@ def _dp(b, P, w4, adm, grid, maxoff, kind, sec_of, sec_end, vert, cf, ic, cn, bu
                         continue
                     if code == 0:
                         m, t, s, nr, code, g1, f1 = E._cruise(b, P, w4, adm, cf, c1, la, lo, ad, aa, ni, m, t, s,
-                                                              c1[d], hs, mq, lv, buf, 0, False, 2, nocache)
+                                                              c1[d], hs, mq, lv, buf, nr0, rec0, E._int(cf, 2),
+                                                              nocache)
                         if code and cs == K and s >= c1[d] - 1e-3:
                             stats[S_FINAL_KILLS] += 1
                     if code:
@@ -303,7 +309,7 @@ def _dp(b, P, w4, adm, grid, maxoff, kind, sec_of, sec_end, vert, cf, ic, cn, bu
                                                       nw, eoc, h_c, level[K - 1], mach[K - 1], final_mach,
                                                       desc_mach, desc_cas, cols, cur, cum, plat, plon, azd, aza,
                                                       nid, L, chain, buf, dbuf, res, fin, n_fin, fpath, n_fp,
-                                                      flag, stats)
+                                                      flag, stats, nr0, rec0)
                 continue
             # a plain edge: one cruise step to each successor
             sec = sec_of[i]
@@ -325,8 +331,8 @@ def _dp(b, P, w4, adm, grid, maxoff, kind, sec_of, sec_end, vert, cf, ic, cn, bu
                 _set_node(grid, i, side, nw, cols, 1, cum, plat, plon, azd, aza, nid, L)
                 stats[S_EXPANSIONS] += 1
                 m, t, s, nr, code, g1, f1 = E._cruise(b, P, w4, adm, cf, cum[:2], plat[:2], plon[:2], azd[:2],
-                                                      aza[:2], nid[:2], m0, t0, s0, cum[1], hs, mq, lv, buf, 0,
-                                                      False, 1, nocache)
+                                                      aza[:2], nid[:2], m0, t0, s0, cum[1], hs, mq, lv, buf, nr0,
+                                                      rec0, E._int(cf, 1), nocache)
                 if code:
                     if kd == K_FINAL:
                         stats[S_FINAL_KILLS] += 1
@@ -436,7 +442,7 @@ def _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline):
 @njit(cache=True, error_model='numpy', fastmath=E.FAST)
 def _finish_all(b, P, w4, adm, grid, maxoff, cf, ic, lab, li, i, j0, n, side, nw, eoc, h_c, lv, last_mach,
                 final_mach, desc_mach, desc_cas, cols, cur, cum, plat, plon, azd, aza, nid, L, chain, buf, dbuf, res,
-                fin, n_fin, fpath, n_fp, flag, stats):
+                fin, n_fin, fpath, n_fp, flag, stats, nr0, rec0):
     """Finish label ``li`` (node i, column j0) along every path to WPT_final
     with the engine's TOD loop; when the TOD lies before node i, again from the
     label's earlier labels (back to the EOC)."""
@@ -467,7 +473,7 @@ def _finish_all(b, P, w4, adm, grid, maxoff, cf, ic, lab, li, i, j0, n, side, nw
             stats[S_FINISHES] += 1
             E._finish(b, P, w4, adm, cf, cum[:npth], plat[:npth], plon[:npth], azd[:npth], aza[:npth], nid[:npth],
                       lab[a, L_M], lab[a, L_T], lab[a, L_S], h_c, lv, cm, final_mach, desc_mach, desc_cas, res,
-                      buf, dbuf, 0, False)
+                      buf, dbuf, nr0, rec0)
             if res[E.R_VALID] > 0.5 or res[E.R_EARLY] < 0.5 or ia == eoc:
                 break
             if int(lab[a, L_FLAG]) & F_SPILL:       # its EOC lies inside the manoeuvre that brought it here

@@ -73,6 +73,21 @@ REASONS = {
 }
 
 
+# ---------------------------------------------------------------- compile once
+@njit(cache=True, inline='always', error_model='numpy')
+def _int(a, x):
+    """``x`` as a plain int64 rather than a literal: numba compiles a function
+    once per literal argument value, and the engine's phases are called with
+    constants from several places (and from the routing-grid DP)."""
+    return x + 0 * a.size
+
+
+@njit(cache=True, inline='always', error_model='numpy')
+def _flag(a, x):
+    """``x`` as a plain boolean rather than a literal (see :func:`_int`)."""
+    return x or a.size < 0
+
+
 # ---------------------------------------------------------------- geometry
 @njit(cache=True, error_model='numpy', fastmath=FAST)
 def path(offsets, seg_len, az_dep, az_arr, glat, glon, node_id, side, nw):
@@ -282,7 +297,7 @@ def run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
                                              ic[IC_SIDE], ic[IC_NW])
     K = ic[IC_NCHANGE] + 1
     climb_mach = vert[1] / 1000.0
-    m, t, s, h, nrec, code = _climb(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, vert, buf, 0, record)
+    m, t, s, h, nrec, code = _climb(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, vert, buf, _int(cf, 0), record)
     res[R_S_TOC] = s
     res[R_T_TOC] = t
     res[R_H_TOC] = h
@@ -333,7 +348,8 @@ def run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
                     level = level_index(cf, ic, alt_ft)
                 cur_mach = mach
         m, t, s, nrec, code, gs_l, ff_l = _cruise(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s,
-                                                  end_s, h, mach, level, buf, nrec, record, 2, nocache)
+                                                  end_s, h, mach, level, buf, nrec, record, _int(cf, 2),
+                                                  nocache)
         if code:
             res[R_REASON] = code
             res[R_WHERE] = s
@@ -430,7 +446,8 @@ def _section_start(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, c
     ``cur_mach`` to ``mach``, then the step climb from ``cur_alt_ft`` to
     ``alt_ft`` (if higher). Returns (m, t, s, nrec, code)."""
     m, t, s, nrec, code = _speed_change(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s,
-                                        cur_alt_ft * 0.3048, cur_mach, mach, buf, nrec, record)
+                                        cur_alt_ft * 0.3048, cur_mach, mach, buf, nrec, record,
+                                        _flag(cf, False))
     if code or alt_ft <= cur_alt_ft:
         return m, t, s, nrec, code
     return _step_climb(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, cur_alt_ft * 0.3048,
@@ -447,7 +464,7 @@ def _finish(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, h_c, lev
     ``res[R_EARLY]`` = 1 marks a failure at or before the EOC point (the TOD
     before it, or the final cruise failing at its very start)."""
     m, t, s, nrec, code = _speed_change(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, h_c,
-                                        cur_mach, final_mach, buf, nrec, record)
+                                        cur_mach, final_mach, buf, nrec, record, _flag(cf, False))
     if code:
         res[R_REASON] = code
         res[R_WHERE] = s
@@ -462,8 +479,8 @@ def _finish(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, h_c, lev
     cache = np.empty((cum.size * 4 + 8, 3))
     nocache = np.empty((0, 3))
     m_x, t_x, fail_s, nc, fcode, gs_l, ff_l = _cruise(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m_eoc,
-                                                      t_eoc, s_eoc, s_total, h_c, final_mach, level, buf, 0, False,
-                                                      2, cache)
+                                                      t_eoc, s_eoc, s_total, h_c, final_mach, level, buf,
+                                                      _int(cf, 0), _flag(cf, False), _int(cf, 2), cache)
     if fcode == 0:
         fail_s = np.inf
     elif nc == 0:
@@ -529,7 +546,7 @@ def _finish(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, h_c, lev
     if record:
         m_c, t_c, s_c, nrec, code, gs_l, ff_l = _cruise(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m_eoc,
                                                         t_eoc, s_eoc, s_tod, h_c, final_mach, level, buf, nrec,
-                                                        record, 0, nocache)
+                                                        record, _int(cf, 0), nocache)
         for q in range(nd - 1, -1, -1):
             if nrec < buf.shape[0]:
                 buf[nrec, :] = dbuf[q, :]
@@ -683,8 +700,8 @@ def _cruise_from_cache(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, cache,
     if k + 1 < nc and cache[k + 1, 0] <= end_s + 1e-3:
         return cache[k + 1, 1], cache[k + 1, 2], 0
     m, t, s, n, code, gs, ff = _cruise(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, cache[k, 1],
-                                       cache[k, 2], cache[k, 0], end_s, h, mach, level, buf, 0, False, 0,
-                                       nocache)
+                                       cache[k, 2], cache[k, 0], end_s, h, mach, level, buf, _int(cf, 0),
+                                       _flag(cf, False), _int(cf, 0), nocache)
     return m, t, code
 
 
@@ -833,7 +850,7 @@ def _descent_back(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, s, t, m, h_
             h += dh
     # level speed change at the TOD (forward: final cruise Mach -> descent Mach), integrated backwards
     m, t, s, nd, code = _speed_change(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, h_c, final_mach,
-                                      desc_mach, dbuf, nd, record, True)
+                                      desc_mach, dbuf, nd, record, _flag(cf, True))
     if code:
         return s, t, m, nd, code
     if record and nd < dbuf.shape[0]:           # the TOD itself: where the descent (or its speed change) starts
