@@ -100,7 +100,6 @@ def brute_force(ctx, vertical, ci):
 
 
 def vplan(alts, machs, final=0.84):
-    k = len(alts)
     return VerticalPlan(climb_cas_kt=310, climb_mach=machs[0], cruise_alt_ft=alts, cruise_mach=machs,
                         final_mach=final, descent_mach=0.84, descent_cas_kt=290)
 
