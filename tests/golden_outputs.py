@@ -1,0 +1,83 @@
+"""Golden outputs of whole commands: what the restructure (and any refactor)
+must leave byte-identical. ``python tests/golden_outputs.py capture DIR``
+runs the commands into DIR and writes tests/golden/manifest.json; the test
+(tests/test_golden.py) runs them again and compares."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import sys
+from pathlib import Path
+
+GOLDEN = Path(__file__).resolve().parent / "golden" / "manifest.json"
+# keys that hold wall-clock times (they differ between runs by nature)
+TIMING_KEYS = {"wall_s", "search_wall_s", "dp_wall_s"}
+
+# (name, CLI arguments with {out} for the output folder and {tmp} for the run's scratch folder)
+COMMANDS = [
+    ("demo", ["demo", "--out", "{out}"]),
+    ("plan_ort", ["plan", "ort", "--scenario", "demo", "--alt-ft", "35000", "--mach", "0.84",
+                  "--out", "{tmp}/ort.json"]),
+    ("simulate", ["simulate", "--scenario", "demo", "--plan", "{tmp}/ort.json", "--out", "{out}"]),
+    ("dp", ["dp", "--scenario", "demo", "--plan", "{tmp}/ort.json", "--out", "{out}"]),
+    ("hybrid", ["optimize", "--scenario", "demo", "--generations", "60", "--hybrid", "--seed", "3",
+                "--out", "{out}"]),
+    ("rta_small", ["rta", "--scenario", "demo", "--windows", "5", "--generations", "40", "--seed", "2",
+                   "--out", "{out}"]),
+    ("reference", ["reference", "--track", "src/flightopt/data/fr24_wk24_lszh_mmun_20240406.json",
+                   "--aircraft", "A343", "--scenario", "wk24", "--generations", "15", "--out", "{out}"]),
+]
+BINARY = (".png", ".html")          # images and the report embed fonts/metadata: not pinned
+
+
+def _strip(obj):
+    if isinstance(obj, dict):
+        return {k: _strip(v) for k, v in obj.items() if k not in TIMING_KEYS}
+    if isinstance(obj, list):
+        return [_strip(v) for v in obj]
+    return obj
+
+
+def digest(folder: Path) -> dict:
+    """{relative path: sha256} of every output file (JSON without its timing keys; images left out)."""
+    out = {}
+    for p in sorted(folder.rglob("*")):
+        if not p.is_file() or p.suffix in BINARY or p.name.startswith("checkpoint"):
+            continue
+        data = p.read_bytes()
+        if p.suffix == ".json" and p.name != "run.json":
+            data = json.dumps(_strip(json.loads(data)), sort_keys=True).encode()
+        if p.name == "run.json":            # holds the output folder's own path
+            d = json.loads(data)
+            d.pop("out_dir", None)
+            data = json.dumps(d, sort_keys=True).encode()
+        out[str(p.relative_to(folder))] = hashlib.sha256(data).hexdigest()
+    return out
+
+
+def run_all(base: Path) -> dict:
+    from click.testing import CliRunner
+
+    from flightopt.cli import cli
+
+    tmp = base / "_tmp"
+    tmp.mkdir(parents=True, exist_ok=True)
+    result = {}
+    for name, args in COMMANDS:
+        out = base / name
+        argv = [a.format(out=out, tmp=tmp) for a in args]
+        r = CliRunner().invoke(cli, argv)
+        if r.exit_code != 0:
+            raise RuntimeError(f"{name}: exit {r.exit_code}: {r.output}")
+        result[name] = digest(out) if out.exists() else {}
+    return result
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 3 or sys.argv[1] != "capture":
+        sys.exit("usage: python tests/golden_outputs.py capture DIR")
+    res = run_all(Path(sys.argv[2]))
+    GOLDEN.parent.mkdir(exist_ok=True)
+    GOLDEN.write_text(json.dumps(res, indent=1, sort_keys=True) + "\n")
+    print(f"wrote {GOLDEN}: {sum(len(v) for v in res.values())} files")
