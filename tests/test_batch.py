@@ -17,7 +17,8 @@ from click.testing import CliRunner
 
 pytest.importorskip("dask.distributed")
 
-from flightopt import batch  # noqa: E402
+from flightopt.scenario import template_nodes  # noqa: E402
+from flightopt.workflows import batch  # noqa: E402
 from flightopt.cli import cli  # noqa: E402
 from flightopt.errors import ScenarioError  # noqa: E402
 
@@ -87,11 +88,11 @@ def test_killed_batch_resumes_to_the_same_results(flights, full, tmp_path):
 
 
 def test_distance_templates_fit_short_and_long_routes():
-    t = batch.template_for(60, 50.0)                       # 3,000 NM: as the demo's
+    t = template_nodes(60, 50.0)                       # 3,000 NM: as the demo's
     assert t["initial_cruise_node"] == 8 and t["eoc_node"] == 52 and t["change_nodes"][:3] == (8, 13, 18)
-    t = batch.template_for(7, 49.0)                        # ~340 NM: no change point beyond the initial node
+    t = template_nodes(7, 49.0)                        # ~340 NM: no change point beyond the initial node
     assert 1 <= t["initial_cruise_node"] < t["eoc_node"] < 7 and len(t["change_nodes"]) <= 1
-    t = batch.template_for(20, 50.0)                       # 1,000 NM: fewer change points
+    t = template_nodes(20, 50.0)                       # 1,000 NM: fewer change points
     assert t["initial_cruise_node"] <= 6 and t["eoc_node"] >= 13 and len(t["change_nodes"]) <= 2
 
 

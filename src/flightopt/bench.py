@@ -215,3 +215,70 @@ def bench_simulate(scenario: str = "demo", plans: int = 10_000, seed: int = 0, r
             "valid_share": float(r["valid"].mean()), "us_per_plan": wall / plans * 1e6,
             "reference_us_per_plan": ref * 1e6, "adm_speedup": wall4 / wall,
             "backend": f"{ctx.aircraft.backend} ({ctx.aircraft.backend_version})"}
+
+
+def bench_dp(scenario_name: str = "demo", plans: int = 10, seed: int = 0) -> dict:
+    """The routing-grid DP (total cost at the scenario's CI, after
+    compilation) on random template vertical plans drawn inside the envelope,
+    and one windows pass (the scenario's RTA windows around the first valid
+    plan's optimum, buckets of a quarter window). Times in s."""
+    import time
+
+    from flightopt import simulate as sim
+    from flightopt.optimize import dp
+    from flightopt.optimize import operators as op
+    from flightopt.optimize.windows import Windows
+    from flightopt.plan import decode
+    from flightopt.scenario import load_scenario
+
+    sc = load_scenario(scenario_name)
+    ctx = sim.context(sc)
+    rng = np.random.default_rng(seed)
+    env = op.envelope_for(ctx)
+    tab = op.section_table(ctx, env)
+    bounds = op.bounds_for(ctx)
+    verts = []
+    while len(verts) < plans:            # vertical plans that have valid routes
+        row = op.random_vertical_row(rng, tab, bounds)
+        v = decode(np.zeros((1, ctx.grid.n_seg + 1), dtype=np.int16), row[None, :].astype(np.int32))[0].vertical
+        verts.append(v)
+    dp.solve(ctx, verts[0], ci=sc.cost.ci)                      # compile
+    times, cert, labels, valid = [], 0, [], 0
+    first = None
+    for v in verts:
+        t = time.perf_counter()
+        r = dp.solve(ctx, v, ci=sc.cost.ci)
+        times.append(time.perf_counter() - t)
+        cert += r.certified
+        labels.append(r.stats["labels"])
+        if r.plan is not None:
+            valid += 1
+            first = first or r
+    d = {"scenario": sc.name, "plans": plans, "dp_s_mean": float(np.mean(times)), "dp_s_max": float(np.max(times)),
+         "certified_share": cert / plans, "valid_share": valid / plans, "labels_mean": float(np.mean(labels)),
+         "valid": valid, "n_seg": ctx.grid.n_seg, "side": ctx.grid.side, "nw": ctx.grid.nw,
+         "windows": sc.rta.windows, "window_s": sc.rta.window_s}
+    if first is not None:
+        W = Windows.contiguous(first.time_s, sc.rta.windows, sc.rta.window_s)
+        t = time.perf_counter()
+        rw = dp.solve(ctx, first.vertical, windows=W, bucket_s=sc.rta.window_s / 4.0)
+        d["windows_s"] = time.perf_counter() - t
+        d["windows_filled"] = rw.stats["windows_filled"]
+    return d
+
+
+def bench_batch(flights: int = 24, generations: int = 200, report=lambda text: None) -> dict:
+    """Flights planned per minute with 1 and 2 Dask workers (LocalCluster) on
+    synthetic short A320 flights; ``report(text)`` after each."""
+    import tempfile
+
+    from flightopt.workflows import batch
+
+    d = tempfile.mkdtemp(prefix="flightopt-bench-batch-")
+    csv = batch.synthetic_flights(f"{d}/flights.csv", flights, bad=0)
+    rate = {}
+    for w in (1, 2):
+        s = batch.run(csv, f"{d}/out{w}", workers=w, generations=generations)
+        rate[w] = s["ok"] / s["wall_s"] * 60.0
+        report(f"{w} worker(s): {s['ok']} flights in {s['wall_s']:.1f} s = {rate[w]:.1f} flights/min")
+    return {"flights_per_min_1": rate[1], "flights_per_min_2": rate[2], "scaling": rate[2] / rate[1]}

@@ -256,6 +256,18 @@ class Scenario(_Model):
     lateral_plans: tuple[LateralPlanSpec, ...] = ()
     source: str = Field("", description="the file this scenario was read from (set by the loader)")
 
+    def derive(self, where: str | None = None, **updates) -> "Scenario":
+        """A copy with ``updates`` (top-level fields; sections as models or
+        dicts), validated again as a whole: a derived scenario obeys every
+        rule a loaded one does. ``where`` names it in errors."""
+        data = self.model_dump()
+        for k, v in updates.items():
+            data[k] = v.model_dump() if isinstance(v, BaseModel) else v
+        try:
+            return Scenario.model_validate(data)
+        except ValidationError as e:
+            raise ScenarioError(_format(e, where or self.name)) from None
+
     # ------------------------------------------------------------ geometry
     def endpoints(self) -> tuple[tuple[float, float], tuple[float, float]]:
         """(start, end) (lat, lon) [deg] after the along-track displacements."""
@@ -397,6 +409,23 @@ def _format(e: ValidationError, source: str) -> str:
     got_s = "" if isinstance(got, dict) else f" (got {got!r})"
     more = f" [+{len(e.errors()) - 1} more]" if len(e.errors()) > 1 else ""
     return f"{source}: {loc}: {msg}{got_s}{more}"
+
+
+def template_nodes(n_seg: int, step_nm: float, initial_nm: float = 400.0, every_nm: float = 250.0,
+                   eoc_before_nm: float = 400.0) -> dict:
+    """The vertical template's nodes for a route of ``n_seg`` segments of
+    ``step_nm`` [NM] (the one placement rule: batch flights, recorded tracks
+    and the TOML-free commands): initial cruise to the node nearest
+    ``initial_nm``, a change node every ``every_nm``, the end of cruise
+    ``eoc_before_nm`` before the end; on short routes the initial-cruise node
+    and the EOC each move to at most a third of the route, so there are fewer
+    change points or none. On the thesis' 50 NM grids: node 8, every 5
+    segments, EOC 8 segments before the end."""
+    init = int(min(max(round(initial_nm / step_nm), 1), max(n_seg // 3, 1)))
+    eoc = int(min(max(n_seg - round(eoc_before_nm / step_nm), init + 1, n_seg - max(n_seg // 3, 1)), n_seg - 1))
+    eoc = max(eoc, init + 1)
+    every = max(int(round(every_nm / step_nm)), 1)
+    return {"initial_cruise_node": init, "change_nodes": tuple(range(init, eoc, every)), "eoc_node": eoc}
 
 
 MAX_FLIGHT_H = 20.0       # forecast times read: the start time to this many hours later

@@ -29,3 +29,16 @@ def hours_minutes(seconds: float) -> str:
     """A duration for people: '6 h 58.5 min'."""
     s = float(seconds)
     return f"{int(s // 3600)} h {s % 3600 / 60:04.1f} min"
+
+
+G0 = 9.80665                # m/s^2, standard gravity
+R_EARTH_MEAN = 3440.1 * NM  # m, the mean Earth radius the simulator's altitude factor (R + h) / R uses
+KT_4DP = 0.514444           # m/s per knot rounded to 6 digits: the engine's descent CAS and the
+                            # aircraft point table use it (kept so that published numbers do not move)
+
+
+def utc_iso(epoch_s: float) -> str:
+    """Epoch seconds -> '2011-01-15T12:00:00Z' (UTC, whole seconds)."""
+    import datetime as _dt
+
+    return _dt.datetime.fromtimestamp(float(epoch_s), _dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")

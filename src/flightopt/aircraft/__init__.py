@@ -159,3 +159,28 @@ def _load_bada4(name: str, path: str | None, version: str) -> AircraftModel:
                          wing_area_m2=float(ac.S), n_engines=int(ac.n_eng), params=_b4.params(ac), module=_b4,
                          notes=("MCRZ/MCMB from the BADA 4 rating polynomials; IDLE = LIDL; ceiling by "
                                 "flightopt's rule, not pyBADA's maxAltitude",))
+
+
+def point_performance(ac: AircraftModel, mass_kg: float, alt_ft: float, mach: float, isa_dev: float = 0.0) -> dict:
+    """Performance at one point (ISA + ``isa_dev`` K): drag [N], L/D, thrust
+    at MCMB/MCRZ/IDLE [N], level-flight fuel flow [kg/h], specific range
+    [NM/kg], the ceiling [ft] at that mass and Mach and the valid Mach range
+    at that altitude (None where the envelope is empty)."""
+    from flightopt.units import G0, KT_4DP, NM
+
+    h = alt_ft * FT
+    ac.check_point(mass_kg, h, mach)
+    t = float(isa.temperature_isa(h)) + isa_dev
+    tas = float(isa.mach_to_tas(mach, t))
+    d = float(ac.drag(mass_kg, h, tas, t))
+    ff = float(ac.fuel_flow(d, h, mach, t))
+    ceiling = ac.ceiling(mass_kg, mach, lambda a: isa.temperature_isa(a) + isa_dev)
+    lo, hi = ac.speed_range(mass_kg, h, t)
+    return {"type": ac.type, "backend": ac.backend, "backend_version": ac.backend_version,
+            "mass_kg": mass_kg, "alt_ft": alt_ft, "mach": mach, "isa_dev_k": isa_dev, "tas_kt": tas / KT_4DP,
+            "drag_n": d, "lift_to_drag": mass_kg * G0 / d,
+            "thrust_mcmb_n": float(ac.thrust("MCMB", h, mach, t)), "thrust_mcrz_n": float(ac.thrust("MCRZ", h, mach, t)),
+            "thrust_idle_n": float(ac.thrust("IDLE", h, mach, t)), "fuel_flow_kgh": ff * 3600.0,
+            "specific_range_nm_per_kg": tas / ff / NM,
+            "ceiling_ft": None if np.isnan(ceiling) else round(ceiling / FT),
+            "mach_min": None if np.isnan(lo) else round(lo, 3), "mach_max": None if np.isnan(hi) else round(hi, 3)}

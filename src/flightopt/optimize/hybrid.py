@@ -69,7 +69,7 @@ def window_routes(ctx, res, bucket_s: float | None = None) -> dict:
     (windows whose plan the DP does not support are left out)."""
     from flightopt.errors import PlanError
     from flightopt.optimize import dp
-    from flightopt.optimize.rta import Windows
+    from flightopt.optimize.windows import Windows
 
     W = res.windows
     out = {}

@@ -20,7 +20,7 @@ def cruise_wind(ctx, alt_ft: float):
     lat = wx.lat
     lon = wx.lon_axis
     lon2, lat2 = np.meshgrid(lon, lat)
-    _, u, v = wx.interp(lat2, lon2, isa.pressure(alt_ft * FT), ctx.cf[2])
+    _, u, v = wx.interp(lat2, lon2, isa.pressure(alt_ft * FT), ctx.start_time_s)
     return lat2, lon2, u, v
 
 
@@ -50,7 +50,7 @@ def write_optimum(out_dir: str, ctx, result, summary: dict, history, baseline_pl
         for row in history:
             w.writerow([int(row[0]), f"{row[1]:.3f}", f"{row[2]:.3f}", f"{row[3]:.3f}"])
     if sim.trajectory is not None and len(sim.trajectory["time_s"]):
-        sim.write_csv(os.path.join(out_dir, "trajectory.csv"), ctx.cf[2])
+        sim.write_csv(os.path.join(out_dir, "trajectory.csv"), ctx.start_time_s)
         profile_plot(sim, os.path.join(out_dir, "profile.png"),
                      f"{ctx.scenario.name}: optimum at CI {summary['ci']:g}")
     la, lo = plan.lateral.latlon(g)

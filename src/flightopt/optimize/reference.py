@@ -24,7 +24,8 @@ from flightopt import aircraft as acmod
 from flightopt import grid as gridmod
 from flightopt.errors import FlightoptError
 from flightopt.optimize import ga
-from flightopt.units import FT
+from flightopt.scenario import template_nodes
+from flightopt.units import FT, NM
 
 REFERENCE_GA = dict(population=30, generations=300, elites=2, children=16, mutants=6, randoms=6)
 REFERENCE_RUNS = 5
@@ -55,14 +56,6 @@ def fuel_for_flight(ac, flight_time_s: float, payload_fraction: float = 0.5) -> 
             "payload_fraction": payload_fraction, "flight_time_h": round(flight_time_s / 3600.0, 3),
             "fuel_needed_kg": round(fuel), "fuel_kg": round(capped), "mass_kg": round(zfm + capped),
             "capped": bool(capped < fuel - 1.0)}
-
-
-def default_template(n_seg: int) -> dict:
-    """The thesis' template for a grid of n_seg segments: initial cruise to
-    node 8, change nodes every 5 segments, EOC about 400 NM before the end."""
-    eoc = max(n_seg - 8, 3)
-    init = min(8, eoc - 1)
-    return {"initial_cruise_node": init, "change_nodes": tuple(range(init, eoc, 5)), "eoc_node": eoc}
 
 
 def track_scenario(tr: tracks.Track, i0: int, i1: int, scenario=None, aircraft: str | None = None,
@@ -100,8 +93,8 @@ cas_kt = 250
 files = ["embedded"]
 '''
         sc = parse_scenario(text, None)
-        n = sc.grid_model().n_seg
-        sc = sc.model_copy(update={"vertical": sc.vertical.model_copy(update=default_template(n))})
+        g = sc.grid_model()
+        sc = sc.derive(vertical=sc.vertical.model_copy(update=template_nodes(g.n_seg, g.step_m / NM)))
         return sc, mass
     import datetime as dt
 

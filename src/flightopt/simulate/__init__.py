@@ -65,6 +65,11 @@ class SimContext:
     _arrays: dict = field(default_factory=dict, repr=False)
 
     @property
+    def start_time_s(self) -> float:
+        """The start time at WPT_init [epoch s]."""
+        return float(self.cf[E.T0])
+
+    @property
     def w4(self):
         return self.weather.kernel_args
 

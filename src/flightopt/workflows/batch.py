@@ -6,7 +6,7 @@ failure-isolated, resumable.
 (forecast path(s), ";"-separated; default the embedded forecast), rta0_utc,
 windows, window_s (mode rta). The grid, aircraft backend and vertical
 template come from a template scenario; the template's special places are
-given in distance and mapped onto each route's nodes (:func:`template_for`),
+given in distance and mapped onto each route's nodes (:func:`flightopt.scenario.template_nodes`),
 so short routes get fewer or no change points.
 
 Each worker process loads a forecast once (a per-process cache keyed by the
@@ -30,6 +30,7 @@ from functools import lru_cache
 import numpy as np
 
 from flightopt.errors import FlightoptError, ScenarioError
+from flightopt.units import NM
 
 REQUIRED = ("id", "aircraft", "origin", "destination", "departure_utc", "mass_kg", "fuel_kg", "ci")
 OPTIONAL = ("weather", "rta0_utc", "windows", "window_s")
@@ -81,20 +82,6 @@ def _point(text: str) -> dict:
     return {"airport": text.upper()}
 
 
-def template_for(n_seg: int, step_nm: float, initial_nm: float = 400.0, every_nm: float = 250.0,
-                 eoc_before_nm: float = 400.0) -> dict:
-    """The vertical template's nodes for a route of ``n_seg`` segments of
-    ``step_nm``: initial cruise to the node nearest ``initial_nm``, a change
-    node every ``every_nm``, the end of cruise ``eoc_before_nm`` before the end;
-    on short routes the initial-cruise node and the EOC each move to at most a
-    third of the route, so there are fewer change points or none."""
-    init = int(min(max(round(initial_nm / step_nm), 1), max(n_seg // 3, 1)))
-    eoc = int(min(max(n_seg - round(eoc_before_nm / step_nm), init + 1, n_seg - max(n_seg // 3, 1)), n_seg - 1))
-    eoc = max(eoc, init + 1)
-    every = max(int(round(every_nm / step_nm)), 1)
-    return {"initial_cruise_node": init, "change_nodes": tuple(range(init, eoc, every)), "eoc_node": eoc}
-
-
 def flight_scenario(row: dict, template, **places):
     """The scenario of one flight row on a template scenario."""
     import datetime as dt
@@ -117,19 +104,12 @@ def flight_scenario(row: dict, template, **places):
            "cost": template.cost.model_copy(update={"ci": ci})}
     if row.get("weather"):
         upd["weather"] = template.weather.model_copy(update={"files": [w for w in row["weather"].split(";") if w]})
-    sc = template.model_copy(update=upd)
-    # re-validate what pydantic did not see (airport codes, masses, fields)
-    from pydantic import ValidationError
+    from flightopt.scenario import template_nodes
 
-    from flightopt.scenario import Scenario, _format
-
-    try:
-        sc = Scenario.model_validate(sc.model_dump())
-    except ValidationError as e:
-        raise ScenarioError(_format(e, f"flight {row['id']}")) from None
+    sc = template.derive(f"flight {row['id']}", **upd)
     g = sc.grid_model()
-    v = sc.vertical.model_copy(update=template_for(g.n_seg, g.step_m / 1852.0, **places))
-    return sc.model_copy(update={"vertical": v}), g
+    v = sc.vertical.model_copy(update=template_nodes(g.n_seg, g.step_m / NM, **places))
+    return sc.derive(f"flight {row['id']}", vertical=v), g
 
 
 @lru_cache(maxsize=4)
@@ -166,7 +146,7 @@ def _atomic_dir(final: str, files: dict) -> None:
     os.replace(tmp, final)
 
 
-def plan_flight(row: dict, template_name: str, mode: str, seed: int, out_dir: str, generations: int,
+def plan_row(row: dict, template_name: str, mode: str, seed: int, out_dir: str, generations: int,
                 places: dict) -> dict:
     """One task: plan one flight, write OUT/plans/ID/, return its result row.
     Any failure becomes an error row: the batch goes on."""
@@ -269,7 +249,7 @@ def run(flights_csv: str, out_dir: str, *, mode: str = "optimize", workers: int 
             client = Client(cluster)
         try:
             client.run(warm)
-            futures = [client.submit(plan_flight, r, template, mode, seed, out_dir, generations, places or {},
+            futures = [client.submit(plan_row, r, template, mode, seed, out_dir, generations, places or {},
                                      key=f"flight-{r['id']}-{seed}", pure=False) for r in todo]
             done = failed = 0
             for fut in as_completed(futures):

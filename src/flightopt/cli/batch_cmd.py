@@ -1,13 +1,13 @@
-"""``flightopt batch`` and ``flightopt bench batch``: many flights on Dask."""
+"""``flightopt batch``: many flights on Dask."""
 
 from __future__ import annotations
 
 import click
 
-from flightopt.cli import bench, cli, console
+from flightopt.cli._helpers import console, load, rich_progress
 
 
-@cli.command("batch")
+@click.command("batch")
 @click.argument("flights_csv", type=click.Path(dir_okay=False))
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Output folder.")
 @click.option("--mode", type=click.Choice(["optimize", "rta"]), default="optimize", show_default=True,
@@ -39,20 +39,13 @@ def batch_cmd(flights_csv, out_dir, mode, workers, scheduler, seed, template, ge
 
     Example: flightopt batch flights.csv --out batch/ --workers 2
     """
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
-
-    from flightopt import batch
-    from flightopt.scenario import load_scenario
+    from flightopt.workflows import batch
 
     batch.read_flights(flights_csv)            # bad input: one line before any progress bar or cluster
-    load_scenario(template, check=False)
-    with Progress(TextColumn("[bold]flights[/bold] {task.completed}/{task.total}"), BarColumn(),
-                  TextColumn("failed {task.fields[failed]}  running {task.fields[running]}"), TimeElapsedColumn(),
-                  TextColumn("ETA"), TimeRemainingColumn(), console=console) as bar:
-        task = bar.add_task("batch", total=None, failed=0, running=0)
-
+    load(template, check=False)
+    with rich_progress()("batch", None, failed=0, running=0) as update:
         def progress(done, failed, left, total):
-            bar.update(task, completed=done, total=total, failed=failed, running=min(left, workers))
+            update(completed=done, total=total, failed=failed, running=min(left, workers))
 
         s = batch.run(flights_csv, out_dir, mode=mode, workers=workers, scheduler=scheduler, seed=seed,
                       template=template, generations=generations, progress=progress,
@@ -64,30 +57,3 @@ def batch_cmd(flights_csv, out_dir, mode, workers, scheduler, seed, template, ge
         if r["status"] != "ok":
             console.print(f"  {r['id']}: {r['error']}")
     console.print(f"wrote {out_dir}/results.parquet, {out_dir}/plans/")
-
-
-@bench.command("batch")
-@click.option("--flights", type=click.IntRange(2, 10_000), default=24, show_default=True,
-              help="Synthetic short flights (A320, Europe, embedded forecast).")
-@click.option("--generations", type=click.IntRange(1, 100_000), default=200, show_default=True,
-              help="GA generations per flight.")
-def bench_batch(flights, generations):
-    """Flights planned per minute with 1 and with 2 Dask workers (LocalCluster)
-    and the scaling ratio; ends with `RESULT flights_per_min_1=...
-    flights_per_min_2=... scaling=...`.
-
-    Example: flightopt bench batch --flights 24
-    """
-    import tempfile
-
-    from flightopt import batch
-
-    d = tempfile.mkdtemp(prefix="flightopt-bench-batch-")
-    csv = batch.synthetic_flights(f"{d}/flights.csv", flights, bad=0)
-    rate = {}
-    for w in (1, 2):
-        s = batch.run(csv, f"{d}/out{w}", workers=w, generations=generations)
-        rate[w] = s["ok"] / s["wall_s"] * 60.0
-        console.print(f"{w} worker(s): {s['ok']} flights in {s['wall_s']:.1f} s = {rate[w]:.1f} flights/min")
-    console.print(f"RESULT flights_per_min_1={rate[1]:.2f} flights_per_min_2={rate[2]:.2f} "
-                  f"scaling={rate[2] / rate[1]:.3f}")

@@ -1,0 +1,106 @@
+"""What the command modules share: the consoles, the error-handling group,
+the RESULT line, common options and the rich rendering of workflow progress."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from typing import Any
+
+import click
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+from flightopt.errors import FlightoptError
+
+console = Console()
+err_console = Console(stderr=True)
+
+SCENARIO_HELP = "Bundled scenario name (demo, aal107, swr40, tsc601, wk24) or path to a scenario TOML file."
+
+
+class Group(click.Group):
+    """A click group that turns flightopt errors into one line and exit code 2."""
+
+    def invoke(self, ctx: click.Context) -> Any:
+        try:
+            return super().invoke(ctx)
+        except FlightoptError as e:
+            click.echo(f"error: {e}", err=True)
+            ctx.exit(2)
+        except KeyboardInterrupt:
+            click.echo("interrupted", err=True)
+            ctx.exit(130)
+
+
+def result_line(d: dict, keys) -> None:
+    """The benchmark's closing line: ``RESULT key=value ...`` (floats to 4 significant digits)."""
+    parts = []
+    for k in keys:
+        v = d[k]
+        parts.append(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}")
+    click.echo("RESULT " + " ".join(parts))
+
+
+def with_options(opts: list) -> Callable:
+    """Apply a list of click options in the order listed."""
+    def deco(f):
+        for o in reversed(opts):
+            f = o(f)
+        return f
+    return deco
+
+
+RESUMABLE = [
+    click.option("--out", "out_dir", default=None, type=click.Path(file_okay=False), help="Output folder."),
+    click.option("--checkpoint-every", type=click.IntRange(1, 100_000), default=25, show_default=True,
+                 help="Write OUT/checkpoint.npz every N generations (atomically)."),
+    click.option("--resume", default=None, type=click.Path(file_okay=False),
+                 help="Continue the run whose output folder is DIR from its last checkpoint."),
+    click.option("--max-wall-s", type=click.FloatRange(min=0.0), default=None,
+                 help="Stop after this many seconds [s]; the best results so far are written.")]
+resumable = with_options(RESUMABLE)
+
+BACKEND_OPTS = [
+    click.option("--backend", type=click.Choice(["ps", "openap", "bada4"]), default=None,
+                 help="Performance model (default: Poll-Schumann when it covers the type, else OpenAP; "
+                      "bada4: TYPE is the BADA 4 aircraft name, e.g. Dummy-TWIN)."),
+    click.option("--bada-path", type=click.Path(file_okay=False), default=None,
+                 help="Folder holding your BADA 4 version folders (default: pyBADA's DUMMY data)."),
+    click.option("--bada-version", default="DUMMY", show_default=True,
+                 help="BADA 4 version folder (4.2, 4.3, DUMMY)."),
+]
+backend_options = with_options(BACKEND_OPTS)
+
+
+def _columns(kind: str) -> tuple:
+    if kind == "ga":
+        return (TextColumn("[bold]GA[/bold] gen {task.completed}/{task.total}"), BarColumn(),
+                TextColumn("best TC {task.fields[best]:,.0f} kg  valid {task.fields[valid]:.0%}"),
+                TimeElapsedColumn())
+    if kind == "rta":
+        return (TextColumn("[bold]RTA[/bold] gen {task.completed}/{task.total}"), BarColumn(),
+                TextColumn("windows filled {task.fields[filled]}/{task.fields[n]}  mean TS fuel "
+                           "{task.fields[fuel]:,.0f} kg"), TimeElapsedColumn())
+    if kind == "batch":
+        return (TextColumn("[bold]flights[/bold] {task.completed}/{task.total}"), BarColumn(),
+                TextColumn("failed {task.fields[failed]}  running {task.fields[running]}"), TimeElapsedColumn(),
+                TextColumn("ETA"), TimeRemainingColumn())
+    return Progress.get_default_columns()
+
+
+def rich_progress(quiet: bool = False):
+    """A workflow progress factory (see flightopt.workflows.common) drawing rich bars."""
+    @contextmanager
+    def factory(kind: str, total: int | None = None, description: str = "", **fields: Any) -> Iterator[Callable]:
+        with Progress(*_columns(kind), console=console, disable=quiet) as bar:
+            task = bar.add_task(description or kind, total=total, **fields)
+            yield lambda **kw: bar.update(task, **kw)
+    return factory
+
+
+def load(name_or_path: str, **kw):
+    """A validated scenario by bundled name or path."""
+    from flightopt.scenario import load_scenario
+
+    return load_scenario(name_or_path, **kw)

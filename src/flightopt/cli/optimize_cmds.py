@@ -1,0 +1,219 @@
+"""``flightopt optimize``, ``flightopt rta`` and ``flightopt dp``: the optimisers."""
+
+from __future__ import annotations
+
+import os
+
+import click
+from rich.table import Table
+
+from flightopt.cli._helpers import SCENARIO_HELP, console, load, resumable, rich_progress
+from flightopt.units import hours_minutes
+
+
+@click.command("optimize")
+@click.option("--scenario", "scenario_name", default=None, help=SCENARIO_HELP)
+@click.option("--ci", type=click.FloatRange(0, 999), default=None, help="Cost index [kg/min] (default: the scenario's).")
+@click.option("--seed", type=int, default=None, help="Random seed (same seed, same result) [default: 1].")
+@click.option("--population", type=click.IntRange(6, 1000), default=None, help="GA population [default: 30].")
+@click.option("--generations", type=click.IntRange(0, 100_000), default=None, help="GA generations [default: 500].")
+@click.option("--policy", type=click.Choice(["ncfp", "cfp"]), default=None,
+              help="Envelope violations: ncfp = penalty; cfp = corrected plans [default: ncfp].")
+@click.option("--hybrid", is_flag=True, default=None,
+              help="GA + DP: every 25 generations the best member's route becomes the exact DP route for its "
+                   "vertical plan, and the 5 best vertical plans at the end get theirs (never worse than the GA).")
+@resumable
+def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybrid, out_dir, checkpoint_every, resume,
+                 max_wall_s):
+    """Find the flight plan (route through the grid and altitude/speed profile)
+    of minimum total cost = fuel [kg] + CI [kg/min] x time [min] with the
+    genetic algorithm, and compare it with the best great-circle plan at one
+    level and Mach. Writes summary.json, plan.json, trajectory.csv,
+    route.geojson, convergence.csv, map.png, profile.png. Ctrl-C, --max-wall-s
+    or a kill stop it; the first two still write the best plan found so far,
+    and --resume DIR continues from the last checkpoint to the same result as
+    an uninterrupted run.
+
+    Example: flightopt optimize --scenario demo --ci 30 --seed 1 --out opt/
+    """
+    from flightopt.workflows.common import run_options
+    from flightopt.workflows.optimize import OptimizeSettings, optimize
+
+    o = run_options(out_dir, resume, {"scenario_name": scenario_name, "ci": ci, "seed": seed,
+                                       "population": population, "generations": generations, "policy": policy,
+                                       "hybrid": hybrid, "out_dir": out_dir},
+                     {"seed": 1, "population": 30, "generations": 500, "policy": "ncfp", "hybrid": False}, "optimize")
+    st = OptimizeSettings(ci=o["ci"], seed=o["seed"], population=o["population"], generations=o["generations"],
+                          policy=o["policy"], hybrid=o.get("hybrid", False), checkpoint_every=checkpoint_every,
+                          resume=resume is not None, max_wall_s=max_wall_s)
+    s = optimize(load(o["scenario_name"]), st, out_dir=o["out_dir"], progress=rich_progress()).summary
+    out_dir = o["out_dir"]
+    table = Table(title=f"{s['scenario']}: CI {s['ci']:g}, seed {s['seed']}, {s['policy']}"
+                  + (", GA + DP" if s["hybrid"] else ""), show_header=True)
+    for col in ("plan", "fuel kg", "time", "total cost kg"):
+        table.add_column(col, justify="right")
+    fmt_t = hours_minutes
+    table.add_row("optimum", f"{s['fuel_kg']:,.0f}", fmt_t(s["time_s"]), f"{s['total_cost_kg']:,.0f}")
+    if s["baseline"]:
+        b = s["baseline"]
+        table.add_row(f"great circle FL{b['alt_ft'] // 100} M{b['mach']:.2f}", f"{b['fuel_kg']:,.0f}",
+                      fmt_t(b["time_s"]), f"{b['total_cost_kg']:,.0f}")
+    console.print(table)
+    if s["improvement_pct"] is not None:
+        console.print(f"improvement over the great-circle baseline: {s['improvement_pct']:.2f} %")
+    console.print(f"route: {s['route']}")
+    console.print(f"{s['evaluations']:,} plans evaluated in {s['wall_s']:.1f} s"
+                  + (" (interrupted: best so far written)" if s["interrupted"] else ""))
+    console.print(f"wrote {out_dir}/")
+
+
+@click.command("rta")
+@click.option("--scenario", "scenario_name", default=None, help=SCENARIO_HELP)
+@click.option("--windows", type=click.IntRange(1, 1001), default=None, help="Number of windows (odd; default: the scenario's).")
+@click.option("--window-s", type=click.FloatRange(1, 3600), default=None, help="Window width [s] (default: the scenario's).")
+@click.option("--rta0", default=None, help="Centre arrival time (UTC, e.g. 2011-01-15T19:05:00Z) or 'auto' = the "
+              "arrival of the scenario's CI-optimal plan (default: the scenario's).")
+@click.option("--window-list", default=None, help="Explicit windows instead: START/END pairs in UTC, comma-separated.")
+@click.option("--variant", type=click.IntRange(1, 7), default=None, help="Thesis variant 1..7 [default: 1].")
+@click.option("--seed", type=int, default=None, help="Random seed (same seed, same result) [default: 1].")
+@click.option("--population", type=click.IntRange(8, 2000), default=None, help="Population [default: 62].")
+@click.option("--generations", type=click.IntRange(1, 100_000), default=None, help="Generations (default 300; variant 7: 1000).")
+@click.option("--hybrid", is_flag=True, default=None,
+              help="GA + DP: each filled window's vertical plan then gets the DP's minimum-fuel route for that "
+                   "window; the window keeps the better plan.")
+@resumable
+def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, population, generations, hybrid,
+            out_dir, checkpoint_every, resume, max_wall_s):
+    """One minimum-fuel plan per Required-Time-of-Arrival window at WPT_final
+    (the thesis' NSGA-II variant): a dispatcher can pick the next window's plan
+    when ATC refuses one. Writes rta_options.csv (window, arrival UTC, fuel kg,
+    flight time s, total cost kg, plan file), plans/, objective_space.png,
+    evolution.png and summary.json; windows outside the achievable flight
+    times are reported unreachable with that range. Ctrl-C or --max-wall-s
+    write the windows filled so far; --resume DIR continues a killed run from
+    its last checkpoint to the same result as an uninterrupted run.
+
+    Example: flightopt rta --scenario demo --windows 31 --window-s 20 --rta0 auto --out rta/
+    """
+    from flightopt.workflows.common import run_options
+    from flightopt.workflows.rta import RTARunSettings, rta_options
+
+    o = run_options(out_dir, resume, {"scenario_name": scenario_name, "windows": windows, "window_s": window_s,
+                                       "rta0": rta0, "window_list": window_list, "variant": variant, "seed": seed,
+                                       "population": population, "generations": generations, "hybrid": hybrid,
+                                       "out_dir": out_dir},
+                     {"variant": 1, "seed": 1, "population": 62, "hybrid": False}, "rta")
+    st = RTARunSettings(windows=o["windows"], window_s=o["window_s"], rta0=o["rta0"], window_list=o["window_list"],
+                        variant=o["variant"], seed=o["seed"], population=o["population"],
+                        generations=o["generations"], hybrid=o.get("hybrid", False),
+                        checkpoint_every=checkpoint_every, resume=resume is not None, max_wall_s=max_wall_s)
+    rr = rta_options(load(o["scenario_name"]), st, out_dir=o["out_dir"], progress=rich_progress())
+    summary, rows = rr.summary, rr.rows
+    _print_rta(summary, rows, o["variant"], o["seed"], o["out_dir"])
+
+
+def _print_rta(summary, rows, variant, seed, out_dir):
+    sc_name, W_n = summary["scenario"], summary["windows"]
+    utc_lo, utc_hi = summary.get("reachable_utc", ("", ""))
+    table = Table(title=f"{sc_name}: RTA options (RTA0 {summary['rta0_utc']}, variant {variant}, seed {seed})")
+    for col in ("k", "window (UTC)", "status", "arrival", "fuel kg", "TC kg"):
+        table.add_column(col, justify="right")
+    for r_ in rows:
+        table.add_row(str(r_["k"]), f"{r_['window_start_utc'][11:19]}-{r_['window_end_utc'][11:19]}", r_["status"],
+                      r_["arrival_utc"][11:19] if r_["arrival_utc"] else "",
+                      f"{r_['fuel_kg']:,.0f}" if r_["fuel_kg"] != "" else "",
+                      f"{r_['total_cost_kg']:,.0f}" if r_["total_cost_kg"] != "" else "")
+    console.print(table)
+    if summary["unreachable"]:
+        lo_r, hi_r = summary["reachable_flight_time_s"]
+        console.print(f"{summary['unreachable']} window(s) unreachable: achievable flight times "
+                      f"{lo_r:,.0f}-{hi_r:,.0f} s (arrival {utc_lo} .. {utc_hi})")
+    if summary.get("hybrid"):
+        h = summary["hybrid"]
+        console.print(f"GA + DP: {h['windows_improved']} window(s) improved by the DP routes, "
+                      f"{h['fuel_saved_kg']:,.0f} kg in all ({h['dp_wall_s']:.1f} s)")
+    console.print(f"{summary['filled']}/{W_n} windows filled; {summary['evaluations']:,} plans in "
+                  f"{summary['wall_s']:.1f} s" + (" (interrupted: the TS so far is written)" if summary["interrupted"]
+                                                 else ""))
+    console.print(f"wrote {out_dir}/")
+
+
+@click.command("dp")
+@click.option("--scenario", "scenario_name", required=True, help=SCENARIO_HELP)
+@click.option("--plan", "plan_path", required=True, type=click.Path(dir_okay=False),
+              help="Plan JSON whose vertical plan is kept (its route is replaced; a file with only 'format' and "
+                   "'vertical' also works).")
+@click.option("--ci", type=click.FloatRange(0, 999), default=None,
+              help="Cost index [kg/min] of the total-cost objective (default: the scenario's).")
+@click.option("--rta", "rta_mode", is_flag=True,
+              help="Minimum fuel per arrival window instead (windows from --windows/--window-s/--rta0 or "
+                   "--window-list, default the scenario's).")
+@click.option("--windows", type=click.IntRange(1, 1001), default=None, help="Number of windows (odd; with --rta).")
+@click.option("--window-s", type=click.FloatRange(1, 3600), default=None, help="Window width [s] (with --rta).")
+@click.option("--rta0", default=None, help="Centre arrival time (UTC) or 'auto' = the arrival of this vertical "
+              "plan's total-cost optimum (with --rta; default: the scenario's).")
+@click.option("--window-list", default=None, help="Explicit windows: START/END pairs in UTC, comma-separated.")
+@click.option("--bucket-s", type=click.FloatRange(0.1, 600), default=None,
+              help="Time bucket of the windows objective [s] (default: a quarter of the narrowest window).")
+@click.option("--label-cap", type=click.IntRange(0, 1_000_000), default=0, show_default=True,
+              help="At most this many labels per node (0: none); a capped result is not certified.")
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Output folder.")
+def dp_cmd(scenario_name, plan_path, ci, rta_mode, windows, window_s, rta0, window_list, bucket_s, label_cap,
+           out_dir):
+    """The optimal route through the routing grid for a fixed vertical plan
+    (altitudes and Machs of PLAN), by dynamic programming over every lateral
+    plan with the simulator's physics: certified minimum total cost = fuel
+    [kg] + CI [kg/min] x time [min], or with --rta the minimum-fuel route per
+    arrival window (windows certified when their plan is also the best plan
+    arriving by the window's end). Writes the same files as `optimize`
+    (summary.json, plan.json, trajectory.csv, route.geojson, map.png,
+    profile.png) plus dp.json (certificate and label statistics); with --rta
+    rta_options.csv and plans/. When PLAN has a route of its own, its total
+    cost is shown for comparison.
+
+    Example: flightopt dp --scenario demo --plan opt/plan.json --ci 30 --out dp/
+    """
+    from flightopt.workflows.dp import DPSettings, route_for_vertical
+
+    sc = load(scenario_name)
+    st = DPSettings(ci=ci, rta=rta_mode, windows=windows, window_s=window_s, rta0=rta0, window_list=window_list,
+                    bucket_s=bucket_s, label_cap=label_cap)
+    res = route_for_vertical(sc, plan_path, st, out_dir=out_dir)
+    r = res.result
+    if not rta_mode:
+        ci = res.summary["ci"]
+        if r.plan is None:
+            console.print(f"no valid lateral plan for this vertical plan ({'; '.join(r.reasons)})")
+            console.print(f"wrote {out_dir}/dp.json")
+            return
+        summary, g = res.summary, res.given
+        given = None if g is None else g.total_cost_kg
+        t = Table(title=f"{sc.name}: DP route for the vertical plan of {os.path.basename(plan_path)}, CI {ci:g}")
+        for col in ("plan", "fuel kg", "time s", "total cost kg"):
+            t.add_column(col, justify="right")
+        t.add_row("DP optimum", f"{r.fuel_kg:,.1f}", f"{r.time_s:,.0f}", f"{r.total_cost_kg:,.1f}")
+        if given is not None:
+            t.add_row("input plan's route", f"{g.fuel_kg:,.1f}", f"{g.time_s:,.0f}", f"{given:,.1f}")
+        console.print(t)
+        if given is not None:
+            console.print(f"gap of the input route: {given - r.total_cost_kg:,.1f} kg "
+                          f"({(given - r.total_cost_kg) / r.total_cost_kg * 100:.3f} %)")
+        console.print("certified optimum for this vertical plan" if r.certified
+                      else f"NOT certified: {'; '.join(r.reasons)}")
+        console.print(f"route: {summary['route']}")
+        console.print(f"{r.stats['labels']:,} labels in {r.wall_s:.2f} s; wrote {out_dir}/")
+        return
+    rows, W_n, bucket_s = res.rows, len(res.rows), res.bucket_s
+    t = Table(title=f"{sc.name}: DP minimum-fuel routes per window for {os.path.basename(plan_path)}")
+    for col in ("k", "window (UTC)", "status", "arrival", "fuel kg"):
+        t.add_column(col, justify="right")
+    for row in rows:
+        t.add_row(str(row["k"]), f"{row['window_start_utc'][11:19]}-{row['window_end_utc'][11:19]}", row["status"],
+                  row["arrival_utc"][11:19] if row["arrival_utc"] else "",
+                  f"{row['fuel_kg']:,.1f}" if row["fuel_kg"] != "" else "")
+    console.print(t)
+    console.print(f"{r.stats['windows_filled']}/{W_n} windows filled, {r.stats['windows_certified']} certified "
+                  f"(time buckets of {bucket_s:g} s); {r.stats['labels']:,} labels in {r.wall_s:.1f} s")
+    if r.reasons:
+        console.print(f"NOT certified: {'; '.join(r.reasons)}")
+    console.print(f"wrote {out_dir}/")

@@ -1,0 +1,130 @@
+"""What every workflow shares: progress reporting, the options of a
+resumable run (run.json), UTC arguments, arrival windows and the RTA options
+table (rta_options.csv + plans/)."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+from collections.abc import Callable, Iterator
+from contextlib import AbstractContextManager, contextmanager
+from typing import Any
+
+from flightopt.errors import CheckpointError, ScenarioError
+from flightopt.optimize.windows import Windows
+from flightopt.units import utc_iso
+
+#: ``progress(kind, total)`` -> a context manager yielding ``update(**fields)``
+#: (``completed=``, ``advance=`` and the kind's own fields). Kinds: "ga"
+#: (best, valid), "rta" (filled, n, fuel), "count" (description), "batch"
+#: (failed, running, total). The CLI renders them with rich; the API default
+#: reports nothing.
+ProgressFactory = Callable[..., AbstractContextManager[Callable[..., None]]]
+
+
+@contextmanager
+def no_progress(kind: str, total: int | None = None, **fields: Any) -> Iterator[Callable[..., None]]:
+    """The silent progress reporter."""
+    yield lambda **kw: None
+
+
+def utc_arg(s: str, what: str) -> float:
+    """A UTC time argument -> epoch seconds; ``what`` names it in the error."""
+    from flightopt.weather import to_epoch_s
+
+    try:
+        return float(to_epoch_s(s))
+    except Exception:
+        raise ScenarioError(f"{what} {s!r} is not a UTC time like 2011-01-15T19:05:00Z") from None
+
+
+def build_windows(window_list: str | None, t0: float, ft0: float, n_win: int, width: float) -> Windows:
+    """Arrival windows (flight-time bounds [s]): the explicit START/END UTC
+    pairs of ``window_list``, or ``n_win`` contiguous windows of ``width`` s
+    centred on the flight time ``ft0``."""
+    if window_list:
+        pairs = []
+        for item in window_list.split(","):
+            a, _, b = item.strip().partition("/")
+            pairs.append((utc_arg(a, "--window-list start") - t0, utc_arg(b, "--window-list end") - t0))
+        return Windows.explicit(pairs)
+    return Windows.contiguous(ft0, n_win, width)
+
+
+def rta0_setting(rta0: str | None, scenario) -> str | float:
+    """The centre arrival time: the argument, else the scenario's ('auto' or epoch seconds)."""
+    if rta0 is not None:
+        return rta0
+    return "auto" if scenario.rta.rta0 == "auto" else scenario.rta.rta0.timestamp()
+
+
+def write_csv(path: str, rows: list[dict]) -> None:
+    """Rows (dicts with the same keys) as a CSV file with a header."""
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+
+
+def write_json(path: str, data: Any) -> None:
+    with open(path, "w") as fh:
+        json.dump(data, fh, indent=2, default=float)
+
+
+def write_windows(out_dir: str, ctx, W: Windows, plans, fuel, time_s, status) -> list[dict]:
+    """rta_options.csv and plans/ (plan JSON and route GeoJSON per filled
+    window) for windows ``W`` (flight-time bounds [s]); returns the rows."""
+    os.makedirs(os.path.join(out_dir, "plans"), exist_ok=True)
+    t0 = ctx.scenario.start.time_s
+    ci = ctx.scenario.cost.ci
+    rows = []
+    for k in range(W.n):
+        row = {"k": k, "window_start_utc": utc_iso(t0 + W.lo[k]), "window_end_utc": utc_iso(t0 + W.hi[k])}
+        if plans[k] is not None:
+            name = f"plans/window_{k:03d}"
+            with open(os.path.join(out_dir, name + ".plan.json"), "w") as fh:
+                fh.write(plans[k].to_json())
+            with open(os.path.join(out_dir, name + ".route.geojson"), "w") as fh:
+                json.dump(plans[k].to_geojson(ctx.grid, {"window": k, "fuel_kg": float(fuel[k])}), fh)
+            row.update(status=status[k], fuel_kg=round(float(fuel[k]), 1),
+                       flight_time_s=round(float(time_s[k]), 1), arrival_utc=utc_iso(t0 + time_s[k]),
+                       total_cost_kg=round(float(fuel[k] + ci * time_s[k] / 60.0), 1),
+                       plan_file=name + ".plan.json")
+        else:
+            row.update(status=status[k], fuel_kg="", flight_time_s="", arrival_utc="", total_cost_kg="",
+                       plan_file="")
+        rows.append(row)
+    write_csv(os.path.join(out_dir, "rta_options.csv"), rows)
+    return rows
+
+
+def run_options(out_dir: str | None, resume: str | None, given: dict, defaults: dict, command: str) -> dict:
+    """The options of a resumable run: those given (written to OUT/run.json),
+    or with ``resume`` (a folder) those stored in its run.json (options given
+    again must agree with them)."""
+    if not resume:
+        missing = [k for k in ("scenario_name", "out_dir") if given.get(k) is None]
+        if missing:
+            raise CheckpointError(f"{command}: missing option {'--scenario' if 'scenario_name' in missing else '--out'}"
+                                  " (or --resume DIR)")
+        opts = {k: (given[k] if given.get(k) is not None else defaults.get(k)) for k in set(given) | set(defaults)}
+        os.makedirs(opts["out_dir"], exist_ok=True)
+        with open(os.path.join(opts["out_dir"], "run.json"), "w") as fh:
+            json.dump({"command": command, **opts}, fh, indent=2)
+        return opts
+    path = os.path.join(resume, "run.json")
+    try:
+        with open(path) as fh:
+            stored = json.load(fh)
+    except (OSError, ValueError):
+        raise CheckpointError(f"{path}: no run to resume here (run.json missing or unreadable)") from None
+    if stored.get("command") != command:
+        raise CheckpointError(f"{path}: a `{stored.get('command')}` run, not `{command}`")
+    for k, v in given.items():
+        if v is not None and k != "out_dir" and stored.get(k) != v:
+            raise CheckpointError(f"--resume {resume}: --{k.replace('_name', '').replace('_', '-')} {v} differs from "
+                                  f"the interrupted run's {stored.get(k)}")
+    stored.pop("command")
+    stored["out_dir"] = resume
+    return stored

@@ -1,0 +1,125 @@
+"""The routing-grid DP as a command: the certified optimal route for a fixed
+vertical plan (total cost, or minimum fuel per arrival window)."""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass
+
+from flightopt.errors import PlanError
+from flightopt.plan import PLAN_FORMAT, FlightPlan, LateralPlan, VerticalPlan
+from flightopt.workflows.common import build_windows, rta0_setting, utc_arg, write_json, write_windows
+
+
+def load_vertical(path: str, n_nodes: int) -> tuple[VerticalPlan, LateralPlan | None]:
+    """The vertical plan of a plan file: a flightopt plan (its lateral part is
+    ignored) or the same JSON with only 'format' and 'vertical'. Returns
+    (vertical plan, the file's lateral plan or None)."""
+    try:
+        with open(path, encoding="utf-8") as fh:
+            d = json.loads(fh.read())
+    except OSError as e:
+        raise PlanError(f"{path}: cannot read ({e.strerror})") from None
+    except json.JSONDecodeError as e:
+        raise PlanError(f"{path}: not valid JSON ({e.msg} at line {e.lineno})") from None
+    if isinstance(d, dict) and d.get("format") == PLAN_FORMAT and "lateral" not in d:
+        d = dict(d, lateral={"offsets": [0] * n_nodes})
+        return FlightPlan.from_dict(d, path).vertical, None
+    p = FlightPlan.from_dict(d, path)
+    return p.vertical, p.lateral
+
+
+class _Optimum:
+    """What outputs.write_optimum needs of a result."""
+
+    def __init__(self, plan):
+        self._plan = plan
+
+    def plan(self):
+        return self._plan
+
+
+@dataclass(frozen=True)
+class DPSettings:
+    """ci: cost index [kg/min] (None: the scenario's); rta: minimum fuel per
+    window instead (windows/window_s/rta0/window_list as for `rta`);
+    bucket_s: time bucket [s] (None: a quarter of the narrowest window);
+    label_cap: labels per node (0: none)."""
+
+    ci: float | None = None
+    rta: bool = False
+    windows: int | None = None
+    window_s: float | None = None
+    rta0: str | None = None
+    window_list: str | None = None
+    bucket_s: float | None = None
+    label_cap: int = 0
+
+
+@dataclass(frozen=True)
+class DPRunResult:
+    """summary (summary.json), the DP's result, the windows' rows (with --rta)
+    and the input plan's own simulation (or None)."""
+
+    summary: dict
+    result: object
+    rows: list | None
+    given: object | None
+    bucket_s: float | None = None
+
+
+def route_for_vertical(scenario, plan_path: str, settings: DPSettings = DPSettings(), *,
+                       out_dir: str) -> DPRunResult:
+    """The DP's optimal route(s) for the vertical plan in ``plan_path``;
+    writes what `optimize` writes plus dp.json (or, with ``rta``,
+    rta_options.csv and plans/) into ``out_dir``."""
+    from flightopt import simulate as sim
+    from flightopt.optimize import dp
+    from flightopt.optimize.outputs import write_optimum
+
+    s = settings
+    sc = scenario
+    ctx = sim.context(sc)
+    vertical, lateral = load_vertical(plan_path, ctx.grid.n_seg + 1)
+    os.makedirs(out_dir, exist_ok=True)
+    ci = sc.cost.ci if s.ci is None else s.ci
+    if not s.rta:
+        r = dp.solve(ctx, vertical, ci=ci, cap=s.label_cap)
+        summary = {"scenario": sc.name, "aircraft": ctx.aircraft.type, "backend": ctx.aircraft.backend,
+                   "backend_version": ctx.aircraft.backend_version, "ci": ci, "method": "dp",
+                   "certified": r.certified, "not_certified_because": r.reasons, "wall_s": round(r.wall_s, 3),
+                   "valid": r.plan is not None, "start_mass_kg": ctx.mass_kg, "fuel_on_board_kg": ctx.fuel_kg}
+        write_json(os.path.join(out_dir, "dp.json"), r.summary())
+        if r.plan is None:
+            return DPRunResult(summary, r, None, None)
+        summary.update(fuel_kg=r.fuel_kg, time_s=r.time_s, total_cost_kg=r.total_cost_kg)
+        given = None
+        if lateral is not None:
+            given = sim.simulate(FlightPlan(lateral, vertical), ctx, ci=ci)
+            summary["input_plan_total_cost_kg"] = given.total_cost_kg if given.valid else None
+        summary = write_optimum(out_dir, ctx, _Optimum(r.plan), summary, [(0, r.total_cost_kg, r.total_cost_kg, 1.0)])
+        return DPRunResult(summary, r, None, given if given is not None and given.valid else None)
+    t0 = sc.start.time_s
+    rta0_s = rta0_setting(s.rta0, sc)
+    if s.window_list:
+        ft0 = 0.0
+    elif rta0_s == "auto":
+        best = dp.solve(ctx, vertical, ci=sc.cost.ci)
+        if best.plan is None:
+            raise PlanError("--rta0 auto: no valid lateral plan for this vertical plan")
+        ft0 = best.time_s
+    else:
+        ft0 = (utc_arg(rta0_s, "--rta0") if isinstance(rta0_s, str) else float(rta0_s)) - t0
+    W = build_windows(s.window_list, t0, ft0, s.windows or sc.rta.windows, s.window_s or sc.rta.window_s)
+    bucket_s = float((W.hi - W.lo).min()) / 4.0 if s.bucket_s is None else s.bucket_s
+    r = dp.solve(ctx, vertical, windows=W, bucket_s=bucket_s, cap=s.label_cap)
+    rows = write_windows(out_dir, ctx, W, [w.plan for w in r.windows], [w.fuel_kg for w in r.windows],
+                         [w.time_s for w in r.windows],
+                         ["certified" if w.certified else ("best found" if w.plan is not None else "none found")
+                          for w in r.windows])
+    summary = dict(r.summary(), scenario=sc.name, windows_filled=r.stats["windows_filled"],
+                   windows_certified=r.stats["windows_certified"])
+    for fn in ("summary.json", "dp.json"):
+        write_json(os.path.join(out_dir, fn), summary)
+    return DPRunResult(summary, r, rows, None, bucket_s)

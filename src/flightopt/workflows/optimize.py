@@ -1,0 +1,110 @@
+"""The total-cost optimisation as one call: scenario + settings -> the
+optimum, its summary, and the files ``flightopt optimize`` writes."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+from flightopt.optimize import ga
+from flightopt.plan import FlightPlan
+from flightopt.workflows.common import ProgressFactory, no_progress
+
+
+def population_split(population: int) -> dict:
+    """The GA's population rule: 2 elites, a fifth mutants, an even number of
+    children (about 3/5) and the rest random plans."""
+    mutants = population // 5
+    children = 2 * ((population - 2 - 2 * mutants) // 2)
+    return {"children": children, "mutants": mutants, "randoms": population - 2 - mutants - children}
+
+
+def ga_settings(population: int = 30, generations: int = 500, policy: str = "ncfp",
+                hybrid: bool = False) -> ga.GASettings:
+    """GA settings for a population size by :func:`population_split`."""
+    return ga.GASettings(population=population, generations=generations, policy=policy, hybrid=bool(hybrid),
+                         **population_split(population))
+
+
+@dataclass(frozen=True)
+class OptimizeSettings:
+    """What a total-cost optimisation needs besides the scenario.
+
+    ci: cost index [kg/min] (None: the scenario's); checkpoint_every:
+    generations between checkpoints in the output folder (None: none);
+    max_wall_s: stop after this many seconds [s] with the best plan so far."""
+
+    ci: float | None = None
+    seed: int = 1
+    population: int = 30
+    generations: int = 500
+    policy: str = "ncfp"
+    hybrid: bool = False
+    checkpoint_every: int | None = None
+    resume: bool = False
+    max_wall_s: float | None = None
+
+
+@dataclass(frozen=True)
+class OptimizeResult:
+    """The optimum of a scenario: ``summary`` (the summary.json content),
+    the plan, the simulation context and the GA's result (history)."""
+
+    summary: dict
+    plan: FlightPlan
+    ctx: object
+    ga: ga.GAResult
+
+    def write(self, out_dir: str) -> dict:
+        """summary.json, plan.json, route.geojson, convergence.csv/png,
+        trajectory.csv, profile.png and map.png; returns the summary with the
+        route and the TOC/EOC/TOD points."""
+        from flightopt.optimize.outputs import write_optimum
+
+        return write_optimum(out_dir, self.ctx, self.ga, self.summary, self.ga.history)
+
+
+def optimize(scenario, settings: OptimizeSettings = OptimizeSettings(), *, out_dir: str | None = None,
+             progress: ProgressFactory = no_progress) -> OptimizeResult:
+    """Minimum total cost = fuel [kg] + CI [kg/min] x time [min] for
+    ``scenario`` (a validated Scenario) with the GA; compares with the best
+    great-circle plan at one level and Mach. With ``out_dir`` the files are
+    written there (and checkpoints, if asked); the returned summary then also
+    holds the route and the TOC/EOC/TOD points."""
+    from flightopt import checkpoint as ckpt
+    from flightopt import simulate as sim
+
+    sc = scenario
+    s = settings
+    ci = sc.cost.ci if s.ci is None else s.ci
+    gs = ga_settings(s.population, s.generations, s.policy, s.hybrid)
+    ctx = sim.context(sc, policy=s.policy)
+    with progress("ga", s.generations, best=float("nan"), valid=0.0) as update:
+        res = ga.run(ctx, ci, gs, seed=s.seed,
+                     progress=lambda g, b, v: update(completed=g, best=b, valid=v),
+                     checkpoint_dir=out_dir if s.checkpoint_every else None, checkpoint_every=s.checkpoint_every or 25,
+                     resume=s.resume,
+                     deadline=None if s.max_wall_s is None else time.perf_counter() + s.max_wall_s)
+    base = ga.baseline(ctx, ci)
+    summary = {"scenario": sc.name, "aircraft": ctx.aircraft.type, "backend": ctx.aircraft.backend,
+               "backend_version": ctx.aircraft.backend_version, "ci": ci, "seed": s.seed, "policy": s.policy,
+               "population": s.population, "generations": res.generations_done, "evaluations": res.evaluations,
+               "hybrid": bool(s.hybrid),
+               "wall_s": round(res.wall_s, 3), "interrupted": res.interrupted, "valid": res.best_valid,
+               "start_mass_kg": ctx.mass_kg, "fuel_on_board_kg": ctx.fuel_kg}
+    plan = res.plan()
+    best = sim.simulate(plan, ctx, ci=ci)
+    summary.update({"fuel_kg": best.fuel_kg, "time_s": best.time_s, "total_cost_kg": best.total_cost_kg})
+    if base is not None:
+        summary["baseline"] = {k: base[k] for k in ("alt_ft", "mach", "fuel_kg", "time_s", "total_cost_kg")}
+        summary["improvement_pct"] = (1.0 - best.total_cost_kg / base["total_cost_kg"]) * 100.0
+    else:
+        summary["baseline"] = None
+        summary["improvement_pct"] = None
+    out = OptimizeResult(summary, plan, ctx, res)
+    if out_dir is not None:
+        out = OptimizeResult(out.write(out_dir), plan, ctx, res)
+        if s.checkpoint_every and not res.interrupted:
+            ckpt.remove(out_dir)           # finished: nothing to resume
+    return out
+

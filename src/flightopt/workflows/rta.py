@@ -1,0 +1,131 @@
+"""The RTA-window optimisation as one call: one minimum-fuel plan per
+arrival window, the rta_options table and the files ``flightopt rta`` writes."""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from flightopt.optimize import rta
+from flightopt.optimize.windows import Windows
+from flightopt.units import utc_iso
+from flightopt.workflows.common import (ProgressFactory, build_windows, no_progress, rta0_setting, utc_arg,
+                                        write_windows)
+
+
+@dataclass(frozen=True)
+class RTARunSettings:
+    """Windows and search of an RTA run. windows/window_s/rta0 (UTC or
+    'auto')/window_list: None = the scenario's; generations None = the
+    variant's; ft0: ft_RTA0 [s] when already known (skips rta0 = auto's GA
+    run); checkpoint_every/resume/max_wall_s as for the optimisation."""
+
+    windows: int | None = None
+    window_s: float | None = None
+    rta0: str | None = None
+    window_list: str | None = None
+    variant: int = 1
+    seed: int = 1
+    population: int = 62
+    generations: int | None = None
+    hybrid: bool = False
+    ft0: float | None = None
+    checkpoint_every: int | None = None
+    resume: bool = False
+    max_wall_s: float | None = None
+
+
+@dataclass(frozen=True)
+class RTARunResult:
+    """summary (summary.json), rows (rta_options.csv, one per window), the
+    optimiser's result and the simulation context."""
+
+    summary: dict
+    rows: list
+    result: rta.RTAResult
+    ctx: object
+
+    def plan(self, k: int):
+        """The plan of window ``k`` (None when not filled)."""
+        return self.result.plan(k) if self.result.filled[k] else None
+
+
+def _status(res) -> list[str]:
+    return ["filled" if res.filled[k] else ("unreachable" if not res.reachable[k] else "not found")
+            for k in range(res.windows.n)]
+
+
+def rta_options(scenario, settings: RTARunSettings = RTARunSettings(), *, out_dir: str,
+                progress: ProgressFactory = no_progress) -> RTARunResult:
+    """Fill the windows of ``scenario`` with minimum-fuel plans and write
+    rta_options.csv, plans/, objective_space.png, evolution.png and
+    summary.json into ``out_dir``."""
+    from flightopt import checkpoint as ckpt
+    from flightopt import simulate as sim
+    from flightopt.optimize import ga
+    from flightopt.report import rta_plots
+
+    s = settings
+    t_wall = time.perf_counter()
+    sc = scenario
+    ctx = sim.context(sc)
+    t0 = sc.start.time_s
+    n_win = s.windows or sc.rta.windows
+    width = s.window_s or sc.rta.window_s
+    rta0_s = rta0_setting(s.rta0, sc)
+    ft0 = s.ft0
+    stored = None
+    if s.resume:                     # RTA0, windows and reachability as the interrupted run computed them
+        _, stored = ckpt.load(out_dir, "rta")
+        ft0 = stored["ft0"]
+    if ft0 is None and rta0_s == "auto":
+        opt = ga.run(ctx, sc.cost.ci, seed=s.seed)
+        ft0 = sim.simulate(opt.plan(), ctx).time_s
+    elif ft0 is None:
+        ft0 = (utc_arg(rta0_s, "--rta0") if isinstance(rta0_s, str) else float(rta0_s)) - t0
+    W = build_windows(s.window_list, t0, ft0, n_win, width)
+    st = rta.RTASettings.variant(s.variant, population=s.population,
+                                 **({"generations": s.generations} if s.generations else {}))
+    if stored is not None:
+        W = Windows(np.array(stored["windows_lo"]), np.array(stored["windows_hi"]),
+                    np.array(stored["lo_closed"]), np.array(stored["hi_closed"]))
+        reach = tuple(stored["reach"])
+    else:
+        reach = rta.reachable_range(ctx, s.seed)
+    with progress("rta", st.generations, filled=0, n=W.n, fuel=float("nan")) as update:
+        res = rta.run(ctx, W, ft0, st, seed=s.seed, reach=reach,
+                      progress=lambda g, f, m: update(completed=g, filled=f, fuel=m),
+                      checkpoint_dir=out_dir if s.checkpoint_every else None,
+                      checkpoint_every=s.checkpoint_every or 25, resume=s.resume,
+                      deadline=None if s.max_wall_s is None else time.perf_counter() + s.max_wall_s)
+    dp_gain = None
+    if s.hybrid and not res.interrupted:
+        from flightopt.optimize import hybrid as hy
+
+        t_dp = time.perf_counter()
+        n_better, saved = hy.refine_windows(ctx, res)
+        dp_gain = {"windows_improved": n_better, "fuel_saved_kg": round(saved, 1),
+                   "dp_wall_s": round(time.perf_counter() - t_dp, 3)}
+    rows = write_windows(out_dir, ctx, W, [res.plan(k) if res.filled[k] else None for k in range(W.n)],
+                         res.ts_fuel, res.ts_time, _status(res))
+    rta_plots(res, ft0, os.path.join(out_dir, "objective_space.png"), os.path.join(out_dir, "evolution.png"))
+    summary = {"scenario": sc.name, "windows": W.n, "filled": int(res.filled.sum()),
+               "unreachable": int((~res.reachable).sum()), "not_found": int((res.reachable & ~res.filled).sum()),
+               "reachable_flight_time_s": [round(res.reach_range[0], 1), round(res.reach_range[1], 1)],
+               "ft_rta0_s": round(ft0, 1), "rta0_utc": utc_iso(t0 + ft0),
+               "wall_s": round(time.perf_counter() - t_wall, 3),
+               "search_wall_s": round(res.wall_s, 3), "evaluations": res.evaluations, "seed": s.seed,
+               "variant": s.variant, "interrupted": res.interrupted, "aircraft": ctx.aircraft.type,
+               "backend": ctx.aircraft.backend, "backend_version": ctx.aircraft.backend_version,
+               "reachable_utc": [utc_iso(t0 + res.reach_range[0]), utc_iso(t0 + res.reach_range[1])],
+               "hybrid": dp_gain}
+    with open(os.path.join(out_dir, "summary.json"), "w") as fh:
+        json.dump(summary, fh, indent=2)
+    if s.checkpoint_every and not res.interrupted:
+        ckpt.remove(out_dir)           # finished: nothing to resume
+    return RTARunResult(summary, rows, res, ctx)
+
