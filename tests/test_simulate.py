@@ -8,7 +8,7 @@ from flightopt import simulate
 from flightopt.optimize import operators as op
 from flightopt.plan import FlightPlan, LateralPlan, VerticalPlan, encode
 from flightopt.scenario import bundled_path, load_scenario
-from flightopt.simulate import engine as E
+from flightopt.simulate import layout as L
 from flightopt.units import FT, KT, NM
 from flightopt.weather.synthetic import write_grib2
 
@@ -104,7 +104,7 @@ def test_too_little_fuel_is_invalid():
     sc = load_scenario_text(text)
     c = simulate.context(sc)
     r = simulate.simulate(level_plan(), c)
-    assert not r.valid and r.reason == E.REASONS[4]
+    assert not r.valid and r.reason == L.REASONS[4]
 
 
 def load_scenario_text(text, tmp=None):
@@ -308,4 +308,4 @@ def test_flight_outlasting_the_forecast_is_reported(tmp_path):
                 np.arange(70.0, 29.0, -1.0), np.arange(-85.0, 10.0, 1.0), moving_jet(float(t0.astype(np.int64))))
     sc = load_scenario_text(DEMO.replace('files = ["embedded"]', 'files = ["short.grib2"]'), str(tmp_path))
     r = simulate.simulate(level_plan(), simulate.context(sc))
-    assert not r.valid and r.reason == E.REASONS[9]
+    assert not r.valid and r.reason == L.REASONS[9]

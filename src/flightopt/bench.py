@@ -208,9 +208,9 @@ def bench_simulate(scenario: str = "demo", plans: int = 10_000, seed: int = 0, r
     ctx4 = simulate.context(sc, use_adm=False)
     simulate.simulate_many(lat[:4], vert[:4], ctx4)
     wall4 = _best_of(lambda: simulate.simulate_many(lat, vert, ctx4), repeats)
-    t2 = time.perf_counter()
-    simulate.simulate_reference(lat[:reference_plans], vert[:reference_plans], ctx)
-    ref = (time.perf_counter() - t2) / reference_plans
+    from flightopt.simulate import reference
+
+    ref = reference.run(lat[:reference_plans], vert[:reference_plans], ctx)[1]
     return {"scenario": scenario, "plans": plans, "plans_per_s": plans / wall,
             "valid_share": float(r["valid"].mean()), "us_per_plan": wall / plans * 1e6,
             "reference_us_per_plan": ref * 1e6, "adm_speedup": wall4 / wall,

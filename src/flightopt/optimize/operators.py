@@ -12,7 +12,7 @@ import numpy as np
 
 from flightopt import atmosphere as isa
 from flightopt.plan import FlightPlan, LateralPlan, VerticalPlan
-from flightopt.simulate import engine as E
+from flightopt.simulate import layout as L
 from flightopt.units import FT, KT
 
 
@@ -41,7 +41,7 @@ def envelope_for(ctx) -> Envelope:
     levels = v.cruise_levels_ft()
     c = g.side
     la, lo = g.lat[:, c], g.lon[:, c]
-    temps = np.array([float(np.mean(wx.interp(la, lo, isa.pressure(a * FT), ctx.cf[E.T0])[0])) for a in levels])
+    temps = np.array([float(np.mean(wx.interp(la, lo, isa.pressure(a * FT), ctx.cf[L.T0])[0])) for a in levels])
     m0 = _mass_after_climb(ctx, float(levels[0]))
     # trip-fuel estimate: level flight at mid-range conditions over the orthodrome, no wind
     h = 35_000 * FT

@@ -18,10 +18,10 @@ import math
 import time
 from dataclasses import dataclass
 
-from flightopt import atmosphere as isa
-from flightopt import simulate, tracks
 from flightopt import aircraft as acmod
+from flightopt import atmosphere as isa
 from flightopt import grid as gridmod
+from flightopt import simulate, tracks
 from flightopt.errors import FlightoptError
 from flightopt.optimize import ga
 from flightopt.scenario import template_nodes

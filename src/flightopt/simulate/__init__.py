@@ -15,20 +15,18 @@ plain Python (the readable reference the fast path is tested against).
 from __future__ import annotations
 
 import csv
-import datetime as dt
-import importlib.util
 from dataclasses import dataclass, field
-from functools import lru_cache
 
 import numpy as np
 from numba import njit
 
 from flightopt import aircraft as acmod
-from flightopt import atmosphere as isa
 from flightopt.errors import SimulationError
 from flightopt.plan import FlightPlan, encode
 from flightopt.simulate import engine as E
-from flightopt.units import FT, KT, NM
+from flightopt.simulate import layout as L
+from flightopt.simulate.layout import reason_text
+from flightopt.units import FPM, FT, KT, NM, utc_iso
 from flightopt.weather import adm as admmod
 
 POLICIES = ("ncfp", "cfp")
@@ -67,7 +65,7 @@ class SimContext:
     @property
     def start_time_s(self) -> float:
         """The start time at WPT_init [epoch s]."""
-        return float(self.cf[E.T0])
+        return float(self.cf[L.T0])
 
     @property
     def w4(self):
@@ -85,7 +83,7 @@ class SimContext:
 
     def with_policy(self, policy: str) -> "SimContext":
         cf = self.cf.copy()
-        cf[E.POLICY] = POLICIES.index(_policy(policy))
+        cf[L.POLICY] = POLICIES.index(_policy(policy))
         return SimContext(self.scenario, self.grid, self.aircraft, self.weather, self.adm, cf, self.ic, self.cn,
                           self.settings, self.mass_kg, self.fuel_kg, self.notes)
 
@@ -125,26 +123,26 @@ def context(scenario, *, policy: str = "ncfp", ci: float | None = None, use_adm:
                     "use a coarser grid or fewer cruise levels (vertical.cruise_alt_ft)")
     adm = admmod.build_for_grid(wx, g, levels_ft, t_window)
     v = sc.vertical
-    cf = np.zeros(E.N_CF)
-    cf[E.M0], cf[E.FUEL0], cf[E.T0] = mass, fuel, t0
-    cf[E.H0], cf[E.CAS0] = sc.start.alt_ft * FT, sc.start.cas_kt * KT
-    cf[E.H_END], cf[E.CAS_END] = sc.end.alt_ft * FT, sc.end.cas_kt * KT
-    cf[E.CI] = sc.cost.ci if ci is None else ci
-    cf[E.STEP_ROC] = v.step_climb_fpm * E.FPM
-    cf[E.CLIMB_DH], cf[E.DESC_DH] = st["climb_dh_ft"] * FT, st["descent_dh_ft"] * FT
-    cf[E.MAX_DS] = st["max_ds_nm"] * NM
-    cf[E.ACCEL_ROC], cf[E.DECEL_ROD] = st["accel_roc_fpm"] * E.FPM, st["decel_rod_fpm"] * E.FPM
-    cf[E.VMO], cf[E.MMO], cf[E.MAX_ALT] = ac.vmo_ms, ac.mmo, ac.max_alt_m
-    cf[E.LEVEL0_FT] = levels_ft[0] if use_adm else -1e9
-    cf[E.DV_STEP] = st["dv_step_kt"] * KT
-    cf[E.TOD_DM], cf[E.TOD_DT], cf[E.MAX_ITER] = st["tod_dm_kg"], st["tod_dt_s"], st["max_iter"]
-    cf[E.POLICY] = POLICIES.index(_policy(policy))
-    cf[E.MACH_LO] = v.cruise_mach_min
-    cf[E.MACH_HI] = v.cruise_mach_max or ac.mmo - 0.01
-    ic = np.zeros(E.N_IC, dtype=np.int64)
-    ic[E.IC_N], ic[E.IC_SIDE], ic[E.IC_NW] = g.n_seg, g.side, g.nw
-    ic[E.IC_INIT_NODE], ic[E.IC_EOC], ic[E.IC_NCHANGE] = v.initial_cruise_node, v.eoc_node, len(v.change_nodes)
-    ic[E.IC_NLEVELS] = levels_ft.size if use_adm else 0
+    cf = np.zeros(L.N_CF)
+    cf[L.M0], cf[L.FUEL0], cf[L.T0] = mass, fuel, t0
+    cf[L.H0], cf[L.CAS0] = sc.start.alt_ft * FT, sc.start.cas_kt * KT
+    cf[L.H_END], cf[L.CAS_END] = sc.end.alt_ft * FT, sc.end.cas_kt * KT
+    cf[L.CI] = sc.cost.ci if ci is None else ci
+    cf[L.STEP_ROC] = v.step_climb_fpm * FPM
+    cf[L.CLIMB_DH], cf[L.DESC_DH] = st["climb_dh_ft"] * FT, st["descent_dh_ft"] * FT
+    cf[L.MAX_DS] = st["max_ds_nm"] * NM
+    cf[L.ACCEL_ROC], cf[L.DECEL_ROD] = st["accel_roc_fpm"] * FPM, st["decel_rod_fpm"] * FPM
+    cf[L.VMO], cf[L.MMO], cf[L.MAX_ALT] = ac.vmo_ms, ac.mmo, ac.max_alt_m
+    cf[L.LEVEL0_FT] = levels_ft[0] if use_adm else -1e9
+    cf[L.DV_STEP] = st["dv_step_kt"] * KT
+    cf[L.TOD_DM], cf[L.TOD_DT], cf[L.MAX_ITER] = st["tod_dm_kg"], st["tod_dt_s"], st["max_iter"]
+    cf[L.POLICY] = POLICIES.index(_policy(policy))
+    cf[L.MACH_LO] = v.cruise_mach_min
+    cf[L.MACH_HI] = v.cruise_mach_max or ac.mmo - 0.01
+    ic = np.zeros(L.N_IC, dtype=np.int64)
+    ic[L.IC_N], ic[L.IC_SIDE], ic[L.IC_NW] = g.n_seg, g.side, g.nw
+    ic[L.IC_INIT_NODE], ic[L.IC_EOC], ic[L.IC_NCHANGE] = v.initial_cruise_node, v.eoc_node, len(v.change_nodes)
+    ic[L.IC_NLEVELS] = levels_ft.size if use_adm else 0
     cn = np.array(v.change_nodes if v.change_nodes else [v.eoc_node], dtype=np.int64)
     notes = (f"aircraft {ac.type}, backend {ac.backend} ({ac.backend_version})",
              f"start mass {mass:.0f} kg, fuel {fuel:.0f} kg")
@@ -192,7 +190,7 @@ class SimResult:
 
 
 def _point(ctx, s_m, t_s, lat_lon=None, h_m=None):
-    t_utc = dt.datetime.fromtimestamp(t_s, dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ") if t_s else None
+    t_utc = utc_iso(t_s) if t_s else None
     d = {"dist_nm": round(s_m / NM, 3), "time_utc": t_utc}
     if h_m is not None:
         d["alt_ft"] = round(h_m / FT)
@@ -200,30 +198,29 @@ def _point(ctx, s_m, t_s, lat_lon=None, h_m=None):
 
 
 def _result(ctx, plan, res, buf=None) -> SimResult:
-    code = int(res[E.R_REASON])
-    valid = bool(res[E.R_VALID] > 0.5)
-    sc_ci = float(ctx.cf[E.CI])
+    code = int(res[L.R_REASON])
+    valid = bool(res[L.R_VALID] > 0.5)
+    sc_ci = float(ctx.cf[L.CI])
     if valid:
-        fuel, time_s, tc = float(res[E.R_FUEL]), float(res[E.R_TIME]), float(res[E.R_TC])
+        fuel, time_s, tc = float(res[L.R_FUEL]), float(res[L.R_TIME]), float(res[L.R_TC])
     else:
         fuel, time_s = float("nan"), float("nan")
         tc = float("nan")
     traj = None
     if buf is not None:
-        n = int(res[E.R_NREC])
+        n = int(res[L.R_NREC])
         b = buf[:n]
-        traj = {"time_s": b[:, E.C_T] - ctx.cf[E.T0],
-                "time_utc": [dt.datetime.fromtimestamp(x, dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
-                             for x in b[:, E.C_T]],
-                "dist_nm": b[:, E.C_S] / NM, "lat": b[:, E.C_LAT], "lon": b[:, E.C_LON], "alt_ft": b[:, E.C_H] / FT,
-                "cas_kt": b[:, E.C_CAS] / KT, "tas_kt": b[:, E.C_TAS] / KT, "mach": b[:, E.C_MACH],
-                "gs_kt": b[:, E.C_GS] / KT, "mass_kg": b[:, E.C_MASS], "fuel_flow_kgh": b[:, E.C_FF] * 3600.0,
-                "phase": [E.PHASES[int(x)] for x in b[:, E.C_PHASE]]}
-    return SimResult(valid=valid, reason=E.REASONS.get(code, "unknown") if not valid else "valid", fuel_kg=fuel,
+        traj = {"time_s": b[:, L.C_T] - ctx.cf[L.T0],
+                "time_utc": [utc_iso(x) for x in b[:, L.C_T]],
+                "dist_nm": b[:, L.C_S] / NM, "lat": b[:, L.C_LAT], "lon": b[:, L.C_LON], "alt_ft": b[:, L.C_H] / FT,
+                "cas_kt": b[:, L.C_CAS] / KT, "tas_kt": b[:, L.C_TAS] / KT, "mach": b[:, L.C_MACH],
+                "gs_kt": b[:, L.C_GS] / KT, "mass_kg": b[:, L.C_MASS], "fuel_flow_kgh": b[:, L.C_FF] * 3600.0,
+                "phase": [L.PHASES[int(x)] for x in b[:, L.C_PHASE]]}
+    return SimResult(valid=valid, reason=reason_text(code) if not valid else "valid", fuel_kg=fuel,
                      time_s=time_s, total_cost_kg=tc, ci=sc_ci,
-                     toc=dict(_point(ctx, res[E.R_S_TOC], res[E.R_T_TOC], h_m=res[E.R_H_TOC]), mass_kg=round(float(res[E.R_M_TOC]), 1)),
-                     eoc=_point(ctx, res[E.R_S_EOC], res[E.R_T_EOC]),
-                     tod=_point(ctx, res[E.R_S_TOD], res[E.R_T_TOD]), iterations=int(res[E.R_ITER]), plan=plan,
+                     toc=dict(_point(ctx, res[L.R_S_TOC], res[L.R_T_TOC], h_m=res[L.R_H_TOC]), mass_kg=round(float(res[L.R_M_TOC]), 1)),
+                     eoc=_point(ctx, res[L.R_S_EOC], res[L.R_T_EOC]),
+                     tod=_point(ctx, res[L.R_S_TOD], res[L.R_T_TOD]), iterations=int(res[L.R_ITER]), plan=plan,
                      trajectory=traj)
 
 
@@ -241,12 +238,12 @@ def simulate(plan: FlightPlan, ctx: SimContext, *, policy: str | None = None, tr
     _check(plan, ctx)
     cf = ctx.cf if ci is None else _with_ci(ctx.cf, ci)
     lat, vert = encode([plan])
-    res = np.zeros(E.N_RESULT)
-    buf = np.zeros((MAX_ROWS if trajectory else 1, E.N_COLS))
-    dbuf = np.zeros((MAX_ROWS // 2 if trajectory else 1, E.N_COLS))
+    res = np.zeros(L.N_RESULT)
+    buf = np.zeros((MAX_ROWS if trajectory else 1, L.N_COLS))
+    dbuf = np.zeros((MAX_ROWS // 2 if trajectory else 1, L.N_COLS))
     v = vert[0].astype(np.int64)
     vv = v[None, :].copy()
-    out = np.zeros((1, E.N_RESULT))
+    out = np.zeros((1, L.N_RESULT))
     _batch(ctx.aircraft.backend_id, ctx.aircraft.params, ctx.w4, ctx.adm_args, ctx.grid_args,
            lat[:1].astype(np.int64), vv, cf, ctx.ic, ctx.cn, out, buf, dbuf, trajectory)
     res[:] = out[0]
@@ -262,15 +259,15 @@ def simulate(plan: FlightPlan, ctx: SimContext, *, policy: str | None = None, tr
 
 def _with_ci(cf, ci):
     cf = cf.copy()
-    cf[E.CI] = ci
+    cf[L.CI] = ci
     return cf
 
 
-@njit(cache=True, error_model='numpy', fastmath=E.FAST)
+@njit(cache=True, error_model='numpy', fastmath=L.FAST)
 def _batch(b, P, w4, adm, grid, lat, vert, cf, ic, cn, out, buf, dbuf, record):
     """The one compiled entry point: simulate every plan (``record``: the
     trajectory of a single plan into buf/dbuf)."""
-    res = np.zeros(E.N_RESULT)
+    res = np.zeros(L.N_RESULT)
     for k in range(lat.shape[0]):
         E.run(b, P, w4, adm, grid, lat[k], vert[k], cf, ic, cn, res, buf, dbuf, record)
         out[k, :] = res
@@ -285,47 +282,19 @@ def simulate_many(lat: np.ndarray, vert: np.ndarray, ctx: SimContext, *, ci: flo
     lat = np.ascontiguousarray(lat, dtype=np.int64)
     vert = np.array(vert, dtype=np.int64)
     cf = ctx.cf if ci is None else _with_ci(ctx.cf, ci)
-    out = np.zeros((lat.shape[0], E.N_RESULT))
-    scratch = np.zeros((1, E.N_COLS))
+    out = np.zeros((lat.shape[0], L.N_RESULT))
+    scratch = np.zeros((1, L.N_COLS))
     _batch(ctx.aircraft.backend_id, ctx.aircraft.params, ctx.w4, ctx.adm_args, ctx.grid_args, lat, vert, cf, ctx.ic,
            ctx.cn, out, scratch, scratch, False)
-    valid = out[:, E.R_VALID] > 0.5
-    return {"valid": valid, "reason": out[:, E.R_REASON].astype(int), "fuel_kg": out[:, E.R_FUEL],
-            "time_s": out[:, E.R_TIME], "total_cost_kg": out[:, E.R_TC], "vert": vert, "raw": out}
-
-
-@lru_cache(maxsize=1)
-def _reference_engine():
-    """The engine's source executed as plain Python (numba decorators removed)."""
-    spec = importlib.util.find_spec("flightopt.simulate.engine")
-    src = spec.loader.get_source("flightopt.simulate.engine")
-    ns: dict = {"__name__": "flightopt.simulate._reference_engine"}
-
-    def njit_identity(*args, **kwargs):
-        if args and callable(args[0]):
-            return args[0]
-        return lambda f: f
-
-    src = src.replace("from numba import njit", "")
-    ns["njit"] = njit_identity
-    exec(compile(src, spec.origin, "exec"), ns)  # noqa: S102 - our own module's source
-    ns["adm_point"] = admmod.adm_point.py_func
-    from flightopt.weather.interp import interp_point
-
-    ns["interp_point"] = interp_point.py_func
-    return ns
+    valid = out[:, L.R_VALID] > 0.5
+    return {"valid": valid, "reason": out[:, L.R_REASON].astype(int), "fuel_kg": out[:, L.R_FUEL],
+            "time_s": out[:, L.R_TIME], "total_cost_kg": out[:, L.R_TC], "vert": vert, "raw": out}
 
 
 def simulate_reference(lat: np.ndarray, vert: np.ndarray, ctx: SimContext) -> np.ndarray:
     """The same algorithm run as plain Python (the backends' physics functions
-    interpreted too): the slow, readable reference. Returns the raw result rows."""
-    ns = _reference_engine()
-    out = np.zeros((lat.shape[0], E.N_RESULT))
-    res = np.zeros(E.N_RESULT)
-    buf = np.zeros((1, E.N_COLS))
-    for k in range(lat.shape[0]):
-        ns["run"](ctx.aircraft.backend_id, ctx.aircraft.params, ctx.w4,
-                  ctx.adm_args, ctx.grid_args, np.asarray(lat[k], dtype=np.int64),
-                  np.array(vert[k], dtype=np.int64), ctx.cf, ctx.ic, ctx.cn, res, buf, buf, False)
-        out[k] = res
-    return out
+    interpreted too; :mod:`flightopt.simulate.reference`): the slow, readable
+    reference. Returns the raw result rows."""
+    from flightopt.simulate import reference
+
+    return reference.run(lat, vert, ctx)[0]

@@ -1,0 +1,93 @@
+"""The simulator's array layouts: the float and integer configuration
+vectors (``cf``, ``ic``), the result vector, the trajectory columns, the
+flight phases and the failure reasons. Plain integers, so the compiled
+kernels read them as constants; :class:`Reason` is the one list of failure
+reasons, produced by the kernels (through the ``WHY_*`` aliases) and printed
+by :func:`reason_text`."""
+
+from __future__ import annotations
+
+from enum import IntEnum
+
+# LLVM fast-math flags of the simulator's kernels: reassociation and friends, but NOT
+# 'nnan'/'ninf' (NaN marks a point outside the forecast; +-inf bounds a
+# single-time forecast's time range)
+FAST = {"nsz", "arcp", "contract", "afn", "reassoc"}
+
+# float configuration vector
+(M0, FUEL0, T0, H0, CAS0, H_END, CAS_END, CI, STEP_ROC, CLIMB_DH, DESC_DH, MAX_DS, ACCEL_ROC, DECEL_ROD, VMO,
+ MMO, MAX_ALT, LEVEL0_FT, DV_STEP, TOD_DM, TOD_DT, MAX_ITER, POLICY, MACH_LO, MACH_HI, N_CF) = range(26)
+# integer configuration vector
+(IC_N, IC_SIDE, IC_NW, IC_INIT_NODE, IC_EOC, IC_NCHANGE, IC_NLEVELS, N_IC) = range(8)
+# result vector
+(R_VALID, R_REASON, R_FUEL, R_TIME, R_TC, R_MASS, R_S_TOC, R_T_TOC, R_S_EOC, R_T_EOC, R_S_TOD, R_T_TOD, R_ITER,
+ R_H_TOC, R_WHERE, R_NREC, R_M_TOC, R_EARLY, N_RESULT) = range(19)
+# trajectory columns
+(C_T, C_S, C_LAT, C_LON, C_H, C_CAS, C_TAS, C_MACH, C_GS, C_MASS, C_FF, C_PHASE, N_COLS) = range(13)
+PH_CLIMB, PH_CRUISE, PH_STEP, PH_ACCEL, PH_DECEL, PH_DESCENT = range(6)
+PHASES = ("climb", "cruise", "step_climb", "accel", "decel", "descent")
+
+
+class Reason(IntEnum):
+    """Why a simulated plan is invalid (0: it is valid)."""
+
+    VALID = 0
+    SPEED_LIMIT = 1
+    CLIMB_MARGIN = 2
+    CANNOT_CLIMB = 3
+    FUEL = 4
+    TOC_LATE = 5
+    TOD_EARLY = 6
+    TOD_NOT_CONVERGED = 7
+    CROSSWIND = 8
+    OUTSIDE_FORECAST = 9
+    CANNOT_DESCEND = 10
+    UNSTABLE_SPEED = 11
+    ABOVE_MAX_ALT = 12
+
+    @property
+    def text(self) -> str:
+        """The reason in words."""
+        return _TEXT[self]
+
+
+_TEXT = {
+    Reason.VALID: 'valid',
+    Reason.SPEED_LIMIT: 'speed above MMO - 0.01 or VMO - 10 kt',
+    Reason.CLIMB_MARGIN: 'no 300 ft/min climb margin at MCRZ thrust, load factor 1.2 (above the ceiling)',
+    Reason.CANNOT_CLIMB: 'cannot climb or accelerate as planned with MCMB thrust',
+    Reason.FUEL: 'needs more fuel than on board',
+    Reason.TOC_LATE: 'top of climb beyond the initial-cruise node',
+    Reason.TOD_EARLY: 'top of descent before the end of cruise',
+    Reason.TOD_NOT_CONVERGED: 'top-of-descent mass/time iteration did not converge',
+    Reason.CROSSWIND: 'cross-wind exceeds the true airspeed',
+    Reason.OUTSIDE_FORECAST: 'point outside the forecast coverage',
+    Reason.CANNOT_DESCEND: 'cannot descend or decelerate at idle as planned',
+    Reason.UNSTABLE_SPEED: 'speed below the minimum-drag speed (unstable)',
+    Reason.ABOVE_MAX_ALT: 'above the maximum operating altitude',
+}
+#: {code: text}, the same table as a plain dict (kept for callers that index by int)
+REASONS = {int(r): r.text for r in Reason}
+
+
+def reason_text(code: int) -> str:
+    """The text of a reason code; 'unknown' for a code that is not one."""
+    try:
+        return Reason(int(code)).text
+    except ValueError:
+        return "unknown"
+
+
+# the kernels' spelling of the reasons (module-level ints: numba freezes them as constants)
+WHY_SPEED_LIMIT = int(Reason.SPEED_LIMIT)
+WHY_CLIMB_MARGIN = int(Reason.CLIMB_MARGIN)
+WHY_CANNOT_CLIMB = int(Reason.CANNOT_CLIMB)
+WHY_FUEL = int(Reason.FUEL)
+WHY_TOC_LATE = int(Reason.TOC_LATE)
+WHY_TOD_EARLY = int(Reason.TOD_EARLY)
+WHY_TOD_NOT_CONVERGED = int(Reason.TOD_NOT_CONVERGED)
+WHY_CROSSWIND = int(Reason.CROSSWIND)
+WHY_OUTSIDE_FORECAST = int(Reason.OUTSIDE_FORECAST)
+WHY_CANNOT_DESCEND = int(Reason.CANNOT_DESCEND)
+WHY_UNSTABLE_SPEED = int(Reason.UNSTABLE_SPEED)
+WHY_ABOVE_MAX_ALT = int(Reason.ABOVE_MAX_ALT)
