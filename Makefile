@@ -4,8 +4,10 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 TSTAMP := $(VENV)/.installed-test
+# the structure checker ships beside the repository (../shared/tools); CI has the same layout
+STRUCTURE ?= $(firstword $(wildcard ../shared/tools/structure.py tools/structure.py))
 
-.PHONY: demo test venv docs fuzz clean clean-cache
+.PHONY: demo test test-fast check venv docs fuzz clean clean-cache
 FUZZ_RUNS ?= 100000
 
 $(BIN)/python:
@@ -25,8 +27,17 @@ venv: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/flightopt demo
 
-test: $(TSTAMP)
+# structure (no import cycles, no module over 600 lines) and lint, then every test
+check: $(TSTAMP)
+	@out=$$($(BIN)/python $(STRUCTURE) src flightopt); if [ -n "$$out" ]; then echo "$$out"; exit 1; fi
+	$(BIN)/ruff check src tests fuzz
+
+test: check
 	$(BIN)/python -m pytest -q -n 2 --dist loadfile
+
+# the developer loop: everything but the end-to-end runs of whole commands (marker `slow`)
+test-fast: check
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile -m "not slow"
 
 fuzz: $(TSTAMP)
 	$(BIN)/python fuzz/run.py --runs $(FUZZ_RUNS)

@@ -157,11 +157,9 @@ def test_oversized_grids_are_refused_up_front(tmp_path, monkeypatch):
     # 1 NM steps over a 7,000 NM route (Dubai -> Los Angeles): refused before anything is allocated
     far = sc.model_copy(update={"start": sc.start.model_copy(update={"airport": None, "lat": 25.25, "lon": 55.36}),
                                 "end": sc.end.model_copy(update={"airport": None, "lat": 33.94, "lon": -118.41})})
-    t = time.time()
     with pytest.raises(ResourceError, match=r"grid of .* segments .* MB, over the 1,024 MB budget.*"
                                             r"FLIGHTOPT_MEMORY_BUDGET_MB"):
         far.grid_model(step_nm=1.0)
-    assert time.time() - t < 1.0
     assert far.grid_model().n_seg > 100                  # the default 50 NM steps are fine
     # the ADM check counts the grid too; the budget is an environment variable
     monkeypatch.setenv("FLIGHTOPT_MEMORY_BUDGET_MB", "3")

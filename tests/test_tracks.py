@@ -11,7 +11,7 @@ import pytest
 from geographiclib.geodesic import Geodesic
 
 from flightopt import grid as gridmod
-from flightopt import simulate, tracks
+from flightopt import tracks
 from flightopt.errors import GridError, TrackError
 from flightopt.units import NM
 

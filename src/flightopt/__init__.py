@@ -6,3 +6,7 @@ interpolation), ``errors`` (typed exceptions) and ``cli``.
 """
 
 __version__ = "0.1.0"
+
+from flightopt.api import plan_flight, rta_options  # noqa: E402  (the one-call API)
+
+__all__ = ["plan_flight", "rta_options", "__version__"]

@@ -104,3 +104,42 @@ def load(name_or_path: str, **kw):
     from flightopt.scenario import load_scenario
 
     return load_scenario(name_or_path, **kw)
+
+
+FLIGHT_OPTIONS = [
+    click.option("--from", "origin", default=None, help="Instead of --scenario: origin ICAO code or 'lat,lon' [deg] "
+                 "(the first 10,000 ft point)."),
+    click.option("--to", "destination", default=None, help="Destination ICAO code or 'lat,lon' [deg] (with --from)."),
+    click.option("--aircraft", "aircraft_type", default=None, help="ICAO aircraft type (with --from), e.g. B77W."),
+    click.option("--departure", default=None, help="UTC time at the first 10,000 ft point (with --from), "
+                 "e.g. 2011-01-15T12:00Z."),
+    click.option("--mass-kg", type=click.FloatRange(min=0.0, min_open=True), default=None,
+                 help="Start mass [kg] (with --from)."),
+    click.option("--fuel-kg", type=click.FloatRange(min=0.0, min_open=True), default=None,
+                 help="Fuel on board [kg] (with --from)."),
+    click.option("--weather", "weather_files", multiple=True, type=click.Path(), default=None,
+                 help="Forecast file(s) (with --from; default: the embedded GFS forecast)."),
+]
+flight_options = with_options(FLIGHT_OPTIONS)
+FLIGHT_KEYS = ("origin", "destination", "aircraft_type", "departure", "mass_kg", "fuel_kg", "weather_files")
+
+
+def scenario_of(o: dict, ci: float | None = None):
+    """The scenario of a run: the bundled/TOML one named by --scenario, or the
+    flight given by --from/--to/--aircraft/--departure/--mass-kg/--fuel-kg
+    (placed on the demo template by the batch rule)."""
+    from flightopt.errors import ScenarioError
+
+    if o.get("origin") is None:
+        return load(o["scenario_name"])
+    missing = [f"--{k.replace('_type', '').replace('_', '-')}" for k in FLIGHT_KEYS[:6] if o.get(k) is None]
+    missing = ["--to" if m == "--destination" else m for m in missing]
+    if missing:
+        raise ScenarioError(f"--from needs {', '.join(missing)} too")
+    if o.get("scenario_name") is not None:
+        raise ScenarioError("give either --scenario or --from/--to, not both")
+    from flightopt.api import flight_scenario
+
+    sc, _ = flight_scenario(o["aircraft_type"], o["origin"], o["destination"], o["departure"], o["mass_kg"],
+                            o["fuel_kg"], 30.0 if ci is None else ci, list(o.get("weather_files") or []) or None)
+    return sc

@@ -7,8 +7,14 @@ import os
 import click
 from rich.table import Table
 
-from flightopt.cli._helpers import SCENARIO_HELP, console, load, resumable, rich_progress
+from flightopt.cli._helpers import (FLIGHT_KEYS, SCENARIO_HELP, console, flight_options, load, resumable,
+                                    rich_progress, scenario_of)
 from flightopt.units import hours_minutes
+
+
+def _flight(given: dict) -> dict:
+    """The --from/--to flight options of a command's arguments (None when not given)."""
+    return {k: (list(given[k]) or None) if k == "weather_files" else given[k] for k in FLIGHT_KEYS}
 
 
 @click.command("optimize")
@@ -22,9 +28,10 @@ from flightopt.units import hours_minutes
 @click.option("--hybrid", is_flag=True, default=None,
               help="GA + DP: every 25 generations the best member's route becomes the exact DP route for its "
                    "vertical plan, and the 5 best vertical plans at the end get theirs (never worse than the GA).")
+@flight_options
 @resumable
-def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybrid, out_dir, checkpoint_every, resume,
-                 max_wall_s):
+def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybrid, origin, destination, aircraft_type,
+                 departure, mass_kg, fuel_kg, weather_files, out_dir, checkpoint_every, resume, max_wall_s):
     """Find the flight plan (route through the grid and altitude/speed profile)
     of minimum total cost = fuel [kg] + CI [kg/min] x time [min] with the
     genetic algorithm, and compare it with the best great-circle plan at one
@@ -34,19 +41,27 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybri
     and --resume DIR continues from the last checkpoint to the same result as
     an uninterrupted run.
 
+    Without a scenario file: --from/--to/--aircraft/--departure/--mass-kg/
+    --fuel-kg [--weather F...] place the flight on the demo template (change
+    points by the batch rule: initial cruise 400 NM, every 250 NM, EOC 400 NM
+    before the end).
+
     Example: flightopt optimize --scenario demo --ci 30 --seed 1 --out opt/
+
+    Example: flightopt optimize --from EGLL --to KJFK --aircraft B77W --departure 2011-01-15T12:00Z
+    --mass-kg 301800 --fuel-kg 100000 --ci 30 --out opt/
     """
     from flightopt.workflows.common import run_options
     from flightopt.workflows.optimize import OptimizeSettings, optimize
 
     o = run_options(out_dir, resume, {"scenario_name": scenario_name, "ci": ci, "seed": seed,
                                        "population": population, "generations": generations, "policy": policy,
-                                       "hybrid": hybrid, "out_dir": out_dir},
+                                       "hybrid": hybrid, "out_dir": out_dir, **_flight(locals())},
                      {"seed": 1, "population": 30, "generations": 500, "policy": "ncfp", "hybrid": False}, "optimize")
     st = OptimizeSettings(ci=o["ci"], seed=o["seed"], population=o["population"], generations=o["generations"],
                           policy=o["policy"], hybrid=o.get("hybrid", False), checkpoint_every=checkpoint_every,
                           resume=resume is not None, max_wall_s=max_wall_s)
-    s = optimize(load(o["scenario_name"]), st, out_dir=o["out_dir"], progress=rich_progress()).summary
+    s = optimize(scenario_of(o, o["ci"]), st, out_dir=o["out_dir"], progress=rich_progress()).summary
     out_dir = o["out_dir"]
     table = Table(title=f"{s['scenario']}: CI {s['ci']:g}, seed {s['seed']}, {s['policy']}"
                   + (", GA + DP" if s["hybrid"] else ""), show_header=True)
@@ -81,9 +96,11 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybri
 @click.option("--hybrid", is_flag=True, default=None,
               help="GA + DP: each filled window's vertical plan then gets the DP's minimum-fuel route for that "
                    "window; the window keeps the better plan.")
+@flight_options
 @resumable
 def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, population, generations, hybrid,
-            out_dir, checkpoint_every, resume, max_wall_s):
+            origin, destination, aircraft_type, departure, mass_kg, fuel_kg, weather_files, out_dir, checkpoint_every,
+            resume, max_wall_s):
     """One minimum-fuel plan per Required-Time-of-Arrival window at WPT_final
     (the thesis' NSGA-II variant): a dispatcher can pick the next window's plan
     when ATC refuses one. Writes rta_options.csv (window, arrival UTC, fuel kg,
@@ -93,6 +110,8 @@ def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, 
     write the windows filled so far; --resume DIR continues a killed run from
     its last checkpoint to the same result as an uninterrupted run.
 
+    Without a scenario file: --from/--to/... as for `optimize`.
+
     Example: flightopt rta --scenario demo --windows 31 --window-s 20 --rta0 auto --out rta/
     """
     from flightopt.workflows.common import run_options
@@ -101,13 +120,13 @@ def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, 
     o = run_options(out_dir, resume, {"scenario_name": scenario_name, "windows": windows, "window_s": window_s,
                                        "rta0": rta0, "window_list": window_list, "variant": variant, "seed": seed,
                                        "population": population, "generations": generations, "hybrid": hybrid,
-                                       "out_dir": out_dir},
+                                       "out_dir": out_dir, **_flight(locals())},
                      {"variant": 1, "seed": 1, "population": 62, "hybrid": False}, "rta")
     st = RTARunSettings(windows=o["windows"], window_s=o["window_s"], rta0=o["rta0"], window_list=o["window_list"],
                         variant=o["variant"], seed=o["seed"], population=o["population"],
                         generations=o["generations"], hybrid=o.get("hybrid", False),
                         checkpoint_every=checkpoint_every, resume=resume is not None, max_wall_s=max_wall_s)
-    rr = rta_options(load(o["scenario_name"]), st, out_dir=o["out_dir"], progress=rich_progress())
+    rr = rta_options(scenario_of(o), st, out_dir=o["out_dir"], progress=rich_progress())
     summary, rows = rr.summary, rr.rows
     _print_rta(summary, rows, o["variant"], o["seed"], o["out_dir"])
 

@@ -34,7 +34,7 @@ from numba import njit
 from flightopt import atmosphere
 from flightopt.errors import WeatherCoverageError
 from flightopt.units import FT
-from flightopt.weather.interp import cell, interp_point, locate
+from flightopt.weather.interp import interp_point, locate
 
 
 @dataclass(frozen=True, eq=False)

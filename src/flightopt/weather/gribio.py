@@ -265,60 +265,65 @@ def read_xarray(path: str, kind: str, bbox=None, levels_pa=None, time_window=Non
         first = str(e).strip().splitlines()[0] if str(e).strip() else ""
         raise WeatherError(f"{path}: cannot open as {kind} ({type(e).__name__}: {first})") from None
     with ds:
-        names = set(ds.variables)
-        vnames = {v: _pick(names, _NC_VARS[v], f"variable {v}", path) for v in VARIABLES}
-        latn = _pick(names, _NC_LAT, "latitude coordinate", path)
-        lonn = _pick(names, _NC_LON, "longitude coordinate", path)
-        levn = _pick(names, _NC_LEV, "pressure-level coordinate", path)
-        lev = np.atleast_1d(np.asarray(ds[levn].values, dtype=np.float64))
-        lev_units = str(ds[levn].attrs.get("units", "hPa"))
-        if lev_units in ("Pa", "pascal", "Pascal"):
-            lev_pa = lev
-        elif lev_units in ("hPa", "millibar", "mbar", "mb", "hectopascal"):
-            lev_pa = lev * 100.0
-        else:
-            raise WeatherError(f"{path}: pressure levels in unit {lev_units!r}; need hPa or Pa")
-        timen = next((c for c in _NC_TIME if c in names), None)
-        if timen is None:
-            raise WeatherError(f"{path}: no valid time (looked for {', '.join(_NC_TIME)})")
-        times = np.atleast_1d(np.asarray(ds[timen].values).astype("datetime64[s]"))
-        lats = np.asarray(ds[latn].values, dtype=np.float64)
-        lons = np.asarray(ds[lonn].values, dtype=np.float64)
-        if lats.ndim != 1 or lons.ndim != 1:
-            raise WeatherError(f"{path}: latitude/longitude are not 1-D; need a regular lat-lon grid")
-        lons = np.unwrap(lons, period=360.0) if lons.size > 1 else lons
-        geom = Geometry(lats=lats, lons=lons, lat_flip=bool(lats.size > 1 and lats[0] > lats[-1]),
-                        lon_flip=bool(lons.size > 1 and lons[0] > lons[-1]))
-        out = RawFields(source=path, geometry=geom, selection=select(geom, bbox, path))
-        want = None if levels_pa is None else {float(p) for p in levels_pa}
-        keep_t = bracket(times, time_window) if time_window is not None else None
-        for v in VARIABLES:
-            da = ds[vnames[v]]
-            units = str(da.attrs.get("units", ""))
-            if units and units not in _NC_UNITS[v]:
-                raise WeatherError(f"{path}: variable {vnames[v]} has unit {units!r}; "
-                                   f"need {sorted(_NC_UNITS[v])[0]}")
-            dims = set(da.dims)
-            order = [d for d in (timen, levn, latn, lonn) if d in dims]
-            extra = dims - set(order)
-            if extra:
-                raise WeatherError(f"{path}: variable {vnames[v]} has unexpected dimensions {sorted(extra)}")
-            if latn not in dims or lonn not in dims:
-                raise WeatherError(f"{path}: variable {vnames[v]} is not on the latitude/longitude grid")
-            da = da.transpose(*order)
-            for it, t in enumerate(times):
-                if keep_t is not None and t not in keep_t:
+        return read_dataset(ds, path, bbox, levels_pa, time_window)
+
+
+def read_dataset(ds, path: str, bbox=None, levels_pa=None, time_window=None) -> RawFields:
+    """T/U/V on pressure levels from an open xarray Dataset (``path`` names it in errors)."""
+    names = set(ds.variables)
+    vnames = {v: _pick(names, _NC_VARS[v], f"variable {v}", path) for v in VARIABLES}
+    latn = _pick(names, _NC_LAT, "latitude coordinate", path)
+    lonn = _pick(names, _NC_LON, "longitude coordinate", path)
+    levn = _pick(names, _NC_LEV, "pressure-level coordinate", path)
+    lev = np.atleast_1d(np.asarray(ds[levn].values, dtype=np.float64))
+    lev_units = str(ds[levn].attrs.get("units", "hPa"))
+    if lev_units in ("Pa", "pascal", "Pascal"):
+        lev_pa = lev
+    elif lev_units in ("hPa", "millibar", "mbar", "mb", "hectopascal"):
+        lev_pa = lev * 100.0
+    else:
+        raise WeatherError(f"{path}: pressure levels in unit {lev_units!r}; need hPa or Pa")
+    timen = next((c for c in _NC_TIME if c in names), None)
+    if timen is None:
+        raise WeatherError(f"{path}: no valid time (looked for {', '.join(_NC_TIME)})")
+    times = np.atleast_1d(np.asarray(ds[timen].values).astype("datetime64[s]"))
+    lats = np.asarray(ds[latn].values, dtype=np.float64)
+    lons = np.asarray(ds[lonn].values, dtype=np.float64)
+    if lats.ndim != 1 or lons.ndim != 1:
+        raise WeatherError(f"{path}: latitude/longitude are not 1-D; need a regular lat-lon grid")
+    lons = np.unwrap(lons, period=360.0) if lons.size > 1 else lons
+    geom = Geometry(lats=lats, lons=lons, lat_flip=bool(lats.size > 1 and lats[0] > lats[-1]),
+                    lon_flip=bool(lons.size > 1 and lons[0] > lons[-1]))
+    out = RawFields(source=path, geometry=geom, selection=select(geom, bbox, path))
+    want = None if levels_pa is None else {float(p) for p in levels_pa}
+    keep_t = bracket(times, time_window) if time_window is not None else None
+    for v in VARIABLES:
+        da = ds[vnames[v]]
+        units = str(da.attrs.get("units", ""))
+        if units and units not in _NC_UNITS[v]:
+            raise WeatherError(f"{path}: variable {vnames[v]} has unit {units!r}; "
+                               f"need {sorted(_NC_UNITS[v])[0]}")
+        dims = set(da.dims)
+        order = [d for d in (timen, levn, latn, lonn) if d in dims]
+        extra = dims - set(order)
+        if extra:
+            raise WeatherError(f"{path}: variable {vnames[v]} has unexpected dimensions {sorted(extra)}")
+        if latn not in dims or lonn not in dims:
+            raise WeatherError(f"{path}: variable {vnames[v]} is not on the latitude/longitude grid")
+        da = da.transpose(*order)
+        for it, t in enumerate(times):
+            if keep_t is not None and t not in keep_t:
+                continue
+            for il, p in enumerate(lev_pa):
+                if want is not None and p not in want:
                     continue
-                for il, p in enumerate(lev_pa):
-                    if want is not None and p not in want:
-                        continue
-                    sel = {}
-                    if timen in dims:
-                        sel[timen] = it
-                    if levn in dims:
-                        sel[levn] = il
-                    arr = np.asarray(da.isel(sel).values, dtype=np.float64)
-                    out.fields[(v, t, float(p))] = out.selection.apply(arr)
+                sel = {}
+                if timen in dims:
+                    sel[timen] = it
+                if levn in dims:
+                    sel[levn] = il
+                arr = np.asarray(da.isel(sel).values, dtype=np.float64)
+                out.fields[(v, t, float(p))] = out.selection.apply(arr)
     if not out.fields:
         raise WeatherError(f"{path}: none of the requested levels are in the file")
     return out

@@ -215,6 +215,15 @@ def load(paths=None, *, bbox=None, levels_hpa=None, time_window=None) -> Weather
     return _stack(raws, levels_pa)
 
 
+def from_xarray(ds, *, bbox=None, levels_hpa=None, name: str = "<xarray.Dataset>") -> WeatherGrid:
+    """A :class:`WeatherGrid` from an xarray Dataset holding temperature [K]
+    and wind components [m/s] on pressure levels (the names and units
+    :func:`load` accepts in NetCDF files), e.g. one a user opened with
+    cfgrib or built in memory. ``bbox`` and ``levels_hpa`` as in :func:`load`."""
+    levels_pa = None if levels_hpa is None else [float(x) * 100.0 for x in levels_hpa]
+    return _stack([gribio.read_dataset(ds, name, bbox=bbox, levels_pa=levels_pa)], levels_pa)
+
+
 def _stack(raws, levels_pa) -> WeatherGrid:
     sel = raws[0].selection
     fields = {}

@@ -104,10 +104,11 @@ def run_options(out_dir: str | None, resume: str | None, given: dict, defaults: 
     or with ``resume`` (a folder) those stored in its run.json (options given
     again must agree with them)."""
     if not resume:
-        missing = [k for k in ("scenario_name", "out_dir") if given.get(k) is None]
+        missing = [k for k in ("scenario_name", "out_dir") if given.get(k) is None
+                   and not (k == "scenario_name" and given.get("origin") is not None)]
         if missing:
             raise CheckpointError(f"{command}: missing option {'--scenario' if 'scenario_name' in missing else '--out'}"
-                                  " (or --resume DIR)")
+                                  " (or --from/--to ..., or --resume DIR)")
         opts = {k: (given[k] if given.get(k) is not None else defaults.get(k)) for k in set(given) | set(defaults)}
         os.makedirs(opts["out_dir"], exist_ok=True)
         with open(os.path.join(opts["out_dir"], "run.json"), "w") as fh:

@@ -65,12 +65,13 @@ class OptimizeResult:
 
 
 def optimize(scenario, settings: OptimizeSettings = OptimizeSettings(), *, out_dir: str | None = None,
-             progress: ProgressFactory = no_progress) -> OptimizeResult:
+             progress: ProgressFactory = no_progress, weather=None) -> OptimizeResult:
     """Minimum total cost = fuel [kg] + CI [kg/min] x time [min] for
     ``scenario`` (a validated Scenario) with the GA; compares with the best
     great-circle plan at one level and Mach. With ``out_dir`` the files are
     written there (and checkpoints, if asked); the returned summary then also
-    holds the route and the TOC/EOC/TOD points."""
+    holds the route and the TOC/EOC/TOD points. ``weather``: an already
+    loaded forecast (a WeatherGrid) instead of the scenario's files."""
     from flightopt import checkpoint as ckpt
     from flightopt import simulate as sim
 
@@ -78,7 +79,7 @@ def optimize(scenario, settings: OptimizeSettings = OptimizeSettings(), *, out_d
     s = settings
     ci = sc.cost.ci if s.ci is None else s.ci
     gs = ga_settings(s.population, s.generations, s.policy, s.hybrid)
-    ctx = sim.context(sc, policy=s.policy)
+    ctx = sim.context(sc, policy=s.policy, weather=weather)
     with progress("ga", s.generations, best=float("nan"), valid=0.0) as update:
         res = ga.run(ctx, ci, gs, seed=s.seed,
                      progress=lambda g, b, v: update(completed=g, best=b, valid=v),

@@ -60,7 +60,7 @@ def _status(res) -> list[str]:
 
 
 def rta_options(scenario, settings: RTARunSettings = RTARunSettings(), *, out_dir: str,
-                progress: ProgressFactory = no_progress) -> RTARunResult:
+                progress: ProgressFactory = no_progress, weather=None) -> RTARunResult:
     """Fill the windows of ``scenario`` with minimum-fuel plans and write
     rta_options.csv, plans/, objective_space.png, evolution.png and
     summary.json into ``out_dir``."""
@@ -72,7 +72,7 @@ def rta_options(scenario, settings: RTARunSettings = RTARunSettings(), *, out_di
     s = settings
     t_wall = time.perf_counter()
     sc = scenario
-    ctx = sim.context(sc)
+    ctx = sim.context(sc, weather=weather)
     t0 = sc.start.time_s
     n_win = s.windows or sc.rta.windows
     width = s.window_s or sc.rta.window_s
