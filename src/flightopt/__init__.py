@@ -5,7 +5,7 @@ The package is organised by physical concern (see docs/architecture.md):
 interpolation), ``errors`` (typed exceptions) and ``cli``.
 """
 
-__version__ = "0.1.0"
+from flightopt._version import __version__  # noqa: E402
 
 from flightopt.api import plan_flight, rta_options  # noqa: E402  (the one-call API)
 

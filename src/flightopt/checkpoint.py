@@ -18,7 +18,7 @@ import tempfile
 
 import numpy as np
 
-from flightopt import __version__
+from flightopt._version import __version__
 from flightopt.errors import CheckpointError
 
 NAME = "checkpoint.npz"

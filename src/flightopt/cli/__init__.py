@@ -10,7 +10,7 @@ import sys
 
 import click
 
-from flightopt import __version__
+from flightopt._version import __version__
 from flightopt.cli._helpers import Group
 from flightopt.cli.aircraft_cmds import aircraft
 from flightopt.cli.batch_cmd import batch_cmd
