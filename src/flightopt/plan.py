@@ -22,6 +22,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from numba.extending import register_jitable
+
 from flightopt import geo
 from flightopt.errors import PlanError
 
@@ -198,6 +200,67 @@ class FlightPlan:
 
 
 # ---------------------------------------------------------------- batch encoding
+# ---------------------------------------------------------------- the encoded vertical row
+# A vertical plan of K cruise sections is one int row of v_width(K) = 5 + 2 K values:
+#   [climb CAS kt, climb Mach x1000, K altitudes / 1000 ft, K Machs x1000,
+#    final Mach x1000, descent Mach x1000, descent CAS kt].
+# These helpers are the one place that knows the positions; they work from
+# Python and inside the compiled kernels (register_jitable).
+V_CLIMB_CAS = 0
+V_CLIMB_MACH = 1
+
+
+@register_jitable
+def v_alt(K: int, k: int) -> int:
+    """Position of section k's cruise altitude (thousands of ft)."""
+    return 2 + k
+
+
+@register_jitable
+def v_mach(K: int, k: int) -> int:
+    """Position of section k's cruise Mach (x1000)."""
+    return 2 + K + k
+
+
+@register_jitable
+def v_final_mach(K: int) -> int:
+    """Position of the final-segment Mach (EOC -> TOD, x1000)."""
+    return 2 + 2 * K
+
+
+@register_jitable
+def v_descent_mach(K: int) -> int:
+    """Position of the descent Mach (x1000)."""
+    return 3 + 2 * K
+
+
+@register_jitable
+def v_descent_cas(K: int) -> int:
+    """Position of the descent CAS (kt)."""
+    return 4 + 2 * K
+
+
+@register_jitable
+def v_width(K: int) -> int:
+    """Length of the row."""
+    return 5 + 2 * K
+
+
+def v_sections(width: int) -> int:
+    """K, the number of cruise sections, of a row of ``width`` values."""
+    return (width - 5) // 2
+
+
+def v_alts(K: int, first: int = 0) -> slice:
+    """The cruise altitudes of sections first..K-1."""
+    return slice(v_alt(K, first), v_alt(K, K))
+
+
+def v_machs(K: int, first: int = 0) -> slice:
+    """The cruise Machs of sections first..K-1."""
+    return slice(v_mach(K, first), v_mach(K, K))
+
+
 def encode(plans) -> tuple[np.ndarray, np.ndarray]:
     """Plans -> (lateral int16 (N, nodes), vertical int32 (N, 5 + 2 K)).
 
@@ -217,13 +280,13 @@ def encode(plans) -> tuple[np.ndarray, np.ndarray]:
 
 def decode(lat: np.ndarray, vert: np.ndarray) -> list[FlightPlan]:
     """Inverse of :func:`encode`."""
-    k = (vert.shape[1] - 5) // 2
+    k = v_sections(vert.shape[1])
     out = []
     for row_l, row_v in zip(lat, vert):
         out.append(FlightPlan(LateralPlan(tuple(int(x) for x in row_l)), VerticalPlan(
-            climb_cas_kt=int(row_v[0]), climb_mach=row_v[1] / 1000.0,
-            cruise_alt_ft=tuple(int(a) * 1000 for a in row_v[2:2 + k]),
-            cruise_mach=tuple(m / 1000.0 for m in row_v[2 + k:2 + 2 * k]),
-            final_mach=row_v[2 + 2 * k] / 1000.0, descent_mach=row_v[3 + 2 * k] / 1000.0,
-            descent_cas_kt=int(row_v[4 + 2 * k]))))
+            climb_cas_kt=int(row_v[V_CLIMB_CAS]), climb_mach=row_v[V_CLIMB_MACH] / 1000.0,
+            cruise_alt_ft=tuple(int(a) * 1000 for a in row_v[v_alts(k)]),
+            cruise_mach=tuple(m / 1000.0 for m in row_v[v_machs(k)]),
+            final_mach=row_v[v_final_mach(k)] / 1000.0, descent_mach=row_v[v_descent_mach(k)] / 1000.0,
+            descent_cas_kt=int(row_v[v_descent_cas(k)]))))
     return out

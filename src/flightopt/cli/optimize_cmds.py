@@ -13,8 +13,9 @@ from flightopt.units import hours_minutes
 
 
 def _flight(given: dict) -> dict:
-    """The --from/--to flight options of a command's arguments (None when not given)."""
-    return {k: (list(given[k]) or None) if k == "weather_files" else given[k] for k in FLIGHT_KEYS}
+    """The --from/--to flight options given on the command line (run.json records only those)."""
+    out = {k: (list(given[k]) or None) if k == "weather_files" else given[k] for k in FLIGHT_KEYS}
+    return {k: v for k, v in out.items() if v is not None}
 
 
 @click.command("optimize")

@@ -12,8 +12,10 @@ import math
 import numpy as np
 from numba import njit
 
+from flightopt.plan import V_CLIMB_MACH, v_alt, v_descent_cas, v_descent_mach, v_final_mach, v_mach
 from flightopt.simulate import engine as E
 from flightopt.simulate import layout as LY
+from flightopt.units import FT, KT_4DP
 
 FINISH_DEPTH = 3          # labels this many segments before WPT_final are finished along every remaining path
 MAX_SUPER = 6             # deepest continuation of a manoeuvre (segments)
@@ -79,11 +81,11 @@ def _open_section(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, cs
     if cs + 1 < K:
         m, t, s, nr, code = E.section_start(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, alt[cs],
                                              mach[cs], alt[cs + 1], mach[cs + 1], buf, nr0, rec0)
-        return m, t, s, code, alt[cs + 1] * 0.3048, mach[cs + 1], level[cs + 1]
+        return m, t, s, code, alt[cs + 1] * FT, mach[cs + 1], level[cs + 1]
     m, t, s, nr, code = E.speed_change(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s,
-                                        alt[K - 1] * 0.3048, mach[K - 1], final_mach, buf, nr0, rec0,
+                                        alt[K - 1] * FT, mach[K - 1], final_mach, buf, nr0, rec0,
                                         E.as_flag(cf, False))
-    return m, t, s, code, alt[K - 1] * 0.3048, final_mach, level[K - 1]
+    return m, t, s, code, alt[K - 1] * FT, final_mach, level[K - 1]
 
 
 @njit(cache=True, error_model='numpy', fastmath=LY.FAST, _nrt=False)
@@ -141,14 +143,14 @@ def label_search(b, P, w4, adm, grid, maxoff, kind, sec_of, sec_end, vert, cf, i
     mach = np.empty(K)
     level = np.empty(K, dtype=np.int64)
     for k in range(K):
-        alt[k] = vert[2 + k] * 1000.0
-        mach[k] = vert[2 + K + k] / 1000.0
+        alt[k] = vert[v_alt(K, k)] * 1000.0
+        mach[k] = vert[v_mach(K, k)] / 1000.0
         level[k] = E.level_index(cf, ic, alt[k])
-    climb_mach = vert[1] / 1000.0
-    final_mach = vert[2 + 2 * K] / 1000.0
-    desc_mach = vert[3 + 2 * K] / 1000.0
-    desc_cas = vert[4 + 2 * K] * 0.514444
-    h_c = alt[K - 1] * 0.3048
+    climb_mach = vert[V_CLIMB_MACH] / 1000.0
+    final_mach = vert[v_final_mach(K)] / 1000.0
+    desc_mach = vert[v_descent_mach(K)] / 1000.0
+    desc_cas = vert[v_descent_cas(K)] * KT_4DP
+    h_c = alt[K - 1] * FT
     stats = np.zeros(N_S)
     head = -np.ones(n + 1, dtype=np.int64)
     lab = np.empty((4096, N_L))
@@ -223,7 +225,7 @@ def label_search(b, P, w4, adm, grid, maxoff, kind, sec_of, sec_end, vert, cf, i
                             m, t, s, nr, code = E.section_start(b, P, w4, adm, cf, c1, la, lo, ad, aa, ni, m, t,
                                                                  s, alt[0], climb_mach, alt[0], mach[0], buf, nr0,
                                                                  rec0)
-                        hs = alt[0] * 0.3048
+                        hs = alt[0] * FT
                         mq = mach[0]
                         lv = level[0]
                     else:                                   # K_START: section sec; K_EOC: the final one
@@ -278,7 +280,7 @@ def label_search(b, P, w4, adm, grid, maxoff, kind, sec_of, sec_end, vert, cf, i
                 mq = final_mach
                 lv = level[K - 1]
             else:
-                hs = alt[sec] * 0.3048
+                hs = alt[sec] * FT
                 mq = mach[sec]
                 lv = level[sec]
             cols[0] = j0

@@ -11,8 +11,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from flightopt import atmosphere as isa
-from flightopt.plan import FlightPlan, LateralPlan, VerticalPlan
-from flightopt.simulate import layout as L
+from flightopt.plan import (V_CLIMB_CAS, V_CLIMB_MACH, FlightPlan, LateralPlan, VerticalPlan, v_alt, v_alts, v_descent_cas,
+                           v_descent_mach, v_final_mach, v_mach, v_machs, v_width)
 from flightopt.units import FT, KT
 
 
@@ -41,7 +41,7 @@ def envelope_for(ctx) -> Envelope:
     levels = v.cruise_levels_ft()
     c = g.side
     la, lo = g.lat[:, c], g.lon[:, c]
-    temps = np.array([float(np.mean(wx.interp(la, lo, isa.pressure(a * FT), ctx.cf[L.T0])[0])) for a in levels])
+    temps = np.array([float(np.mean(wx.interp(la, lo, isa.pressure(a * FT), ctx.start_time_s)[0])) for a in levels])
     m0 = _mass_after_climb(ctx, float(levels[0]))
     # trip-fuel estimate: level flight at mid-range conditions over the orthodrome, no wind
     h = 35_000 * FT
@@ -185,12 +185,12 @@ def vertical_crossover(rng, a: np.ndarray, b: np.ndarray, K: int) -> np.ndarray:
     altitude below the altitude at the crossover node."""
     c = int(rng.integers(1, K)) if K > 1 else 1
     child = a.copy()
-    child[2 + c:2 + K] = b[2 + c:2 + K]                 # altitudes (thousands of ft)
-    child[2 + K + c:2 + 2 * K] = b[2 + K + c:2 + 2 * K]  # Machs
-    child[2 + 2 * K:] = b[2 + 2 * K:]                    # final Mach, descent Mach, descent CAS
-    alts = child[2:2 + K]
+    child[v_alts(K, c)] = b[v_alts(K, c)]               # altitudes (thousands of ft)
+    child[v_machs(K, c)] = b[v_machs(K, c)]             # Machs
+    child[v_final_mach(K):] = b[v_final_mach(K):]        # final Mach, descent Mach, descent CAS
+    alts = child[v_alts(K)]
     _raise_tail(alts, c)
-    child[2:2 + K] = alts
+    child[v_alts(K)] = alts
     return child
 
 
@@ -250,64 +250,65 @@ def vertical_mutation(rng, a: np.ndarray, K: int, env: Envelope, bounds: Bounds,
     if phase == 0:
         which = int(rng.integers(0, 3))
         if which == 0:
-            child[0] = _draw(rng, child[0], *bounds.climb_cas, uniform_share=u)
+            child[V_CLIMB_CAS] = _draw(rng, child[V_CLIMB_CAS], *bounds.climb_cas, uniform_share=u)
         elif which == 1:
-            child[1] = _draw(rng, child[1], *bounds.climb_mach, uniform_share=u)
+            child[V_CLIMB_MACH] = _draw(rng, child[V_CLIMB_MACH], *bounds.climb_mach, uniform_share=u)
         else:
             _mutate_section(rng, child, 0, K, env, bounds, template, lv0, alt=True, u=u)
     elif phase == 1:
         k = int(rng.integers(0, K + 1))              # K = the final (EOC -> TOD) Mach
         if k == K:
-            child[2 + 2 * K] = _draw(rng, child[2 + 2 * K], *bounds.cruise_mach, uniform_share=u)
+            child[v_final_mach(K)] = _draw(rng, child[v_final_mach(K)], *bounds.cruise_mach, uniform_share=u)
         else:
             _mutate_section(rng, child, k, K, env, bounds, template, lv0, alt=bool(rng.integers(0, 2)), u=u)
     else:
         if rng.integers(0, 2):
-            child[4 + 2 * K] = _draw(rng, child[4 + 2 * K], *bounds.descent_cas, uniform_share=u)
+            child[v_descent_cas(K)] = _draw(rng, child[v_descent_cas(K)], *bounds.descent_cas, uniform_share=u)
         else:
-            child[3 + 2 * K] = _draw(rng, child[3 + 2 * K], *bounds.descent_mach, uniform_share=u)
+            child[v_descent_mach(K)] = _draw(rng, child[v_descent_mach(K)], *bounds.descent_mach, uniform_share=u)
     return child
 
 
 def _mutate_section(rng, child, k, K, env, bounds, template, lv0, alt: bool, u=None):
     m = env.mass_at_node[_node_of_section(template, k)]
     if alt:
-        lo_level = 0 if k == 0 else int(child[2 + k - 1]) - lv0
+        lo_level = 0 if k == 0 else int(child[v_alt(K, k - 1)]) - lv0
         cand = [j for j in range(max(lo_level, 0), env.levels_ft.size) if np.isfinite(env.mach_range(j, m)[0])]
         if not cand:
             cand = list(range(max(lo_level, 0), env.levels_ft.size))
         j = int(rng.choice(cand))
-        j_old = int(child[2 + k]) - lv0
-        delta = lv0 + j - int(child[2 + k])
+        j_old = int(child[v_alt(K, k)]) - lv0
+        delta = lv0 + j - int(child[v_alt(K, k)])
         if rng.random() < 0.5:      # shift the whole tail by the same amount (like the lateral mutation)
-            child[2 + k:2 + K] = np.clip(child[2 + k:2 + K] + delta, lv0, lv0 + env.levels_ft.size - 1)
-        child[2 + k] = lv0 + j
-        alts = child[2:2 + K]
+            child[v_alts(K, k)] = np.clip(child[v_alts(K, k)] + delta, lv0, lv0 + env.levels_ft.size - 1)
+        child[v_alt(K, k)] = lv0 + j
+        alts = child[v_alts(K)]
         _raise_tail(alts, k + 1)
-        child[2:2 + K] = alts
+        child[v_alts(K)] = alts
         lo, hi = env.mach_range(j, m)
         if np.isfinite(lo):
-            mach = int(round(child[2 + K + k]))
+            mach = int(round(child[v_mach(K, k)]))
             lo0, hi0 = env.mach_range(j_old, m) if 0 <= j_old < env.levels_ft.size else (np.nan, np.nan)
             if np.isfinite(lo0) and hi0 > lo0:
                 # keep the Mach's place in the valid range (a speed at the top stays at the top)
                 f = min(max((mach / 1000.0 - lo0) / (hi0 - lo0), 0.0), 1.0)
-                child[2 + K + k] = int(round((lo + f * (hi - lo)) * 1000))
+                child[v_mach(K, k)] = int(round((lo + f * (hi - lo)) * 1000))
             elif not lo * 1000 - 1e-9 <= mach <= hi * 1000 + 1e-9:
-                child[2 + K + k] = int(rng.integers(int(np.ceil(lo * 1000 - 1e-9)), int(np.floor(hi * 1000 + 1e-9)) + 1))
+                child[v_mach(K, k)] = int(rng.integers(int(np.ceil(lo * 1000 - 1e-9)), int(np.floor(hi * 1000 + 1e-9)) + 1))
     else:
-        j = int(child[2 + k]) - lv0
+        j = int(child[v_alt(K, k)]) - lv0
         lo, hi = env.mach_range(j, m) if 0 <= j < env.levels_ft.size else (np.nan, np.nan)
         if np.isfinite(lo):
             a, b = int(np.ceil(lo * 1000 - 1e-9)), int(np.floor(hi * 1000 + 1e-9))
         else:
             a, b = bounds.cruise_mach
-        old = int(child[2 + K + k])
-        child[2 + K + k] = _draw(rng, old, a, max(a, b), uniform_share=u)
+        old = int(child[v_mach(K, k)])
+        child[v_mach(K, k)] = _draw(rng, old, a, max(a, b), uniform_share=u)
         if rng.random() < 0.5:      # the same speed change for every later section (and the final Mach)
-            delta = int(child[2 + K + k]) - old
+            delta = int(child[v_mach(K, k)]) - old
             lo_m, hi_m = bounds.cruise_mach
-            child[2 + K + k + 1:3 + 2 * K] = np.clip(child[2 + K + k + 1:3 + 2 * K] + delta, lo_m, hi_m)
+            tail = slice(v_mach(K, k + 1), v_final_mach(K) + 1)        # later Machs and the final Mach
+            child[tail] = np.clip(child[tail] + delta, lo_m, hi_m)
 
 
 @dataclass(frozen=True, eq=False)
@@ -344,7 +345,7 @@ def random_vertical_row(rng, tab: SectionTable, bounds: Bounds) -> np.ndarray:
     inside the envelope: the initial level among those valid for the mass after
     the climb, then per section stay or climb one or two levels where valid."""
     K, L = tab.valid.shape
-    row = np.empty(5 + 2 * K, dtype=np.int64)
+    row = np.empty(v_width(K), dtype=np.int64)
     li = -1
     for k in range(K):
         ok = np.flatnonzero(tab.valid[k, max(li, 0):]) + max(li, 0)
@@ -357,16 +358,16 @@ def random_vertical_row(rng, tab: SectionTable, bounds: Bounds) -> np.ndarray:
             else:
                 j = int(rng.choice(up))
         li = j
-        row[2 + k] = tab.lv0 + j
+        row[v_alt(K, k)] = tab.lv0 + j
         if tab.valid[k, j]:
-            row[2 + K + k] = int(rng.integers(tab.lo[k, j], tab.hi[k, j] + 1))
+            row[v_mach(K, k)] = int(rng.integers(tab.lo[k, j], tab.hi[k, j] + 1))
         else:
-            row[2 + K + k] = int(rng.integers(bounds.cruise_mach[0], bounds.cruise_mach[1] + 1))
-    row[0] = int(rng.integers(bounds.climb_cas[0], bounds.climb_cas[1] + 1))
-    row[1] = int(rng.integers(max(bounds.climb_mach[0], 700), bounds.climb_mach[1] + 1))
-    row[2 + 2 * K] = row[1 + 2 * K]                     # final Mach = last section's
-    row[3 + 2 * K] = int(rng.integers(max(bounds.descent_mach[0], 700), bounds.descent_mach[1] + 1))
-    row[4 + 2 * K] = int(rng.integers(bounds.descent_cas[0], bounds.descent_cas[1] + 1))
+            row[v_mach(K, k)] = int(rng.integers(bounds.cruise_mach[0], bounds.cruise_mach[1] + 1))
+    row[V_CLIMB_CAS] = int(rng.integers(bounds.climb_cas[0], bounds.climb_cas[1] + 1))
+    row[V_CLIMB_MACH] = int(rng.integers(max(bounds.climb_mach[0], 700), bounds.climb_mach[1] + 1))
+    row[v_final_mach(K)] = row[v_mach(K, K - 1)]        # final Mach = last section's
+    row[v_descent_mach(K)] = int(rng.integers(max(bounds.descent_mach[0], 700), bounds.descent_mach[1] + 1))
+    row[v_descent_cas(K)] = int(rng.integers(bounds.descent_cas[0], bounds.descent_cas[1] + 1))
     return row
 
 
@@ -376,14 +377,14 @@ def random_speeds_row(rng, tab: SectionTable, bounds: Bounds, alts) -> np.ndarra
     the envelope at their section's level where it has a valid speed."""
     K = tab.valid.shape[0]
     row = random_vertical_row(rng, tab, bounds)
-    row[2:2 + K] = np.asarray(alts, dtype=np.int64)
+    row[v_alts(K)] = np.asarray(alts, dtype=np.int64)
     for k in range(K):
-        j = int(row[2 + k]) - tab.lv0
+        j = int(row[v_alt(K, k)]) - tab.lv0
         if 0 <= j < tab.valid.shape[1] and tab.valid[k, j]:
-            row[2 + K + k] = int(rng.integers(tab.lo[k, j], tab.hi[k, j] + 1))
+            row[v_mach(K, k)] = int(rng.integers(tab.lo[k, j], tab.hi[k, j] + 1))
         else:
-            row[2 + K + k] = int(rng.integers(bounds.cruise_mach[0], bounds.cruise_mach[1] + 1))
-    row[2 + 2 * K] = row[1 + 2 * K]
+            row[v_mach(K, k)] = int(rng.integers(bounds.cruise_mach[0], bounds.cruise_mach[1] + 1))
+    row[v_final_mach(K)] = row[v_mach(K, K - 1)]
     return row
 
 
@@ -395,22 +396,22 @@ def speed_mutation(rng, a: np.ndarray, K: int, tab: SectionTable, bounds: Bounds
     child = a.copy()
     g = int(rng.integers(0, K + 5))
     if g == 0:
-        child[0] = _draw(rng, child[0], *bounds.climb_cas, uniform_share=uniform_share)
+        child[V_CLIMB_CAS] = _draw(rng, child[V_CLIMB_CAS], *bounds.climb_cas, uniform_share=uniform_share)
     elif g == 1:
-        child[1] = _draw(rng, child[1], *bounds.climb_mach, uniform_share=uniform_share)
+        child[V_CLIMB_MACH] = _draw(rng, child[V_CLIMB_MACH], *bounds.climb_mach, uniform_share=uniform_share)
     elif g < K + 3:
-        q = 2 + K + (g - 2)                       # section Machs, then the final Mach
+        q = v_mach(K, g - 2)                      # section Machs, then the final Mach
         k = min(g - 2, K - 1)
-        j = int(child[2 + k]) - tab.lv0
+        j = int(child[v_alt(K, k)]) - tab.lv0
         if 0 <= j < tab.valid.shape[1] and tab.valid[k, j]:
             lo, hi = int(tab.lo[k, j]), int(tab.hi[k, j])
         else:
             lo, hi = bounds.cruise_mach
         child[q] = _draw(rng, child[q], lo, max(lo, hi), uniform_share=uniform_share)
     elif g == K + 3:
-        child[3 + 2 * K] = _draw(rng, child[3 + 2 * K], *bounds.descent_mach, uniform_share=uniform_share)
+        child[v_descent_mach(K)] = _draw(rng, child[v_descent_mach(K)], *bounds.descent_mach, uniform_share=uniform_share)
     else:
-        child[4 + 2 * K] = _draw(rng, child[4 + 2 * K], *bounds.descent_cas, uniform_share=uniform_share)
+        child[v_descent_cas(K)] = _draw(rng, child[v_descent_cas(K)], *bounds.descent_cas, uniform_share=uniform_share)
     return child
 
 
@@ -424,9 +425,9 @@ def fastest_row(row: np.ndarray, tab: SectionTable, bounds: Bounds) -> np.ndarra
     K = tab.valid.shape[0]
     out = row.copy()
     for k in range(K):
-        j = int(out[2 + k]) - tab.lv0
-        out[2 + K + k] = tab.hi[k, j] if tab.valid[k, j] else bounds.cruise_mach[1]
-    out[2 + 2 * K] = out[1 + 2 * K]
+        j = int(out[v_alt(K, k)]) - tab.lv0
+        out[v_mach(K, k)] = tab.hi[k, j] if tab.valid[k, j] else bounds.cruise_mach[1]
+    out[v_final_mach(K)] = out[v_mach(K, K - 1)]
     out[0], out[1] = bounds.climb_cas[1], bounds.climb_mach[1]
-    out[3 + 2 * K], out[4 + 2 * K] = bounds.descent_mach[1], bounds.descent_cas[1]
+    out[v_descent_mach(K)], out[v_descent_cas(K)] = bounds.descent_mach[1], bounds.descent_cas[1]
     return out

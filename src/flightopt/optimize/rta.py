@@ -21,7 +21,7 @@ from flightopt.errors import FlightoptError
 from flightopt.optimize import ga
 from flightopt.optimize import operators as op
 from flightopt.optimize.windows import Windows
-from flightopt.plan import decode
+from flightopt.plan import decode, v_width
 
 VARIANTS = {
     1: {},
@@ -199,7 +199,7 @@ def run(ctx, windows: Windows, ft0: float, settings: RTASettings = RTASettings()
     ts_fuel = np.full(nw, np.inf)
     ts_time = np.full(nw, np.nan)
     ts_lat = np.zeros((nw, g.n_seg + 1), dtype=np.int64)
-    ts_vert = np.zeros((nw, 5 + 2 * K), dtype=np.int64)
+    ts_vert = np.zeros((nw, v_width(K)), dtype=np.int64)
     first = np.full(nw, -1, dtype=np.int64)
     res = RTAResult(windows, ts_fuel, ts_time, ts_lat, ts_vert, reachable, reach, first)
 

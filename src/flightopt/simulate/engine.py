@@ -37,6 +37,7 @@ import numpy as np
 from numba import njit
 
 from flightopt import atmosphere as isa
+from flightopt.plan import V_CLIMB_MACH, v_alt, v_descent_cas, v_descent_mach, v_final_mach, v_mach
 from flightopt.simulate.layout import (
     CI,
     FUEL0,
@@ -108,7 +109,7 @@ def run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
     L, cum, azd, aza, nid, plat, plon = path(offsets, grid[2], grid[3], grid[4], grid[0], grid[1], grid[5],
                                              ic[IC_SIDE], ic[IC_NW])
     K = ic[IC_NCHANGE] + 1
-    climb_mach = vert[1] / 1000.0
+    climb_mach = vert[V_CLIMB_MACH] / 1000.0
     m, t, s, h, nrec, code = climb_to_toc(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, vert, buf, as_int(cf, 0), record)
     res[R_S_TOC] = s
     res[R_T_TOC] = t
@@ -123,11 +124,11 @@ def run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
 
     # ------------------------------------------------ cruise sections up to EOC
     cur_mach = climb_mach
-    cur_alt_ft = vert[2] * 1000.0
+    cur_alt_ft = vert[v_alt(K, 0)] * 1000.0
     level = -1
     for sec in range(K):
-        alt_ft = vert[2 + sec] * 1000.0
-        mach = vert[2 + K + sec] / 1000.0
+        alt_ft = vert[v_alt(K, sec)] * 1000.0
+        mach = vert[v_mach(K, sec)] / 1000.0
         end_s = cum[ic[IC_EOC]] if sec == K - 1 else cum[cn[sec]]
         m, t, s, nrec, code = section_start(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s,
                                              cur_alt_ft, cur_mach, alt_ft, mach, buf, nrec, record)
@@ -144,16 +145,16 @@ def run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
             T, U, V, lat, lon, trk = weather_at(w4, adm, s, h, p, t, cum, plat, plon, azd, aza, nid, level)
             code = envelope_code(b, P, cf, m, h, p, isa.mach_to_tas(mach, T), T, mach)
             if code:
-                floor_ft = vert[2 + sec - 1] * 1000.0 if sec > 0 else cf[LEVEL0_FT]
+                floor_ft = vert[v_alt(K, sec - 1)] * 1000.0 if sec > 0 else cf[LEVEL0_FT]
                 best_alt, best_mach = cfp(b, P, w4, cf, m, lat, lon, t, alt_ft, mach, floor_ft)
                 if best_alt < 0:
                     res[R_REASON] = code
                     res[R_WHERE] = s
                     return
                 mach = best_mach
-                vert[2 + K + sec] = int(round(mach * 1000.0))
+                vert[v_mach(K, sec)] = int(round(mach * 1000.0))
                 if best_alt != alt_ft:
-                    vert[2 + sec] = int(round(best_alt / 1000.0))
+                    vert[v_alt(K, sec)] = int(round(best_alt / 1000.0))
                     alt_ft = best_alt
                     h = alt_ft * FT
                     cur_alt_ft = alt_ft
@@ -167,7 +168,7 @@ def run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
             res[R_WHERE] = s
             return
     finish(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, cur_alt_ft * FT, level, cur_mach,
-            vert[2 + 2 * K] / 1000.0, vert[3 + 2 * K] / 1000.0, vert[4 + 2 * K] * KT_4DP, res, buf, dbuf, nrec,
+            vert[v_final_mach(K)] / 1000.0, vert[v_descent_mach(K)] / 1000.0, vert[v_descent_cas(K)] * KT_4DP, res, buf, dbuf, nrec,
             record)
 
 

@@ -15,6 +15,7 @@ import math
 from numba import njit
 
 from flightopt import atmosphere as isa
+from flightopt.plan import V_CLIMB_CAS, V_CLIMB_MACH, v_alt
 from flightopt.aircraft import kernels as ak
 from flightopt.simulate.layout import (
     ACCEL_ROC,
@@ -86,9 +87,9 @@ def climb_to_toc(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, vert, buf, n
     the climb CAS, constant CAS to the crossover altitude, constant Mach to the
     initial cruise altitude (the TOC). Returns (m, t, s, h, nrec, code)."""
     kt = KT_4DP
-    climb_cas = vert[0] * kt
-    climb_mach = vert[1] / 1000.0
-    h_toc = vert[2] * 1000.0 * FT
+    climb_cas = vert[V_CLIMB_CAS] * kt
+    climb_mach = vert[V_CLIMB_MACH] / 1000.0
+    h_toc = vert[v_alt(0, 0)] * 1000.0 * FT
     m = cf[M0]
     t = cf[T0]
     s = 0.0
