@@ -19,12 +19,27 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from flightopt import geo
 from flightopt.errors import GridError
 from flightopt.units import NM
+
+
+class GridArrays(NamedTuple):
+    """The routing grid as the compiled kernels read it (NaN-free): node
+    positions [deg] and ids (n + 1, 2 side + 1), and per segment start node
+    and sideways move s (n, 2 side + 1, 2 Nw + 1) the sea-level length [m]
+    and the azimuths at departure and arrival [deg]."""
+
+    lat: np.ndarray
+    lon: np.ndarray
+    seg_len_m: np.ndarray
+    az_dep: np.ndarray
+    az_arr: np.ndarray
+    node_id: np.ndarray
 
 
 @dataclass(frozen=True, eq=False)

@@ -56,16 +56,16 @@ def _set_node(grid, i0, side, nw, cols, q, cum, plat, plon, azd, aza, nid, L):
     the segment arriving at it, as ``engine.path`` does for a whole plan."""
     i = i0 + q
     j = cols[q]
-    nid[q] = grid[5][i, j]
-    plat[q] = grid[0][i, j]
-    plon[q] = grid[1][i, j]
+    nid[q] = grid.node_id[i, j]
+    plat[q] = grid.lat[i, j]
+    plon[q] = grid.lon[i, j]
     if q > 0:
         jp = cols[q - 1]
         s = j - jp + nw
-        L[q - 1] = grid[2][i - 1, jp, s]
-        a = math.radians(grid[3][i - 1, jp, s])
+        L[q - 1] = grid.seg_len_m[i - 1, jp, s]
+        a = math.radians(grid.az_dep[i - 1, jp, s])
         azd[q - 1] = complex(math.cos(a), math.sin(a))
-        a = math.radians(grid[4][i - 1, jp, s])
+        a = math.radians(grid.az_arr[i - 1, jp, s])
         aza[q - 1] = complex(math.cos(a), math.sin(a))
         cum[q] = cum[q - 1] + L[q - 1]
 

@@ -22,6 +22,7 @@ from numba import njit
 
 from flightopt import aircraft as acmod
 from flightopt.errors import SimulationError
+from flightopt.grid import GridArrays
 from flightopt.plan import FlightPlan, encode
 from flightopt.simulate import engine as E
 from flightopt.simulate import layout as L
@@ -76,10 +77,10 @@ class SimContext:
         return self.adm.kernel_args
 
     @property
-    def grid_args(self):
+    def grid_args(self) -> GridArrays:
         g = self.grid
-        return (g.lat, g.lon, np.nan_to_num(g.seg_len_m, nan=1.0), np.nan_to_num(g.seg_az_dep),
-                np.nan_to_num(g.seg_az_arr), g.node_id)
+        return GridArrays(g.lat, g.lon, np.nan_to_num(g.seg_len_m, nan=1.0), np.nan_to_num(g.seg_az_dep),
+                          np.nan_to_num(g.seg_az_arr), g.node_id)
 
     def with_policy(self, policy: str) -> "SimContext":
         cf = self.cf.copy()

@@ -106,7 +106,7 @@ def run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
     for q in range(res.size):
         res[q] = 0.0
     nocache = np.empty((0, 3))
-    L, cum, azd, aza, nid, plat, plon = path(offsets, grid[2], grid[3], grid[4], grid[0], grid[1], grid[5],
+    L, cum, azd, aza, nid, plat, plon = path(offsets, grid.seg_len_m, grid.az_dep, grid.az_arr, grid.lat, grid.lon, grid.node_id,
                                              ic[IC_SIDE], ic[IC_NW])
     K = ic[IC_NCHANGE] + 1
     climb_mach = vert[V_CLIMB_MACH] / 1000.0

@@ -18,13 +18,15 @@ import time
 
 import numpy as np
 
+from flightopt.grid import GridArrays
+
 
 def _flatten(args: tuple) -> tuple[dict, list]:
     """Kernel arguments (arrays, numbers, tuples of them) -> (npz arrays, spec)."""
     arrays, spec = {}, []
     for i, a in enumerate(args):
         if isinstance(a, tuple):
-            spec.append(["tuple", len(a), [np.ndim(x) == 0 for x in a]])
+            spec.append(["tuple", len(a), [np.ndim(x) == 0 for x in a], type(a).__name__])
             for j, x in enumerate(a):
                 arrays[f"a{i}_{j}"] = np.asarray(x)
         else:
@@ -37,8 +39,8 @@ def _unflatten(z, spec: list) -> list:
     out = []
     for i, s in enumerate(spec):
         if s[0] == "tuple":
-            out.append(tuple(z[f"a{i}_{j}"].item() if scalar else z[f"a{i}_{j}"]
-                             for j, scalar in zip(range(s[1]), s[2])))
+            items = tuple(z[f"a{i}_{j}"].item() if scalar else z[f"a{i}_{j}"] for j, scalar in zip(range(s[1]), s[2]))
+            out.append(GridArrays(*items) if s[3] == "GridArrays" else items)
         else:
             out.append(z[f"a{i}"].item() if s[1] else z[f"a{i}"])
     return out
