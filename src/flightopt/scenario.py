@@ -56,8 +56,18 @@ def airport(code: str) -> dict:
 
 class Aircraft(_Model):
     type: str = Field(description="ICAO type designator, e.g. B77W, A343")
-    backend: Literal["ps", "openap", "bada4"] | None = None
+    backend: str | None = Field(None, description="performance backend (flightopt.backends.NAMES)")
     path: str | None = Field(None, description="BADA 4 data folder (backend bada4)")
+
+    @field_validator("backend")
+    @classmethod
+    def _backend(cls, v):
+        from flightopt import backends
+
+        if v is not None and v not in backends.NAMES:
+            raise ValueError(f"Input should be {', '.join(repr(n) for n in backends.NAMES[:-1])} or "
+                             f"{backends.NAMES[-1]!r}")
+        return v
 
     @model_validator(mode="after")
     def _type(self):

@@ -13,13 +13,14 @@ from functools import lru_cache
 import numpy as np
 
 from flightopt import atmosphere as isa
+from flightopt import backends
 from flightopt.aircraft import openap as _oa
 from flightopt.aircraft import ps as _ps
 from flightopt.aircraft.base import IDLE, MCMB, MCRZ, RATINGS, AircraftModel
 from flightopt.errors import AircraftError
 from flightopt.units import FT, KT
 
-BACKENDS = ("ps", "openap", "bada4")
+BACKENDS = backends.NAMES
 
 __all__ = ["load", "available", "AircraftModel", "MCMB", "MCRZ", "IDLE", "RATINGS", "BACKENDS"]
 
@@ -61,10 +62,10 @@ def load(type: str, backend: str | None = None, path: str | None = None,  # noqa
     ``bada_version`` the version folder ('4.2', '4.3', 'DUMMY').
     Raises AircraftError for an unknown type (listing close names), backend,
     BADA version or missing BADA files."""
-    if backend is not None and backend not in BACKENDS:
-        raise AircraftError(f"backend {backend!r} is not available; choose one of {', '.join(BACKENDS)}")
+    if backend is not None:
+        backends.get(backend)                    # an unknown name: one error listing the registered ones
     if backend == "bada4":
-        return _load_bada4(type.strip(), path, bada_version)
+        return _loader(backend)(type.strip(), path, bada_version)
     t = type.strip().upper()
     if backend is None:
         backend = "ps" if _ps_type(t) else "openap" if t in _openap_types() else None
@@ -75,7 +76,23 @@ def load(type: str, backend: str | None = None, path: str | None = None,  # noqa
         where = f"backend {backend}" if backend else "any backend (ps, openap)"
         hint = f"; close names: {', '.join(close)}" if close else ""
         raise AircraftError(f"aircraft type {t!r} is not covered by {where}{hint}")
-    return _load_ps(t, covered) if backend == "ps" else _load_openap(t)
+    return _loader(backend)(t, path, bada_version)
+
+
+def _loader(name: str):
+    """The registered loader of a backend (flightopt.backends)."""
+    import importlib
+
+    mod, _, fn = backends.get(name).loader.partition(":")
+    return getattr(importlib.import_module(mod), fn)
+
+
+def _load_ps_type(t: str, path=None, version=None) -> AircraftModel:
+    return _load_ps(t, _ps_type(t))
+
+
+def _load_openap_type(t: str, path=None, version=None) -> AircraftModel:
+    return _load_openap(t)
 
 
 def _openap_limits(t: str):

@@ -64,10 +64,10 @@ class AircraftModel:
     # ------------------------------------------------------------ compiled kernels
     @property
     def backend_id(self) -> int:
-        """Backend id for :mod:`flightopt.aircraft.kernels` (0 ps, 1 openap, 2 bada4)."""
-        from flightopt.aircraft.kernels import BACKEND_IDS
+        """Backend id of the compiled dispatch (:mod:`flightopt.backends`); an unregistered backend raises."""
+        from flightopt import backends
 
-        return BACKEND_IDS[self.backend]
+        return backends.get(self.backend).id
 
     @property
     def kernels(self):

@@ -1,7 +1,7 @@
 """Compiled dispatch over the performance backends.
 
 The simulator calls ``drag(b, P, ...)``, ``thrust(b, P, ...)``, ... with the
-backend id ``b`` (0 Poll-Schumann, 1 OpenAP, 2 BADA 4) of an
+backend id ``b`` (from the registry :mod:`flightopt.backends`) of an
 :class:`~flightopt.aircraft.base.AircraftModel` and its parameter vector. One
 compiled engine then serves every backend and is cached on disk by numba
 (functions passed as arguments would force a recompilation in every process).
@@ -15,48 +15,67 @@ from flightopt.aircraft import bada4 as _b4
 from flightopt.aircraft import openap as _oa
 from flightopt.aircraft import ps as _ps
 
-BACKEND_IDS = {"ps": 0, "openap": 1, "bada4": 2}
+import math
+
+from flightopt.backends import REGISTRY
+
+BACKEND_IDS = {name: b.id for name, b in REGISTRY.items()}
+PS, OPENAP, BADA4 = BACKEND_IDS["ps"], BACKEND_IDS["openap"], BACKEND_IDS["bada4"]
+DISPATCHED = {PS: _ps, OPENAP: _oa, BADA4: _b4}
+# a registered backend without a branch below would run no physics: refuse to import
+if set(DISPATCHED) != set(BACKEND_IDS.values()) or any(
+        DISPATCHED[b.id].__name__ != b.kernels for b in REGISTRY.values()):
+    raise ImportError("flightopt.aircraft.kernels: the dispatch branches do not match flightopt.backends.REGISTRY")
+NAN = math.nan
 
 
 @register_jitable(_nrt=False)
 def drag(b, P, mass, h, p, tas, temp, n):
-    if b == 0:
+    if b == PS:
         return _ps.drag(P, mass, h, p, tas, temp, n)
-    if b == 1:
+    if b == OPENAP:
         return _oa.drag(P, mass, h, p, tas, temp, n)
-    return _b4.drag(P, mass, h, p, tas, temp, n)
+    if b == BADA4:
+        return _b4.drag(P, mass, h, p, tas, temp, n)
+    return NAN                      # unregistered id (never reached: backend_id raises)
 
 
 @register_jitable(_nrt=False)
 def drag_pair(b, P, w1, w2, h, p, tas, temp):
     """Drag for two lifts w1 g, w2 g (w = load factor x mass) at one condition."""
-    if b == 0:
+    if b == PS:
         return _ps.drag_pair(P, w1, w2, h, p, tas, temp)
     return drag(b, P, w1, h, p, tas, temp, 1.0), drag(b, P, w2, h, p, tas, temp, 1.0)
 
 
 @register_jitable(_nrt=False)
 def thrust(b, P, rating, h, p, tas, temp):
-    if b == 0:
+    if b == PS:
         return _ps.thrust(P, rating, h, p, tas, temp)
-    if b == 1:
+    if b == OPENAP:
         return _oa.thrust(P, rating, h, p, tas, temp)
-    return _b4.thrust(P, rating, h, p, tas, temp)
+    if b == BADA4:
+        return _b4.thrust(P, rating, h, p, tas, temp)
+    return NAN
 
 
 @register_jitable(_nrt=False)
 def fuel_flow(b, P, thrust_n, h, p, tas, temp):
-    if b == 0:
+    if b == PS:
         return _ps.fuel_flow(P, thrust_n, h, p, tas, temp)
-    if b == 1:
+    if b == OPENAP:
         return _oa.fuel_flow(P, thrust_n, h, p, tas, temp)
-    return _b4.fuel_flow(P, thrust_n, h, p, tas, temp)
+    if b == BADA4:
+        return _b4.fuel_flow(P, thrust_n, h, p, tas, temp)
+    return NAN
 
 
 @register_jitable(_nrt=False)
 def idle_fuel_flow(b, P, h, p, tas, temp):
-    if b == 0:
+    if b == PS:
         return _ps.idle_fuel_flow(P, h, p, tas, temp)
-    if b == 1:
+    if b == OPENAP:
         return _oa.idle_fuel_flow(P, h, p, tas, temp)
-    return _b4.idle_fuel_flow(P, h, p, tas, temp)
+    if b == BADA4:
+        return _b4.idle_fuel_flow(P, h, p, tas, temp)
+    return NAN

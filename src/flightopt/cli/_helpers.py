@@ -11,6 +11,7 @@ import click
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
+from flightopt import backends
 from flightopt.errors import FlightoptError
 
 console = Console()
@@ -62,7 +63,7 @@ RESUMABLE = [
 resumable = with_options(RESUMABLE)
 
 BACKEND_OPTS = [
-    click.option("--backend", type=click.Choice(["ps", "openap", "bada4"]), default=None,
+    click.option("--backend", type=click.Choice(list(backends.NAMES)), default=None,
                  help="Performance model (default: Poll-Schumann when it covers the type, else OpenAP; "
                       "bada4: TYPE is the BADA 4 aircraft name, e.g. Dummy-TWIN)."),
     click.option("--bada-path", type=click.Path(file_okay=False), default=None,

@@ -50,6 +50,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from flightopt.errors import FlightoptError, PlanError
+from flightopt.objective import total_cost
 from flightopt.optimize.dp_labels import (
     ERRORS,
     FINISH_DEPTH,
@@ -256,7 +257,7 @@ def solve(ctx, vertical: VerticalPlan, *, ci: float | None = None, windows=None,
 
     if windows is None:
         if n_fin:
-            cost = fuel + ci * t_f / 60.0
+            cost = total_cost(fuel, t_f, ci)
             g = int(np.argmin(cost))
             plans, r = resim([g])
             res.plan = plans[0]

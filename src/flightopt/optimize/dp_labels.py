@@ -13,6 +13,7 @@ import numpy as np
 from numba import njit
 
 from flightopt.plan import V_CLIMB_MACH, v_alt, v_descent_cas, v_descent_mach, v_final_mach, v_mach
+from flightopt.objective import total_cost
 from flightopt.simulate import engine as E
 from flightopt.simulate import layout as LY
 from flightopt.units import FT, KT_4DP
@@ -366,7 +367,7 @@ def _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline):
         jj = np.empty(cnt, dtype=np.int64)
         for k in range(cnt):
             jj[k] = int(lab[ids[k], L_J])
-        cost = (cf[LY.M0] - mm) + cf[LY.CI] * (tt - cf[LY.T0]) / 60.0
+        cost = total_cost(cf[LY.M0] - mm, tt - cf[LY.T0], cf[LY.CI])
         o = np.argsort(cost, kind='mergesort')
         o = o[np.argsort(jj[o], kind='mergesort')]
         r = 0

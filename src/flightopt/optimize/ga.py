@@ -15,6 +15,7 @@ import numpy as np
 
 from flightopt import simulate
 from flightopt.errors import FlightoptError
+from flightopt.objective import GA_PENALTY_FUEL_FACTOR, GA_PENALTY_TIME_H, ga_penalty
 from flightopt.optimize import hybrid
 from flightopt.optimize import operators as op
 from flightopt.plan import decode, encode
@@ -29,8 +30,8 @@ class GASettings:
     mutants: int = 6
     randoms: int = 6
     policy: str = "ncfp"
-    penalty_fuel_factor: float = 2.0        # x fuel on board
-    penalty_time_h: float = 48.0
+    penalty_fuel_factor: float = GA_PENALTY_FUEL_FACTOR       # x fuel on board
+    penalty_time_h: float = GA_PENALTY_TIME_H
     fixed_alts: tuple | None = None         # speeds only: the cruise altitudes (thousands of ft) stay these
     hybrid: bool = False                    # GA + DP: optimal routes for the best vertical plans (optimize.hybrid)
 
@@ -65,8 +66,7 @@ class Problem:
     def __init__(self, ctx, ci: float, settings: GASettings):
         self.ctx = ctx.with_policy(settings.policy)
         self.ci = float(ci)
-        # (a negative CI maximises flight time: the penalty stays a large cost)
-        self.penalty = settings.penalty_fuel_factor * ctx.fuel_kg + abs(self.ci) * settings.penalty_time_h * 60.0
+        self.penalty = ga_penalty(ctx.fuel_kg, self.ci, settings.penalty_fuel_factor, settings.penalty_time_h)
         self.evaluations = 0
 
     def evaluate(self, lat, vert):

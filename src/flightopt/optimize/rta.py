@@ -18,6 +18,7 @@ import numpy as np
 
 from flightopt import simulate
 from flightopt.errors import FlightoptError
+from flightopt.objective import RTA_PENALTY_FUEL_FACTOR, RTA_PENALTY_TIME_FACTOR, rta_penalty
 from flightopt.optimize import ga
 from flightopt.optimize import operators as op
 from flightopt.optimize.windows import Windows
@@ -45,8 +46,8 @@ class RTASettings:
     correct_initial: bool = True        # CFP on the initial population only
     local_uniform_share: float = 0.5    # local search: share of uniform (vs creep) value draws
     local_lateral_uniform_share: float = 0.5   # the same for the lateral offset (creep = +-1 step)
-    penalty_time_factor: float = 3.0    # x ft_RTA0
-    penalty_fuel_factor: float = 1.5    # x fuel on board
+    penalty_time_factor: float = RTA_PENALTY_TIME_FACTOR    # x ft_RTA0
+    penalty_fuel_factor: float = RTA_PENALTY_FUEL_FACTOR    # x fuel on board
 
     @classmethod
     def variant(cls, v: int, **overrides) -> "RTASettings":
@@ -96,8 +97,8 @@ class _Evaluator:
     def __init__(self, ctx, settings, ft0):
         self.ctx_ncfp = ctx.with_policy("ncfp")
         self.ctx_cfp = ctx.with_policy("cfp")
-        self.pen_time = settings.penalty_time_factor * ft0
-        self.pen_fuel = settings.penalty_fuel_factor * ctx.fuel_kg
+        self.pen_fuel, self.pen_time = rta_penalty(ctx.fuel_kg, ft0, settings.penalty_fuel_factor,
+                                                   settings.penalty_time_factor)
         self.evaluations = 0
 
     def __call__(self, lat, vert, cfp=False):

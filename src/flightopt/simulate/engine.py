@@ -37,6 +37,7 @@ import numpy as np
 from numba import njit
 
 from flightopt import atmosphere as isa
+from flightopt.objective import total_cost
 from flightopt.plan import V_CLIMB_MACH, v_alt, v_descent_cas, v_descent_mach, v_final_mach, v_mach
 from flightopt.simulate.layout import (
     CI,
@@ -290,7 +291,7 @@ def finish(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, h_c, leve
     res[R_FUEL] = fuel
     res[R_TIME] = t_f - cf[T0]
     res[R_MASS] = m_f
-    res[R_TC] = fuel + cf[CI] * (t_f - cf[T0]) / 60.0
+    res[R_TC] = total_cost(fuel, t_f - cf[T0], cf[CI])
     res[R_NREC] = nrec
     res[R_WHERE] = s_total
     if fuel > cf[FUEL0]:

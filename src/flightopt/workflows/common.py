@@ -12,6 +12,7 @@ from contextlib import AbstractContextManager, contextmanager
 from typing import Any
 
 from flightopt.errors import CheckpointError, ScenarioError
+from flightopt.objective import total_cost
 from flightopt.optimize.windows import Windows
 from flightopt.units import utc_iso
 
@@ -89,7 +90,7 @@ def write_windows(out_dir: str, ctx, W: Windows, plans, fuel, time_s, status) ->
                 json.dump(plans[k].to_geojson(ctx.grid, {"window": k, "fuel_kg": float(fuel[k])}), fh)
             row.update(status=status[k], fuel_kg=round(float(fuel[k]), 1),
                        flight_time_s=round(float(time_s[k]), 1), arrival_utc=utc_iso(t0 + time_s[k]),
-                       total_cost_kg=round(float(fuel[k] + ci * time_s[k] / 60.0), 1),
+                       total_cost_kg=round(float(total_cost(fuel[k], time_s[k], ci)), 1),
                        plan_file=name + ".plan.json")
         else:
             row.update(status=status[k], fuel_kg="", flight_time_s="", arrival_utc="", total_cost_kg="",
