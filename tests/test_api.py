@@ -99,3 +99,47 @@ def test_population_split_rule():
     for n in (6, 7, 30, 61, 1000):
         st = ga_settings(n)
         assert st.elites + st.children + st.mutants + st.randoms == n and st.children % 2 == 0
+
+
+def test_tracks_from_dataframe_reads_a_trajectory(result):
+    from flightopt import tracks
+
+    tr = tracks.from_dataframe(result.trajectory, name="optimum")
+    assert tr.meta["source"] == "traffic" and tr.n == len(result.trajectory)
+    np.testing.assert_allclose(tr.alt_ft, result.trajectory["altitude"])
+    assert tr.time_s[0] == pytest.approx(result.trajectory["timestamp"].iloc[0].timestamp())
+    import pandas as pd
+
+    from flightopt.errors import TrackError
+    with pytest.raises(TrackError, match="optimum: columns .* match no track format"):
+        tracks.from_dataframe(pd.DataFrame({"x": [1, 2]}), name="optimum")
+
+
+def test_backend_registry_feeds_validation_choices_and_dispatch():
+    from flightopt import aircraft, backends
+    from flightopt.aircraft import kernels
+    from flightopt.cli.aircraft_cmds import aircraft_info
+    from flightopt.errors import AircraftError
+
+    assert aircraft.BACKENDS == backends.NAMES == ("ps", "openap", "bada4")
+    assert kernels.BACKEND_IDS == {n: b.id for n, b in backends.REGISTRY.items()}
+    with pytest.raises(AircraftError, match="backend 'xx' is not available; choose one of ps, openap, bada4"):
+        backends.get("xx")
+    with pytest.raises(AircraftError, match="backend id 7 is not registered"):
+        backends.by_id(7)
+    ac = aircraft.load("B77W")
+    assert ac.backend_id == backends.get("ps").id
+    import dataclasses
+    with pytest.raises(AircraftError, match="backend 'nosuch'"):
+        dataclasses.replace(ac, backend="nosuch").backend_id       # no silent run of another backend's physics
+    choice = next(p for p in aircraft_info.params if p.name == "backend").type
+    assert tuple(choice.choices) == backends.NAMES
+
+
+def test_objective_is_one_function():
+    from flightopt.objective import ga_penalty, rta_penalty, total_cost
+
+    assert total_cost(50_000.0, 3600.0, 30.0) == 50_000.0 + 30.0 * 60.0
+    np.testing.assert_allclose(total_cost(np.array([1.0, 2.0]), np.array([60.0, 120.0]), 10.0), [11.0, 22.0])
+    assert ga_penalty(100_000.0, -30.0) == 2.0 * 100_000.0 + 30.0 * 48.0 * 60.0
+    assert rta_penalty(100_000.0, 25_000.0) == (150_000.0, 75_000.0)

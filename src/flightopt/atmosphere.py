@@ -21,12 +21,12 @@ import math
 
 import numpy as np
 from numba.extending import register_jitable
+from flightopt.units import G0
 
 T0 = 288.15            # K, sea-level ISA temperature
 P0 = 101325.0          # Pa, sea-level ISA pressure
 RHO0 = 1.225           # kg/m3, sea-level ISA density
 R_AIR = 287.05287      # J/(kg K), specific gas constant of dry air
-G0 = 9.80665           # m/s2
 GAMMA = 1.4            # ratio of specific heats
 A0 = math.sqrt(GAMMA * R_AIR * T0)   # m/s, sea-level speed of sound (340.294)
 

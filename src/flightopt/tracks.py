@@ -26,7 +26,6 @@ aviation edge; the geometry helpers return metres.
 
 from __future__ import annotations
 
-import datetime as _dt
 import json
 import os
 from dataclasses import dataclass, field, replace
@@ -35,7 +34,7 @@ import numpy as np
 
 from flightopt import geo
 from flightopt.errors import TrackError
-from flightopt.units import NM
+from flightopt.units import FT, KT_4DP, NM, utc_iso
 
 GAP_S = 600.0                 # gaps longer than this are reported
 MAX_GS_KT = 750.0             # a position implying more is an outlier
@@ -89,7 +88,7 @@ def _num(x) -> str:
 
 
 def _iso(t: float) -> str:
-    return _dt.datetime.fromtimestamp(float(t), _dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    return utc_iso(t)
 
 
 # ---------------------------------------------------------------- readers
@@ -183,8 +182,8 @@ TABLE_FORMATS = (
     # (name, time, lat, lon, altitude column, altitude unit factor to ft, gs column, heading column)
     ("flightopt CSV", "time", "lat", "lon", "alt_ft", 1.0, "gs_kt", "heading"),
     ("traffic", "timestamp", "latitude", "longitude", "altitude", 1.0, "groundspeed", "track"),
-    ("OpenSky state vectors", "time", "lat", "lon", "baroaltitude", 1.0 / 0.3048, "velocity", "heading"),
-    ("OpenSky state vectors", "time", "lat", "lon", "geoaltitude", 1.0 / 0.3048, "velocity", "heading"),
+    ("OpenSky state vectors", "time", "lat", "lon", "baroaltitude", 1.0 / FT, "velocity", "heading"),
+    ("OpenSky state vectors", "time", "lat", "lon", "geoaltitude", 1.0 / FT, "velocity", "heading"),
 )
 
 
@@ -205,7 +204,7 @@ def _read_table(path, df) -> Track:
         v = np.asarray(df[cols[c]], dtype=float) if c in cols else None
         out[key] = v
     out["alt"] = out["alt"] * f_alt
-    f_gs = (1.0 / 0.514444) if name.startswith("OpenSky") else 1.0
+    f_gs = (1.0 / KT_4DP) if name.startswith("OpenSky") else 1.0
     out["gs"] = np.asarray(df[cols[gs]], dtype=float) * f_gs if gs in cols else np.full(len(df), np.nan)
     out["hdg"] = np.asarray(df[cols[hd]], dtype=float) if hd in cols else np.full(len(df), np.nan)
     meta = {"source": name, "file": os.path.basename(path)}
@@ -213,6 +212,17 @@ def _read_table(path, df) -> Track:
         if key in cols and df[cols[key]].notna().any():
             meta["aircraft" if key == "typecode" else key] = str(df[cols[key]].dropna().iloc[0])
     return _make(path, out, meta)
+
+
+def from_dataframe(df, name: str = "<DataFrame>") -> Track:
+    """A track from a pandas DataFrame in traffic's columns (timestamp,
+    latitude, longitude, altitude [ft], groundspeed [kt], track), OpenSky's
+    (time, lat, lon, baroaltitude [m], velocity [m/s], heading) or
+    flightopt's CSV columns (time, lat, lon, alt_ft, gs_kt, heading) — e.g.
+    ``traffic.core.Flight.data`` or a trajectory of :func:`flightopt.plan_flight`.
+    ``name`` names it in errors. Clean it with :func:`clean` as any read track."""
+    tr = _read_table(name, df)
+    return replace(tr, meta={**tr.meta, "file": name})
 
 
 def _times(path, s) -> np.ndarray:

@@ -19,11 +19,11 @@ import numpy as np
 from numba.extending import register_jitable
 
 from flightopt._jit import where
+from flightopt.units import G0 as _G
 
 _P0 = 101325.0
 _T0 = 288.15
 _A0 = 340.294
-_G = 9.80665
 _GAMMA = 1.4
 _R = 287.05287
 

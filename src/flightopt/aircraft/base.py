@@ -25,6 +25,7 @@ from numba import njit
 from flightopt import atmosphere as isa
 from flightopt.errors import AircraftError
 from flightopt.units import FPM, FT, KT
+from flightopt.units import G0 as G
 
 MCMB, MCRZ, IDLE = 0, 1, 2
 RATINGS = {"MCMB": MCMB, "MCRZ": MCRZ, "IDLE": IDLE}
@@ -36,7 +37,6 @@ VMO_MARGIN_KT = 10.0           # explored CAS up to VMO - 10 kt
 MMO_MARGIN = 0.01              # explored Mach up to MMO - 0.01
 MACH_STEP = 0.001
 ALT_STEP_FT = 1000.0
-G = 9.80665
 
 
 @dataclass(frozen=True, eq=False)

@@ -15,15 +15,15 @@ import numpy as np
 from numba.extending import register_jitable
 
 from flightopt._jit import where
+from flightopt.units import FT as _FT
+from flightopt.units import G0 as _G0
+from flightopt.units import KT_4DP as _KTS
 
 MCMB_ROC_FPM = 1500.0
 FUEL_DENSITY = 0.8     # kg/L, to turn OpenAP's maximum fuel capacity (L) into kg
 
 # OpenAP's constants
-_KTS = 0.514444
-_FT = 0.3048
 _FPM = 0.00508
-_G0 = 9.80665
 _R = 287.05287
 _P0 = 101325.0
 _RHO0 = 1.225

@@ -20,17 +20,17 @@ import numpy as np
 from numba.extending import register_jitable
 
 from flightopt._jit import all_, where
+from flightopt.units import G0 as G
+from flightopt.units import FT
 
 KAPPA = 1.4
 R_D = 287.05            # pycontrails' gas constant (its Mach and Reynolds numbers use it)
-G = 9.80665
 T_MSL = 288.15
 P_SURFACE = 101325.0
 Q_FUEL = 43.13e6        # J/kg, Jet A-1 (pycontrails JetA)
 ENGINE_DETERIORATION = 0.025     # pycontrails' default engine deterioration factor
 ETA_OVER_ETA_B_MIN = 0.5         # pycontrails' PSFlight default
 MCRZ_FACTOR = 0.95
-FT = 0.3048
 
 # parameter vector layout
 _FIELDS = ("wing_surface_area", "winglets", "delta_2", "cos_sweep", "wing_aspect_ratio", "psi_0", "x_ref",

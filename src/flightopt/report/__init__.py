@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from flightopt.units import KT_4DP
+
 
 def _plt():
     import matplotlib
@@ -117,7 +119,7 @@ def route_map(grid, routes, path: str, *, wind=None, title: str = "") -> None:
     ax.set_extent([out_lon.min() - pad, out_lon.max() + pad, out_lat.min() - pad, out_lat.max() + pad], crs=pc)
     if wind is not None:
         la, lo, u, v = wind
-        spd = np.hypot(u, v) / 0.514444
+        spd = np.hypot(u, v) / KT_4DP
         cs = ax.contourf(lo, la, spd, levels=np.arange(0, 221, 20), cmap="Blues", alpha=0.75, transform=pc)
         fig.colorbar(cs, ax=ax, shrink=0.7, label="wind speed at cruise level (kt)")
         step = max(1, la.shape[0] // 12)

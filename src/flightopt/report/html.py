@@ -7,7 +7,7 @@ import base64
 import html
 import os
 
-from flightopt.units import hours_minutes
+from flightopt.units import NM, hours_minutes
 
 
 def _img(path: str, alt: str) -> str:
@@ -64,9 +64,9 @@ def demo_report(path: str, *, scenario, ctx, opt: dict, rta_summary: dict, rta_r
             ("from / to (10,000 ft points)", f"{a[0]:.3f}, {a[1]:.3f} -> {e[0]:.3f}, {e[1]:.3f}"),
             ("start (UTC)", sc.start.time_utc.strftime("%Y-%m-%d %H:%M")),
             ("start mass / fuel on board", f"{ctx.mass_kg:,.0f} kg / {ctx.fuel_kg:,.0f} kg"),
-            ("great-circle distance", f"{ctx.grid.ort_m / 1852.0:,.0f} NM"),
-            ("routing grid", f"{ctx.grid.n_seg} segments of {ctx.grid.step_m / 1852.0:.1f} NM, "
-                             f"{ctx.grid.nodes_total:,} nodes, +-{ctx.grid.side * ctx.grid.lateral_step_m / 1852.0:.0f} NM"),
+            ("great-circle distance", f"{ctx.grid.ort_m / NM:,.0f} NM"),
+            ("routing grid", f"{ctx.grid.n_seg} segments of {ctx.grid.step_m / NM:.1f} NM, "
+                             f"{ctx.grid.nodes_total:,} nodes, +-{ctx.grid.side * ctx.grid.lateral_step_m / NM:.0f} NM"),
             ("cost index", f"{opt['ci']:g} kg/min"),
             ("forecast", f"{', '.join(forecast.get('sources', []))}; valid "
                          f"{', '.join(forecast.get('times', []))}; levels {forecast['levels_hpa'][0]}-"
