@@ -35,6 +35,7 @@ CLIMB_MARGIN_FPM = 300.0       # still able to climb this fast ...
 MARGIN_LOAD_FACTOR = 1.2       # ... at this load factor, with MCRZ thrust
 VMO_MARGIN_KT = 10.0           # explored CAS up to VMO - 10 kt
 MMO_MARGIN = 0.01              # explored Mach up to MMO - 0.01
+STABILITY_DMACH = 0.005        # speed stability: drag must not fall when Mach drops this much
 MACH_STEP = 0.001
 ALT_STEP_FT = 1000.0
 

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from flightopt import simulate
+from flightopt.aircraft.base import MMO_MARGIN
 from flightopt.errors import FlightoptError
 from flightopt.objective import GA_PENALTY_FUEL_FACTOR, GA_PENALTY_TIME_H, ga_penalty
 from flightopt.optimize import hybrid
@@ -254,7 +255,7 @@ def baseline(ctx, ci: float, machs=None):
     template level and Machs 0.76 .. MMO - 0.01 in 0.01): (alt_ft, mach, result)."""
     sc, ac = ctx.scenario, ctx.aircraft
     levels = sc.vertical.cruise_levels_ft()
-    hi = sc.vertical.cruise_mach_max or ac.mmo - 0.01
+    hi = sc.vertical.cruise_mach_max or ac.mmo - MMO_MARGIN
     machs = np.round(np.arange(max(0.76, sc.vertical.cruise_mach_min), hi + 1e-9, 0.01), 3) if machs is None else machs
     plans = [op.orthodrome_plan(ctx.grid, sc.vertical, a, m, climb_cas_kt=300, descent_cas_kt=290)
              for a in levels for m in machs]

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from flightopt import atmosphere as isa
+from flightopt.aircraft.base import MMO_MARGIN
 from flightopt.plan import (V_CLIMB_CAS, V_CLIMB_MACH, FlightPlan, LateralPlan, VerticalPlan, v_alt, v_alts, v_descent_cas,
                            v_descent_mach, v_final_mach, v_mach, v_machs, v_width)
 from flightopt.units import FT, KT
@@ -50,7 +51,7 @@ def envelope_for(ctx) -> Envelope:
     trip = ff * g.ort_m / float(isa.mach_to_tas(0.82, t)) * 0.85
     mass_at_node = m0 - min(trip, ctx.fuel_kg) * np.linspace(0.0, 1.0, g.n_seg + 1)
     masses = np.arange(np.floor((mass_at_node[-1] - 5_000.0) / 2_000.0) * 2_000.0, m0 + 2_001.0, 2_000.0)
-    mach_hi = v.cruise_mach_max or ac.mmo - 0.01
+    mach_hi = v.cruise_mach_max or ac.mmo - MMO_MARGIN
     lo_, hi_ = ac.envelope_table(levels * FT, masses, temps, mach_lo=v.cruise_mach_min, mach_hi=mach_hi)
     return Envelope(levels, masses, lo_, hi_, mass_at_node)
 
@@ -62,7 +63,7 @@ def _mass_after_climb(ctx, alt_ft: float) -> float:
 
     v = ctx.scenario.vertical
     cas = max(int(np.ceil(v.climb_cas_min_kt)), int(round(ctx.scenario.start.cas_kt)))
-    top = ctx.aircraft.mmo - 0.01                # MMO - 0.01: an A320's is 0.81
+    top = ctx.aircraft.mmo - MMO_MARGIN                # MMO - 0.01: an A320's is 0.81
     p = orthodrome_plan(ctx.grid, v, alt_ft, min(max(0.70, v.cruise_mach_min), top), climb_cas_kt=cas,
                         climb_mach=min(0.84, top), descent_cas_kt=290)
     r = simulate.simulate(p, ctx.with_policy("ncfp"))
@@ -209,15 +210,15 @@ def bounds_for(ctx) -> Bounds:
     sc, ac = ctx.scenario, ctx.aircraft
     v = sc.vertical
     vmo10 = int(np.floor(ac.vmo_ms / KT - 10.0))
-    mmo01 = int(round((ac.mmo - 0.01) * 1000))
+    mmo01 = int(round((ac.mmo - MMO_MARGIN) * 1000))
     m_start = float(isa.cas_to_mach(sc.start.cas_kt * KT, isa.pressure(sc.start.alt_ft * FT)))
     c_mach_lo = int(round((v.climb_mach_min or m_start) * 1000))
     d_mach_lo = int(round((v.descent_mach_min or m_start) * 1000))
     return Bounds(climb_cas=(int(np.ceil(v.climb_cas_min_kt)), min(int(v.climb_cas_max_kt or vmo10), vmo10)),
-                  climb_mach=(c_mach_lo, int(round((v.climb_mach_max or ac.mmo - 0.01) * 1000))),
+                  climb_mach=(c_mach_lo, int(round((v.climb_mach_max or ac.mmo - MMO_MARGIN) * 1000))),
                   descent_cas=(int(np.ceil(v.descent_cas_min_kt)), min(int(v.descent_cas_max_kt or vmo10), vmo10)),
-                  descent_mach=(d_mach_lo, int(round((v.descent_mach_max or ac.mmo - 0.01) * 1000))),
-                  cruise_mach=(int(round(v.cruise_mach_min * 1000)), int(round((v.cruise_mach_max or ac.mmo - 0.01)
+                  descent_mach=(d_mach_lo, int(round((v.descent_mach_max or ac.mmo - MMO_MARGIN) * 1000))),
+                  cruise_mach=(int(round(v.cruise_mach_min * 1000)), int(round((v.cruise_mach_max or ac.mmo - MMO_MARGIN)
                                                                                 * 1000)) if True else mmo01))
 
 

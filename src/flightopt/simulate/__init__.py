@@ -21,6 +21,7 @@ import numpy as np
 from numba import njit
 
 from flightopt import aircraft as acmod
+from flightopt.aircraft.base import MMO_MARGIN
 from flightopt.errors import SimulationError
 from flightopt.grid import GridArrays
 from flightopt.plan import FlightPlan, encode
@@ -139,7 +140,7 @@ def context(scenario, *, policy: str = "ncfp", ci: float | None = None, use_adm:
     cf[L.TOD_DM], cf[L.TOD_DT], cf[L.MAX_ITER] = st["tod_dm_kg"], st["tod_dt_s"], st["max_iter"]
     cf[L.POLICY] = POLICIES.index(_policy(policy))
     cf[L.MACH_LO] = v.cruise_mach_min
-    cf[L.MACH_HI] = v.cruise_mach_max or ac.mmo - 0.01
+    cf[L.MACH_HI] = v.cruise_mach_max or ac.mmo - MMO_MARGIN
     ic = np.zeros(L.N_IC, dtype=np.int64)
     ic[L.IC_N], ic[L.IC_SIDE], ic[L.IC_NW] = g.n_seg, g.side, g.nw
     ic[L.IC_INIT_NODE], ic[L.IC_EOC], ic[L.IC_NCHANGE] = v.initial_cruise_node, v.eoc_node, len(v.change_nodes)

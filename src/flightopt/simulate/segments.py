@@ -17,6 +17,7 @@ from numba import njit
 from flightopt import atmosphere as isa
 from flightopt.plan import V_CLIMB_CAS, V_CLIMB_MACH, v_alt
 from flightopt.aircraft import kernels as ak
+from flightopt.aircraft.base import MARGIN_LOAD_FACTOR, MMO_MARGIN
 from flightopt.simulate.layout import (
     ACCEL_ROC,
     CAS0,
@@ -131,7 +132,7 @@ def climb_to_toc(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, vert, buf, n
             if T != T:
                 return m, t, s, h, nrec, WHY_OUTSIDE_FORECAST
             tas, mach, dvdh = schedule(mode, climb_cas, climb_mach, h, dh, p, T)
-            if mach > cf[MMO] - 0.01 + 1e-9:
+            if mach > cf[MMO] - MMO_MARGIN + 1e-9:
                 return m, t, s, h, nrec, WHY_SPEED_LIMIT
             F = ak.thrust(b, P, 0, hm, p, tas, T)
             D = ak.drag(b, P, m, hm, p, tas, T, 1.0)
@@ -188,7 +189,7 @@ def cruise_to(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, end_s,
         if T != T:
             return m, t, s, nc if cache.shape[0] > 0 else nrec, 9, gs1, ff1
         tas = isa.mach_to_tas(mach, T)
-        d1, d12 = ak.drag_pair(b, P, m, 1.2 * m, h, p, tas, T)
+        d1, d12 = ak.drag_pair(b, P, m, MARGIN_LOAD_FACTOR * m, h, p, tas, T)
         if first:
             first = False
             code = stability_code(b, P, m, h, p, tas, T, mach, d1)
@@ -368,7 +369,7 @@ def descent_back(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, s, t, m, h_c
             if T != T:
                 return s, t, m, nd, WHY_OUTSIDE_FORECAST
             tas, mach, dvdh = schedule(mode, desc_cas, desc_mach, h, dh, p, T)
-            if mach > cf[MMO] - 0.01 + 1e-9:
+            if mach > cf[MMO] - MMO_MARGIN + 1e-9:
                 return s, t, m, nd, WHY_SPEED_LIMIT
             F = ak.thrust(b, P, 2, hm, p, tas, T)
             D = ak.drag(b, P, m, hm, p, tas, T, 1.0)

@@ -21,6 +21,8 @@ from numba import njit
 
 from flightopt import atmosphere as isa
 from flightopt.aircraft import kernels as ak
+from flightopt.aircraft.base import (CLIMB_MARGIN_FPM, MARGIN_LOAD_FACTOR, MMO_MARGIN, STABILITY_DMACH,
+                                     VMO_MARGIN_KT)
 from flightopt.simulate.layout import (
     C_CAS,
     C_FF,
@@ -180,7 +182,7 @@ def schedule(mode, cas, mach, h, dh, p, T):
 def limits_code(cf, h, p, mach):
     """Speed and altitude limits: Mach <= MMO - 0.01, CAS <= VMO - 10 kt (CAS of
     a Mach depends on pressure only), altitude <= the maximum."""
-    if mach > cf[MMO] - 0.01 + 1e-9 or isa.mach_to_cas(mach, p) > cf[VMO] - 10.0 * KT_4DP + 1e-6:
+    if mach > cf[MMO] - MMO_MARGIN + 1e-9 or isa.mach_to_cas(mach, p) > cf[VMO] - VMO_MARGIN_KT * KT_4DP + 1e-6:
         return WHY_SPEED_LIMIT
     if h > cf[MAX_ALT] + 1e-6:
         return WHY_ABOVE_MAX_ALT
@@ -192,8 +194,8 @@ def margin_code(b, P, m, h, p, tas, T, d12=-1.0):
     """The 300 ft/min climb margin with MCRZ thrust at load factor 1.2 (``d12``:
     the drag at load factor 1.2 if already known)."""
     if d12 < 0.0:
-        d12 = ak.drag(b, P, m, h, p, tas, T, 1.2)
-    if (ak.thrust(b, P, 1, h, p, tas, T) - d12) * tas / (m * G) < 300.0 * FPM:
+        d12 = ak.drag(b, P, m, h, p, tas, T, MARGIN_LOAD_FACTOR)
+    if (ak.thrust(b, P, 1, h, p, tas, T) - d12) * tas / (m * G) < CLIMB_MARGIN_FPM * FPM:
         return WHY_CLIMB_MARGIN
     return 0
 
@@ -202,7 +204,7 @@ def margin_code(b, P, m, h, p, tas, T, d12=-1.0):
 def stability_code(b, P, m, h, p, tas, T, mach, d1):
     """Speed stability: drag must not fall when Mach drops by 0.005 (above the
     minimum-drag speed); ``d1`` = the drag at ``tas``."""
-    if ak.drag(b, P, m, h, p, tas * (mach - 0.005) / mach, T, 1.0) > d1:
+    if ak.drag(b, P, m, h, p, tas * (mach - STABILITY_DMACH) / mach, T, 1.0) > d1:
         return WHY_UNSTABLE_SPEED
     return 0
 
