@@ -1,7 +1,10 @@
 """Golden outputs of whole commands: what the restructure (and any refactor)
 must leave byte-identical. ``python tests/golden_outputs.py capture DIR``
-runs the commands into DIR and writes tests/golden/manifest.json; the test
-(tests/test_golden.py) runs them again and compares."""
+runs the commands into DIR and writes tests/golden/manifest.json;
+``python tests/golden_outputs.py digest DIR`` runs them and prints the
+digests as JSON (the test, tests/test_golden.py, runs that twice in a child
+process with an empty numba cache: the first run compiles every kernel, the
+second loads them from the cache, and both must equal the manifest)."""
 
 from __future__ import annotations
 
@@ -75,9 +78,12 @@ def run_all(base: Path) -> dict:
 
 
 if __name__ == "__main__":
-    if len(sys.argv) != 3 or sys.argv[1] != "capture":
-        sys.exit("usage: python tests/golden_outputs.py capture DIR")
+    if len(sys.argv) != 3 or sys.argv[1] not in ("capture", "digest"):
+        sys.exit("usage: python tests/golden_outputs.py capture|digest DIR")
     res = run_all(Path(sys.argv[2]))
+    if sys.argv[1] == "digest":
+        print(json.dumps(res))
+        sys.exit(0)
     GOLDEN.parent.mkdir(exist_ok=True)
     GOLDEN.write_text(json.dumps(res, indent=1, sort_keys=True) + "\n")
     print(f"wrote {GOLDEN}: {sum(len(v) for v in res.values())} files")

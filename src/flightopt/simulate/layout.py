@@ -9,10 +9,17 @@ from __future__ import annotations
 
 from enum import IntEnum
 
-# LLVM fast-math flags of the simulator's kernels: reassociation and friends, but NOT
-# 'nnan'/'ninf' (NaN marks a point outside the forecast; +-inf bounds a
-# single-time forecast's time range)
-FAST = {"nsz", "arcp", "contract", "afn", "reassoc"}
+# LLVM fast-math flags of the simulator's and the DP's kernels. Only flags whose
+# effect is local to one instruction: 'nsz', 'arcp', 'afn'. NOT 'reassoc' and
+# 'contract' (FMA fusion): with them the last bits of a result depended on how
+# LLVM inlined callees, which differs between a function compiled in this process
+# and one loaded from numba's cache, so the first run after a compilation and the
+# later runs disagreed in the last bits (measured: 6 of the demo's RTA plans'
+# fuel values, about 3e-11 kg) and a seed did not reproduce a run byte for byte.
+# No measurable cost in speed (bench simulate 2.73-2.76e+04 plans/s, as before).
+# NOT 'nnan'/'ninf' either (NaN marks a point outside the forecast;
+# +-inf bounds a single-time forecast's time range).
+FAST = {"nsz", "arcp", "afn"}
 
 # float configuration vector
 (M0, FUEL0, T0, H0, CAS0, H_END, CAS_END, CI, STEP_ROC, CLIMB_DH, DESC_DH, MAX_DS, ACCEL_ROC, DECEL_ROD, VMO,

@@ -1,0 +1,5 @@
+"""``python -m flightopt``: the command line."""
+
+from flightopt.cli import main
+
+main()
