@@ -22,6 +22,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
+    import pandas as pd
+    from flightopt.scenario import Scenario
+    from flightopt.simulate import SimResult
+    from flightopt.simulate.context import SimContext
+    from flightopt.weather import WeatherGrid
+
+if TYPE_CHECKING:
     from flightopt.plan import FlightPlan
 
 
@@ -41,8 +48,8 @@ def _weather_arg(weather):
 
 
 def flight_scenario(aircraft: str, origin: str, destination: str, departure: str, mass_kg: float,
-                    fuel_kg: float, ci: float = 30.0, weather=None, template: str = "demo",
-                    name: str | None = None):
+                    fuel_kg: float, ci: float = 30.0, weather: object = None, template: str = "demo",
+                    name: str | None = None) -> tuple[Scenario, WeatherGrid | None]:
     """The validated scenario of one flight: ``origin`` / ``destination`` are
     ICAO airport codes or "lat,lon" [deg]; ``departure`` the UTC time at the
     first 10,000 ft point; masses [kg]; ``ci`` [kg/min]; ``weather`` None (the
@@ -61,7 +68,7 @@ def flight_scenario(aircraft: str, origin: str, destination: str, departure: str
     return sc, grid
 
 
-def trajectory_frame(result, ctx):
+def trajectory_frame(result: SimResult, ctx: SimContext) -> pd.DataFrame:
     """A simulated trajectory as a pandas DataFrame in the column names
     traffic and pycontrails use: timestamp (UTC), latitude, longitude,
     altitude [ft], plus tas/gs [kt], mach, mass [kg], fuel_flow [kg/s],
@@ -106,7 +113,7 @@ class FlightResult:
 
 
 def plan_flight(aircraft: str, origin: str, destination: str, departure: str, mass_kg: float, fuel_kg: float,
-                ci: float = 30.0, weather=None, seed: int = 1, *, template: str = "demo", **options) -> FlightResult:
+                ci: float = 30.0, weather: object = None, seed: int = 1, *, template: str = "demo", **options) -> FlightResult:
     """The minimum-total-cost plan (fuel [kg] + ``ci`` [kg/min] x time [min])
     of one flight; see :func:`flight_scenario` for the arguments.
     ``options``: population, generations, policy, hybrid (as `optimize`)."""
@@ -132,7 +139,7 @@ class RTAOptions:
 
 
 def rta_options(aircraft: str, origin: str, destination: str, departure: str, mass_kg: float, fuel_kg: float,
-                ci: float = 30.0, weather=None, seed: int = 1, *, template: str = "demo", out_dir: str | None = None,
+                ci: float = 30.0, weather: object = None, seed: int = 1, *, template: str = "demo", out_dir: str | None = None,
                 **options) -> RTAOptions:
     """The RTA-window optimisation of one flight (windows around its
     CI-optimal arrival unless ``rta0`` / ``window_list`` are given);

@@ -3,12 +3,18 @@ the CLI prints them and a final ``RESULT key=value ...`` line."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import time
 
 import numpy as np
 
 from flightopt import weather
 from flightopt.weather.interp import interp_many
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+    from flightopt.scenario import Scenario
 
 
 def _best_of(fn, repeats: int) -> float:
@@ -20,7 +26,7 @@ def _best_of(fn, repeats: int) -> float:
     return best
 
 
-def bench_weather(paths=None, points: int = 1_000_000, seed: int = 0, repeats: int = 3) -> dict:
+def bench_weather(paths: str | list[str] | None = None, points: int = 1_000_000, seed: int = 0, repeats: int = 3) -> dict:
     """Interpolate ``points`` random points inside the forecast, two ways.
 
     * vectorised: :meth:`WeatherGrid.interp` (numpy, coverage checked);
@@ -50,7 +56,7 @@ def bench_weather(paths=None, points: int = 1_000_000, seed: int = 0, repeats: i
 TSC601_GRIDS = ((250.0, 10.0, 2), (250.0, 20.0, 1), (500.0, 10.0, 2), (500.0, 20.0, 1))
 
 
-def tsc601_forecast(path: str, sc, margin_deg: float = 1.8, step_deg: float = 0.6) -> str:
+def tsc601_forecast(path: str, sc: Scenario, margin_deg: float = 1.8, step_deg: float = 0.6) -> str:
     """Write the ADM benchmark's forecast: 5 steps (12-24 UTC, 3-hourly) at
     ``step_deg`` over the area of the widest tsc601 grid, levels 300 and 350 hPa,
     analytic moving-jet fields (see :func:`flightopt.weather.synthetic.moving_jet`)."""
@@ -267,7 +273,7 @@ def bench_dp(scenario_name: str = "demo", plans: int = 10, seed: int = 0) -> dic
     return d
 
 
-def bench_batch(flights: int = 24, generations: int = 200, report=lambda text: None) -> dict:
+def bench_batch(flights: int = 24, generations: int = 200, report: Callable[[str], object] = lambda text: None) -> dict:
     """Flights planned per minute with 1 and 2 Dask workers (LocalCluster) on
     synthetic short A320 flights; ``report(text)`` after each."""
     import tempfile

@@ -105,7 +105,7 @@ class Journal:
                                               "use another --out (or delete the file)")
                     self.done[rec["key"]] = rec["result"]
 
-    def get(self, key: str):
+    def get(self, key: str) -> dict | None:
         return self.done.get(key)
 
     def add(self, key: str, result: dict) -> None:

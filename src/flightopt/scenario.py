@@ -12,6 +12,8 @@ argument is a path.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import datetime as dt
 import difflib
 import os
@@ -27,6 +29,10 @@ from flightopt import atmosphere, geo
 from flightopt import grid as gridmod
 from flightopt.errors import FlightoptError, ScenarioError, WeatherCoverageError
 from flightopt.units import FT, NM
+
+if TYPE_CHECKING:
+    from importlib.resources.abc import Traversable
+    from flightopt.weather import WeatherGrid
 
 BUNDLED = ("demo", "aal107", "swr40", "tsc601", "wk24")
 EMBEDDED_WEATHER = "embedded"
@@ -143,7 +149,7 @@ class Start(Point):
     def time_s(self) -> float:
         return self.time_utc.timestamp()
 
-    def masses(self, oew_kg: float, max_payload_kg: float, max_fuel_kg: float, mtow_kg: float):
+    def masses(self, oew_kg: float, max_payload_kg: float, max_fuel_kg: float, mtow_kg: float) -> tuple[float, float]:
         """(gross mass, fuel on board) [kg] at the start, from the aircraft's masses.
 
         Gross mass = mass_kg, or OEW + payload_fraction x max payload + fuel.
@@ -334,7 +340,7 @@ class Scenario(_Model):
             raise ScenarioError(f"{self._where()}weather.files: 'embedded' cannot be mixed with files")
         return [f if os.path.isabs(f) else os.path.join(base, f) for f in files]
 
-    def load_weather(self, g: gridmod.RoutingGrid | None = None, margin_deg: float = 3.0):
+    def load_weather(self, g: gridmod.RoutingGrid | None = None, margin_deg: float = 3.0) -> WeatherGrid:
         """Load the scenario's forecast, cut to the grid's area (+ margin)."""
         from flightopt import weather
 
@@ -458,7 +464,7 @@ def parse_scenario(text: str, source: str = "<string>") -> Scenario:
         raise ScenarioError(_format(e, source)) from None
 
 
-def bundled_path(name: str):
+def bundled_path(name: str) -> Traversable:
     return resources.files("flightopt") / "scenarios" / f"{name}.toml"
 
 

@@ -44,6 +44,8 @@ for speed; a capped result is never certified.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import time
 from dataclasses import dataclass, field
 
@@ -83,6 +85,10 @@ from flightopt.optimize.dp_labels import (
 )
 from flightopt.plan import FlightPlan, LateralPlan, VerticalPlan, encode
 from flightopt.simulate import layout as LY
+
+if TYPE_CHECKING:
+    from flightopt.optimize.windows import Windows
+    from flightopt.simulate.context import SimContext
 
 
 @dataclass
@@ -163,7 +169,8 @@ def _offsets(lab, fin, fpath, g, side):
     return [c - side for c in head[::-1] + tail]
 
 
-def solve(ctx, vertical: VerticalPlan, *, ci: float | None = None, windows=None, bucket_s: float | None = None,
+def solve(ctx: SimContext, vertical: VerticalPlan, *, ci: float | None = None, windows: Windows | None = None,
+          bucket_s: float | None = None,
           cap: int = 0, finish_depth: int = FINISH_DEPTH) -> DPResult:
     """The optimal lateral plan for ``vertical``: minimum total cost at ``ci``
     (default: the scenario's), or with ``windows`` (``rta.Windows``) the
@@ -242,7 +249,7 @@ def solve(ctx, vertical: VerticalPlan, *, ci: float | None = None, windows=None,
     fuel = ctx.cf[LY.M0] - m_f
     res = DPResult(vertical, ci, None, float("nan"), float("nan"), float("nan"), certified, reasons, [], stats)
 
-    def resim(idx):
+    def resim(idx: np.ndarray) -> dict:
         plans = [FlightPlan(LateralPlan(_offsets(lab, fin, fpath, g, side)), vertical) for g in idx]
         if not plans:
             return plans, None

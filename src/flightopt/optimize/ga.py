@@ -8,6 +8,8 @@ and the stopping rule (a generation count, or Ctrl-C) are separate; one
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import time
 from dataclasses import dataclass, field
 
@@ -20,6 +22,11 @@ from flightopt.objective import GA_PENALTY_FUEL_FACTOR, GA_PENALTY_TIME_H, ga_pe
 from flightopt.optimize import hybrid
 from flightopt.optimize import operators as op
 from flightopt.plan import decode, encode
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+    from flightopt.plan import FlightPlan
+    from flightopt.simulate.context import SimContext
 
 
 @dataclass(frozen=True)
@@ -57,7 +64,7 @@ class GAResult:
     interrupted: bool = False
     generations_done: int = 0
 
-    def plan(self):
+    def plan(self) -> FlightPlan:
         return decode(self.best_lat[None, :], self.best_vert[None, :].astype(np.int32))[0]
 
 
@@ -70,7 +77,7 @@ class Problem:
         self.penalty = ga_penalty(ctx.fuel_kg, self.ci, settings.penalty_fuel_factor, settings.penalty_time_h)
         self.evaluations = 0
 
-    def evaluate(self, lat, vert):
+    def evaluate(self, lat: np.ndarray, vert: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         r = simulate.simulate_many(lat, vert, self.ctx, ci=self.ci)
         self.evaluations += lat.shape[0]
         cost = np.where(r["valid"], r["total_cost_kg"], self.penalty)
@@ -83,7 +90,8 @@ def _random_vertical(rng, tab, bounds, fixed_alts=None):
     return op.random_speeds_row(rng, tab, bounds, fixed_alts)
 
 
-def initial_population(rng, ctx, env, bounds, n: int, fixed_alts=None):
+def initial_population(rng: np.random.Generator, ctx: SimContext, env: op.Envelope, bounds: op.Bounds, n: int,
+                       fixed_alts: tuple | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The orthodrome, the two maximum-offset routes, routes parallel to the
     orthodrome at multiples of 3 lateral steps on both sides, then random
     routes; vertical plans drawn inside the envelope (at ``fixed_alts`` if
@@ -127,7 +135,7 @@ def _roulette(rng, cost, k, penalty):
     return rng.choice(c.size, size=k, p=f / f.sum())
 
 
-def fingerprint(ctx, ci: float, settings: GASettings, seed: int) -> str:
+def fingerprint(ctx: SimContext, ci: float, settings: GASettings, seed: int) -> str:
     """The inputs a checkpoint must share with the run that resumes it."""
     from dataclasses import asdict
 
@@ -137,7 +145,8 @@ def fingerprint(ctx, ci: float, settings: GASettings, seed: int) -> str:
               seed=int(seed), backend=ctx.aircraft.backend_id, cf=ctx.cf.tolist())
 
 
-def run(ctx, ci: float, settings: GASettings = GASettings(), seed: int = 1, progress=None,
+def run(ctx: SimContext, ci: float, settings: GASettings = GASettings(), seed: int = 1,
+        progress: Callable[[int, float, float], None] | None = None,
         checkpoint_dir: str | None = None, checkpoint_every: int = 25, resume: bool = False,
         deadline: float | None = None) -> GAResult:
     """Optimise the scenario of ``ctx`` for total cost at cost index ``ci``.
@@ -250,7 +259,7 @@ def run(ctx, ci: float, settings: GASettings = GASettings(), seed: int = 1, prog
     return res
 
 
-def baseline(ctx, ci: float, machs=None):
+def baseline(ctx: SimContext, ci: float, machs: np.ndarray | None = None) -> dict | None:
     """The best great-circle plan at one constant level and Mach (scan of every
     template level and Machs 0.76 .. MMO - 0.01 in 0.01): (alt_ft, mach, result)."""
     sc, ac = ctx.scenario, ctx.aircraft

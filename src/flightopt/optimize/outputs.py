@@ -3,6 +3,8 @@ route.geojson, convergence.csv, map.png, profile.png."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import csv
 import json
 import os
@@ -13,8 +15,11 @@ from flightopt import atmosphere as isa
 from flightopt import simulate
 from flightopt.units import FT
 
+if TYPE_CHECKING:
+    from flightopt.simulate.context import SimContext
 
-def cruise_wind(ctx, alt_ft: float):
+
+def cruise_wind(ctx: SimContext, alt_ft: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(lat2d, lon2d, u, v) of the forecast at ``alt_ft`` over the grid's area."""
     wx = ctx.weather
     lat = wx.lat
@@ -24,7 +29,7 @@ def cruise_wind(ctx, alt_ft: float):
     return lat2, lon2, u, v
 
 
-def write_optimum(out_dir: str, ctx, result, summary: dict, history, baseline_plan=None) -> dict:
+def write_optimum(out_dir: str, ctx: SimContext, result: object, summary: dict, history: list, baseline_plan: object = None) -> dict:
     """Simulate the optimum with its trajectory and write every output file."""
     from flightopt.report import convergence_plot, profile_plot, route_map
 

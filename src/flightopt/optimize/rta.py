@@ -11,6 +11,8 @@ of every TS member (local search); the best N_pop by fronts survive.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import time
 from dataclasses import dataclass, field
 
@@ -23,6 +25,11 @@ from flightopt.optimize import ga
 from flightopt.optimize import operators as op
 from flightopt.optimize.windows import Windows
 from flightopt.plan import decode, v_width
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+    from flightopt.plan import FlightPlan
+    from flightopt.simulate.context import SimContext
 
 VARIANTS = {
     1: {},
@@ -77,11 +84,11 @@ class RTAResult:
     def filled(self) -> np.ndarray:
         return np.isfinite(self.ts_fuel)
 
-    def plan(self, k: int):
+    def plan(self, k: int) -> FlightPlan:
         return decode(self.ts_lat[k:k + 1], self.ts_vert[k:k + 1].astype(np.int32))[0]
 
 
-def reachable_range(ctx, seed: int = 1, generations: int = 100) -> tuple:
+def reachable_range(ctx: SimContext, seed: int = 1, generations: int = 100) -> tuple:
     """(earliest, latest) achievable flight time [s]: short GA runs that minimise
     and maximise the flight time (CI = +999 and -999)."""
     out = []
@@ -162,7 +169,7 @@ def _tournament(rng, keys, n):
     return _better(a, b, keys, rng), _better(c, d, keys, rng)
 
 
-def fingerprint(ctx, windows: Windows, ft0: float, settings: RTASettings, seed: int, reach) -> str:
+def fingerprint(ctx: SimContext, windows: Windows, ft0: float, settings: RTASettings, seed: int, reach: tuple[float, float]) -> str:
     from dataclasses import asdict
 
     from flightopt.checkpoint import fingerprint as fp
@@ -172,8 +179,9 @@ def fingerprint(ctx, windows: Windows, ft0: float, settings: RTASettings, seed: 
               reach=[float(reach[0]), float(reach[1])], backend=ctx.aircraft.backend_id, cf=ctx.cf.tolist())
 
 
-def run(ctx, windows: Windows, ft0: float, settings: RTASettings = RTASettings(), seed: int = 1,
-        reach: tuple | None = None, progress=None, checkpoint_dir: str | None = None, checkpoint_every: int = 25,
+def run(ctx: SimContext, windows: Windows, ft0: float, settings: RTASettings = RTASettings(), seed: int = 1,
+        reach: tuple | None = None, progress: Callable[[int, int, float], None] | None = None,
+        checkpoint_dir: str | None = None, checkpoint_every: int = 25,
         resume: bool = False, deadline: float | None = None) -> RTAResult:
     """Fill the windows with minimum-fuel plans. ``ft0`` is ft_RTA0 [s] (for the
     penalty and the last-front fitness); ``reach`` = (earliest, latest)

@@ -38,7 +38,7 @@ class Windows:
         return cls(lo=c - width_s / 2, hi=c + width_s / 2, lo_closed=k <= 0, hi_closed=k >= 0)
 
     @classmethod
-    def explicit(cls, pairs) -> "Windows":
+    def explicit(cls, pairs: list[tuple[float, float]]) -> "Windows":
         """Any list of (start, end) flight-time windows [s], closed at both ends."""
         a = np.asarray(pairs, dtype=float).reshape(-1, 2)
         if np.any(a[:, 1] <= a[:, 0]):

@@ -9,6 +9,8 @@ rows and the seconds per plan."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import json
 import os
 import subprocess
@@ -19,6 +21,9 @@ import time
 import numpy as np
 
 from flightopt.grid import GridArrays
+
+if TYPE_CHECKING:
+    from flightopt.simulate.context import SimContext
 
 
 def _flatten(args: tuple) -> tuple[dict, list]:
@@ -46,7 +51,7 @@ def _unflatten(z, spec: list) -> list:
     return out
 
 
-def run(lat: np.ndarray, vert: np.ndarray, ctx) -> tuple[np.ndarray, float]:
+def run(lat: np.ndarray, vert: np.ndarray, ctx: SimContext) -> tuple[np.ndarray, float]:
     """Simulate plans (compact encoding) with the interpreted engine: (raw
     result rows, seconds per plan measured in the child)."""
     args = (int(ctx.aircraft.backend_id), ctx.aircraft.params, ctx.w4, ctx.adm_args, ctx.grid_args,

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import datetime as _dt
 import os
 from dataclasses import dataclass
@@ -13,6 +15,10 @@ from flightopt.errors import WeatherCoverageError, WeatherError
 from flightopt.weather import gribio
 from flightopt.weather.interp import interp_numpy, reduce_lon
 
+if TYPE_CHECKING:
+    import numpy.typing as npt
+    import xarray as xr
+
 EMBEDDED_NAME = "gfs_2011011512_uvt_100-750hPa_2p5deg.grib2"
 
 
@@ -21,7 +27,7 @@ def embedded_forecast_path() -> str:
     return str(resources.files("flightopt") / "data" / EMBEDDED_NAME)
 
 
-def to_epoch_s(time) -> np.ndarray | float:
+def to_epoch_s(time: object) -> np.ndarray | float:
     """Seconds since 1970-01-01T00:00Z of a time: float(s), numpy datetime64,
     ``datetime`` (naive = UTC) or ISO-8601 string(s)."""
     if isinstance(time, (float, int, np.floating, np.integer)):
@@ -87,13 +93,13 @@ class WeatherGrid:
         return self.lon_axis[:-1] if self.periodic else self.lon_axis
 
     @property
-    def kernel_args(self):
+    def kernel_args(self) -> tuple:
         """(data (nt, nlev, nlat, nlon, 3), time_s, levels_pa, lat, lon_axis) for
         the compiled kernels."""
         return (self._interleaved, self.time_s, self.levels_pa, self.lat, self.lon_axis)
 
     # ------------------------------------------------------------ coverage
-    def check_coverage(self, lat, lon, pressure_pa, time_s) -> None:
+    def check_coverage(self, lat: npt.ArrayLike, lon: npt.ArrayLike, pressure_pa: npt.ArrayLike, time_s: npt.ArrayLike) -> None:
         """Raise :class:`WeatherCoverageError` naming the first axis a point leaves."""
         total = int(np.size(lat))
         lat = np.asarray(lat, dtype=np.float64)
@@ -123,7 +129,8 @@ class WeatherGrid:
                 raise WeatherCoverageError(axis, val, cov, unit, int(bad.sum()), total)
 
     # ------------------------------------------------------------ interpolation
-    def interp(self, lat, lon, pressure_pa, time):
+    def interp(self, lat: npt.ArrayLike, lon: npt.ArrayLike, pressure_pa: npt.ArrayLike,
+               time: object) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """T [K], U [m/s east], V [m/s north] at points (numpy, vectorised).
 
         ``lat``, ``lon`` [deg], ``pressure_pa`` [Pa] and ``time`` (s since epoch,
@@ -153,7 +160,7 @@ class WeatherGrid:
             "bytes": int(self.data.nbytes),
         }
 
-    def to_xarray(self):
+    def to_xarray(self) -> xr.Dataset:
         """An xarray Dataset (t, u, v on valid_time, isobaricInhPa, latitude, longitude)."""
         import xarray as xr
 
@@ -179,7 +186,8 @@ def _step(x):
     return _g(d[0]) if np.allclose(d, d[0], atol=1e-6) else None
 
 
-def load(paths=None, *, bbox=None, levels_hpa=None, time_window=None) -> WeatherGrid:
+def load(paths: str | os.PathLike | list | None = None, *, bbox: tuple[float, float, float, float] | None = None,
+         levels_hpa: list[float] | None = None, time_window: tuple | None = None) -> WeatherGrid:
     """Read one or several forecast files into one :class:`WeatherGrid`.
 
     Parameters
@@ -215,7 +223,8 @@ def load(paths=None, *, bbox=None, levels_hpa=None, time_window=None) -> Weather
     return _stack(raws, levels_pa)
 
 
-def from_xarray(ds, *, bbox=None, levels_hpa=None, name: str = "<xarray.Dataset>") -> WeatherGrid:
+def from_xarray(ds: xr.Dataset, *, bbox: tuple[float, float, float, float] | None = None,
+                levels_hpa: list[float] | None = None, name: str = "<xarray.Dataset>") -> WeatherGrid:
     """A :class:`WeatherGrid` from an xarray Dataset holding temperature [K]
     and wind components [m/s] on pressure levels (the names and units
     :func:`load` accepts in NetCDF files), e.g. one a user opened with

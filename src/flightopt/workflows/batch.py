@@ -18,6 +18,8 @@ and renamed); a rerun with the same OUT skips the flights already there.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import json
 import math
 import os
@@ -31,6 +33,11 @@ import numpy as np
 
 from flightopt.errors import FlightoptError, ScenarioError
 from flightopt.units import NM
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+    from flightopt.grid import RoutingGrid
+    from flightopt.scenario import Scenario
 
 REQUIRED = ("id", "aircraft", "origin", "destination", "departure_utc", "mass_kg", "fuel_kg", "ci")
 OPTIONAL = ("weather", "rta0_utc", "windows", "window_s")
@@ -82,7 +89,7 @@ def _point(text: str) -> dict:
     return {"airport": text.upper()}
 
 
-def flight_scenario(row: dict, template, **places):
+def flight_scenario(row: dict, template: Scenario, **places) -> tuple[Scenario, RoutingGrid]:
     """The scenario of one flight row on a template scenario."""
     import datetime as dt
 
@@ -219,7 +226,7 @@ def write_results(out_dir: str, rows: list[dict]) -> None:
 
 def run(flights_csv: str, out_dir: str, *, mode: str = "optimize", workers: int = 2, scheduler: str | None = None,
         seed: int = 1, template: str = "demo", generations: int = 500, places: dict | None = None,
-        progress=None) -> dict:
+        progress: Callable[[int, int, int, int], None] | None = None) -> dict:
     """Plan every flight not yet in OUT/results.parquet on a Dask cluster
     (a LocalCluster of ``workers`` processes, or the scheduler at ``scheduler``).
     ``progress(done, failed, running, total)`` after every finished flight."""

@@ -4,6 +4,8 @@ table (rta_options.csv + plans/)."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import csv
 import json
 import os
@@ -15,6 +17,11 @@ from flightopt.errors import CheckpointError, ScenarioError
 from flightopt.objective import total_cost
 from flightopt.optimize.windows import Windows
 from flightopt.units import utc_iso
+
+if TYPE_CHECKING:
+    import numpy.typing as npt
+    from flightopt.scenario import Scenario
+    from flightopt.simulate.context import SimContext
 
 #: ``progress(kind, total)`` -> a context manager yielding ``update(**fields)``
 #: (``completed=``, ``advance=`` and the kind's own fields). Kinds: "ga"
@@ -53,7 +60,7 @@ def build_windows(window_list: str | None, t0: float, ft0: float, n_win: int, wi
     return Windows.contiguous(ft0, n_win, width)
 
 
-def rta0_setting(rta0: str | None, scenario) -> str | float:
+def rta0_setting(rta0: str | None, scenario: Scenario) -> str | float:
     """The centre arrival time: the argument, else the scenario's ('auto' or epoch seconds)."""
     if rta0 is not None:
         return rta0
@@ -73,7 +80,8 @@ def write_json(path: str, data: Any) -> None:
         json.dump(data, fh, indent=2, default=float)
 
 
-def write_windows(out_dir: str, ctx, W: Windows, plans, fuel, time_s, status) -> list[dict]:
+def write_windows(out_dir: str, ctx: SimContext, W: Windows, plans: list, fuel: npt.ArrayLike, time_s: npt.ArrayLike,
+                  status: list[str]) -> list[dict]:
     """rta_options.csv and plans/ (plan JSON and route GeoJSON per filled
     window) for windows ``W`` (flight-time bounds [s]); returns the rows."""
     os.makedirs(os.path.join(out_dir, "plans"), exist_ok=True)

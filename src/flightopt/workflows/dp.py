@@ -3,6 +3,8 @@ vertical plan (total cost, or minimum fuel per arrival window)."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import json
 import os
 from dataclasses import dataclass
@@ -10,6 +12,9 @@ from dataclasses import dataclass
 from flightopt.errors import PlanError
 from flightopt.plan import PLAN_FORMAT, FlightPlan, LateralPlan, VerticalPlan
 from flightopt.workflows.common import build_windows, rta0_setting, utc_arg, write_json, write_windows
+
+if TYPE_CHECKING:
+    from flightopt.scenario import Scenario
 
 
 def load_vertical(path: str, n_nodes: int) -> tuple[VerticalPlan, LateralPlan | None]:
@@ -36,7 +41,7 @@ class _Optimum:
     def __init__(self, plan):
         self._plan = plan
 
-    def plan(self):
+    def plan(self) -> FlightPlan:
         return self._plan
 
 
@@ -69,7 +74,7 @@ class DPRunResult:
     bucket_s: float | None = None
 
 
-def route_for_vertical(scenario, plan_path: str, settings: DPSettings = DPSettings(), *,
+def route_for_vertical(scenario: Scenario, plan_path: str, settings: DPSettings = DPSettings(), *,
                        out_dir: str) -> DPRunResult:
     """The DP's optimal route(s) for the vertical plan in ``plan_path``;
     writes what `optimize` writes plus dp.json (or, with ``rta``,

@@ -4,6 +4,8 @@ OUT/runs.jsonl and reused by the same call again."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import os
 import time
 from dataclasses import dataclass, field
@@ -11,6 +13,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from flightopt.workflows.common import ProgressFactory, no_progress, write_csv
+
+if TYPE_CHECKING:
+    from flightopt.scenario import Scenario
 
 
 def _setup(kind, scenario, ci, generations, no_rta, out_dir):
@@ -51,7 +56,7 @@ class GapResult:
                 "certified": sum(r["certified"] for r in self.win_rows)}
 
 
-def gap_experiment(scenario, runs: int = 10, ci: float | None = None, generations: int | None = None,
+def gap_experiment(scenario: Scenario, runs: int = 10, ci: float | None = None, generations: int | None = None,
                    no_rta: bool = False, *, out_dir: str, progress: ProgressFactory = no_progress) -> GapResult:
     """For each GA run (total cost at CI) the DP-certified optimal route for
     its vertical plan: gap = GA total cost - DP total cost [kg, %]; for each
@@ -60,7 +65,7 @@ def gap_experiment(scenario, runs: int = 10, ci: float | None = None, generation
     gap_windows.csv and gap_experiment.md."""
     from flightopt import simulate as sim
     from flightopt.optimize import dp, ga, rta
-    from flightopt.optimize import hybrid as hy
+    from flightopt.optimize import hybrid_rta as hy
 
     sc = scenario
     ci, ctx, journal = _setup("gap", sc, ci, generations, no_rta, out_dir)
@@ -138,7 +143,7 @@ class HybridResult:
     verdict: str
 
 
-def hybrid_experiment(scenario, runs: int = 10, ci: float | None = None, generations: int | None = None,
+def hybrid_experiment(scenario: Scenario, runs: int = 10, ci: float | None = None, generations: int | None = None,
                       no_rta: bool = False, *, out_dir: str,
                       progress: ProgressFactory = no_progress) -> HybridResult:
     """GA + DP against the plain GA, seed by seed: total cost at CI [kg] and
@@ -147,7 +152,7 @@ def hybrid_experiment(scenario, runs: int = 10, ci: float | None = None, generat
     hybrid_runs.csv and hybrid_experiment.md."""
     from flightopt import simulate as sim
     from flightopt.optimize import ga, rta
-    from flightopt.optimize import hybrid as hy
+    from flightopt.optimize import hybrid_rta as hy
 
     sc = scenario
     ci, ctx, journal = _setup("hybrid", sc, ci, generations, no_rta, out_dir)

@@ -4,6 +4,8 @@ are journaled (OUT/runs.jsonl) so the same call again reuses them."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import os
 from dataclasses import dataclass
 from types import SimpleNamespace
@@ -12,6 +14,9 @@ import numpy as np
 
 from flightopt.errors import ScenarioError
 from flightopt.workflows.common import ProgressFactory, no_progress, write_csv
+
+if TYPE_CHECKING:
+    from flightopt.scenario import Scenario
 
 
 def parse_cis(cis: str) -> list[float]:
@@ -50,7 +55,7 @@ class ExperimentResult:
     stopped: bool
 
 
-def ga_experiment(scenario, cis: list[float], runs: int = 10, policies: tuple = ("ncfp",),
+def ga_experiment(scenario: Scenario, cis: list[float], runs: int = 10, policies: tuple = ("ncfp",),
                   generations: int = 500, *, out_dir: str,
                   progress: ProgressFactory = no_progress) -> ExperimentResult:
     """For each CI and policy, ``runs`` GA optimisations with seeds 1..runs;
@@ -193,7 +198,7 @@ class RTAExperimentResult(ExperimentResult):
     windows: int = 0
 
 
-def rta_experiment(scenario, variants: list[int], runs: int = 10, generations: int | None = None, *,
+def rta_experiment(scenario: Scenario, variants: list[int], runs: int = 10, generations: int | None = None, *,
                    out_dir: str, progress: ProgressFactory = no_progress) -> RTAExperimentResult:
     """For each variant, ``runs`` RTA runs (seeds 1..runs) on the scenario's
     windows around the CI-optimal arrival; per variant the generation of the

@@ -3,12 +3,18 @@ optimum, its summary, and the files ``flightopt optimize`` writes."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import time
 from dataclasses import dataclass
 
 from flightopt.optimize import ga
 from flightopt.plan import FlightPlan
 from flightopt.workflows.common import ProgressFactory, no_progress
+
+if TYPE_CHECKING:
+    from flightopt.scenario import Scenario
+    from flightopt.weather import WeatherGrid
 
 
 def population_split(population: int) -> dict:
@@ -64,8 +70,8 @@ class OptimizeResult:
         return write_optimum(out_dir, self.ctx, self.ga, self.summary, self.ga.history)
 
 
-def optimize(scenario, settings: OptimizeSettings = OptimizeSettings(), *, out_dir: str | None = None,
-             progress: ProgressFactory = no_progress, weather=None) -> OptimizeResult:
+def optimize(scenario: Scenario, settings: OptimizeSettings = OptimizeSettings(), *, out_dir: str | None = None,
+             progress: ProgressFactory = no_progress, weather: WeatherGrid | None = None) -> OptimizeResult:
     """Minimum total cost = fuel [kg] + CI [kg/min] x time [min] for
     ``scenario`` (a validated Scenario) with the GA; compares with the best
     great-circle plan at one level and Mach. With ``out_dir`` the files are

@@ -4,6 +4,8 @@ the same mass, weather and cost index; and the thesis' Table 4.6 over CIs."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import os
 from dataclasses import dataclass
 from importlib import resources
@@ -12,6 +14,9 @@ import numpy as np
 
 from flightopt.units import hours_minutes, utc_iso
 from flightopt.workflows.common import ProgressFactory, no_progress, write_csv, write_json
+
+if TYPE_CHECKING:
+    from flightopt.scenario import Scenario
 
 WK24_TRACK = "fr24_wk24_lszh_mmun_20240406.json"
 
@@ -118,7 +123,7 @@ def compare(track_file: str, settings: ReferenceSettings = ReferenceSettings(), 
     return comp
 
 
-def reference_experiment(track_file: str | None, scenario, cis: list[float], runs: int = 10,
+def reference_experiment(track_file: str | None, scenario: Scenario | None, cis: list[float], runs: int = 10,
                          generations: int | None = None, *, out_dir: str,
                          progress: ProgressFactory = no_progress) -> list[dict]:
     """The thesis' Table 4.6: per CI the best reference plan and the best and

@@ -3,6 +3,8 @@ arrival window, the rta_options table and the files ``flightopt rta`` writes."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import json
 import os
 import time
@@ -15,6 +17,11 @@ from flightopt.optimize.windows import Windows
 from flightopt.units import utc_iso
 from flightopt.workflows.common import (ProgressFactory, build_windows, no_progress, rta0_setting, utc_arg,
                                         write_windows)
+
+if TYPE_CHECKING:
+    from flightopt.plan import FlightPlan
+    from flightopt.scenario import Scenario
+    from flightopt.weather import WeatherGrid
 
 
 @dataclass(frozen=True)
@@ -49,7 +56,7 @@ class RTARunResult:
     result: rta.RTAResult
     ctx: object
 
-    def plan(self, k: int):
+    def plan(self, k: int) -> FlightPlan | None:
         """The plan of window ``k`` (None when not filled)."""
         return self.result.plan(k) if self.result.filled[k] else None
 
@@ -59,8 +66,8 @@ def _status(res) -> list[str]:
             for k in range(res.windows.n)]
 
 
-def rta_options(scenario, settings: RTARunSettings = RTARunSettings(), *, out_dir: str,
-                progress: ProgressFactory = no_progress, weather=None) -> RTARunResult:
+def rta_options(scenario: Scenario, settings: RTARunSettings = RTARunSettings(), *, out_dir: str,
+                progress: ProgressFactory = no_progress, weather: WeatherGrid | None = None) -> RTARunResult:
     """Fill the windows of ``scenario`` with minimum-fuel plans and write
     rta_options.csv, plans/, objective_space.png, evolution.png and
     summary.json into ``out_dir``."""
@@ -104,7 +111,7 @@ def rta_options(scenario, settings: RTARunSettings = RTARunSettings(), *, out_di
                       deadline=None if s.max_wall_s is None else time.perf_counter() + s.max_wall_s)
     dp_gain = None
     if s.hybrid and not res.interrupted:
-        from flightopt.optimize import hybrid as hy
+        from flightopt.optimize import hybrid_rta as hy
 
         t_dp = time.perf_counter()
         n_better, saved = hy.refine_windows(ctx, res)

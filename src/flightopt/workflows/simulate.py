@@ -3,14 +3,19 @@ flown through the scenario's weather with its files."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import os
 from dataclasses import dataclass
 
 from flightopt.plan import FlightPlan
 from flightopt.workflows.common import write_json
 
+if TYPE_CHECKING:
+    from flightopt.scenario import Scenario
 
-def orthodrome(scenario, alt_ft: float, mach: float, *, climb_cas_kt: int = 300,
+
+def orthodrome(scenario: Scenario, alt_ft: float, mach: float, *, climb_cas_kt: int = 300,
                descent_cas_kt: int = 290) -> FlightPlan:
     """The great-circle plan at ``alt_ft`` [ft] and ``mach``, validated
     against the scenario's template and the aircraft's VMO/MMO."""
@@ -51,7 +56,7 @@ class SimulateResult:
                          f"{ctx.scenario.name}: {'valid' if r.valid else 'INVALID: ' + r.reason}")
 
 
-def fly(scenario, plan: FlightPlan, *, policy: str = "ncfp", ci: float | None = None) -> SimulateResult:
+def fly(scenario: Scenario, plan: FlightPlan, *, policy: str = "ncfp", ci: float | None = None) -> SimulateResult:
     """Fly ``plan`` in the scenario's weather with its trajectory; ``policy``
     'ncfp' (invalid + reason) or 'cfp' (corrected plan)."""
     from flightopt import simulate as sim
