@@ -310,3 +310,24 @@ def test_bada4_errors(tmp_path):
         aircraft.load("A320", "bada4")
     with pytest.raises(AircraftError, match="missing BADA files"):
         aircraft.load("Dummy-TWIN", "bada4", path=str(tmp_path / "nothing"), bada_version="4.3")
+
+
+def test_shipped_tables_equal_the_libraries():
+    """The snapshot the loaders read instead of importing pycontrails / OpenAP
+    (data/aircraft_tables.json) holds exactly the installed libraries' tables;
+    with other library versions the loaders read the libraries."""
+    import json
+    from importlib import resources
+
+    from flightopt.aircraft import snapshot
+
+    shipped = json.loads((resources.files("flightopt") / "data" / snapshot.SNAPSHOT).read_text())
+    fresh = json.loads(json.dumps(snapshot.build()))
+    for lib in ("pycontrails", "openap"):
+        if shipped[lib] != snapshot.installed(lib):
+            pytest.skip(f"installed {lib} {snapshot.installed(lib)} differs from the snapshot's {shipped[lib]}: "
+                        "the loaders read the library (regenerate: python -m flightopt.aircraft.snapshot)")
+    assert shipped == fresh
+    tab, syn = snapshot.ps_table()
+    assert tab["B77W"].amass_mtow == shipped["ps"]["B77W"]["amass_mtow"] and syn == shipped["ps_synonyms"]
+    assert snapshot.openap_types() == frozenset(shipped["openap_types"])

@@ -342,8 +342,6 @@ class Scenario(_Model):
 
     def load_weather(self, g: gridmod.RoutingGrid | None = None, margin_deg: float = 3.0) -> WeatherGrid:
         """Load the scenario's forecast, cut to the grid's area (+ margin)."""
-        from flightopt import weather
-
         g = g or self.grid_model()
         la, lo = g.node_latlon()
         lon_c = float(lo.mean())
@@ -354,7 +352,9 @@ class Scenario(_Model):
             bbox = (bbox[0], -180.0, bbox[2], 180.0)
         # only the forecast times a flight can meet: the start to MAX_FLIGHT_H later
         t0 = self.start.time_s
-        return weather.load(self.weather_paths(), bbox=bbox, time_window=(t0, t0 + MAX_FLIGHT_H * 3600.0))
+        paths = self.weather_paths()
+        return _load_weather(None if paths is None else tuple(paths), _file_stamps(paths), bbox,
+                             (t0, t0 + MAX_FLIGHT_H * 3600.0))
 
     def pressure_range_pa(self) -> tuple[float, float]:
         """(lowest, highest) pressure [Pa] the flight can reach: top of the cruise range, lowest end point."""
@@ -394,6 +394,28 @@ class Scenario(_Model):
 
     def _where(self) -> str:
         return f"{self.source}: " if self.source else ""
+
+
+def _file_stamps(paths: list[str] | None) -> tuple:
+    """(size, mtime) of each forecast file: a changed file is read again."""
+    out = []
+    for p in paths or ():
+        try:
+            st = os.stat(p)
+            out.append((st.st_size, st.st_mtime_ns))
+        except OSError:
+            out.append(None)                     # weather.load reports the missing file
+    return tuple(out)
+
+
+@lru_cache(maxsize=4)
+def _load_weather(paths: tuple | None, stamps: tuple, bbox: tuple, time_window: tuple) -> WeatherGrid:
+    """The forecast of a scenario, read once per process for the same files,
+    area and times (the scenario check and the simulation context both need
+    it; WeatherGrid is not modified after loading)."""
+    from flightopt import weather
+
+    return weather.load(None if paths is None else list(paths), bbox=bbox, time_window=time_window)
 
 
 def _loc(loc) -> str:

@@ -16,6 +16,7 @@ from flightopt import atmosphere as isa
 from flightopt import backends
 from flightopt.aircraft import openap as _oa
 from flightopt.aircraft import ps as _ps
+from flightopt.aircraft import snapshot
 from flightopt.aircraft.base import IDLE, MCMB, MCRZ, RATINGS, AircraftModel
 from flightopt.errors import AircraftError
 from flightopt.units import FT, KT
@@ -27,14 +28,12 @@ __all__ = ["load", "available", "AircraftModel", "MCMB", "MCRZ", "IDLE", "RATING
 
 @lru_cache(maxsize=1)
 def _ps_table():
-    return _ps.table()
+    return snapshot.ps_table()
 
 
 @lru_cache(maxsize=1)
 def _openap_types() -> frozenset:
-    from openap import prop
-
-    return frozenset(t.upper() for t in prop.available_aircraft())
+    return snapshot.openap_types()
 
 
 def available() -> dict:
@@ -98,9 +97,7 @@ def _load_openap_type(t: str, path=None, version=None) -> AircraftModel:
 def _openap_limits(t: str):
     if t not in _openap_types():
         return None
-    from openap import prop
-
-    return prop.aircraft(t.lower())
+    return snapshot.openap_aircraft(t)
 
 
 @lru_cache(maxsize=64)

@@ -41,7 +41,8 @@ _FIELDS = ("wing_surface_area", "winglets", "delta_2", "cos_sweep", "wing_aspect
 
 
 def table():
-    """pycontrails' PS parameter table {ICAO type: PSAircraftEngineParams} and synonyms."""
+    """pycontrails' PS parameter table {ICAO type: PSAircraftEngineParams} and synonyms
+    (read from the library; :func:`flightopt.aircraft.snapshot.ps_table` is the fast path)."""
     from pycontrails.models.ps_model.ps_aircraft_params import load_aircraft_engine_params
     from pycontrails.models.ps_model.ps_model import get_aircraft_synonym_dict_ps
 
@@ -54,9 +55,9 @@ def params(atyp) -> np.ndarray:
 
 
 def version() -> str:
-    import pycontrails
+    from importlib.metadata import version as v
 
-    return f"pycontrails {pycontrails.__version__}"
+    return f"pycontrails {v('pycontrails')}"
 
 
 # ---------------------------------------------------------------- aerodynamics
