@@ -288,3 +288,47 @@ def bench_batch(flights: int = 24, generations: int = 200, report: Callable[[str
         rate[w] = s["ok"] / s["wall_s"] * 60.0
         report(f"{w} worker(s): {s['ok']} flights in {s['wall_s']:.1f} s = {rate[w]:.1f} flights/min")
     return {"flights_per_min_1": rate[1], "flights_per_min_2": rate[2], "scaling": rate[2] / rate[1]}
+
+
+def bench_ga(scenario_name: str = "demo", seed: int = 1, repeats: int = 3) -> dict:
+    """One total-cost GA (population 30, 500 generations, the scenario's CI)
+    after a warm-up run: wall time [s] (best of ``repeats``), plans
+    simulated and the share of the time spent in the simulation."""
+    from flightopt import simulate
+    from flightopt.optimize import ga
+    from flightopt.scenario import load_scenario
+
+    sc = load_scenario(scenario_name)
+    ctx = simulate.context(sc)
+    ga.run(ctx, sc.cost.ci, ga.GASettings(generations=2), seed=seed)          # compile / load the kernels
+    best = None
+    for _ in range(repeats):
+        r = ga.run(ctx, sc.cost.ci, seed=seed)
+        if best is None or r.wall_s < best.wall_s:
+            best = r
+    return {"scenario": sc.name, "ga_s": best.wall_s, "plans": best.evaluations, "sim_share": best.sim_s / best.wall_s,
+            "best_cost_kg": best.best_cost}
+
+
+def bench_rta(scenario_name: str = "demo", seed: int = 1, repeats: int = 3) -> dict:
+    """One RTA run (the scenario's windows around its CI-optimal arrival,
+    variant 1: population 62, 300 generations) after a warm-up run; ft_RTA0
+    and the reachable range are computed before the timing."""
+    from flightopt import simulate
+    from flightopt.optimize import ga, rta
+    from flightopt.scenario import load_scenario
+
+    sc = load_scenario(scenario_name)
+    ctx = simulate.context(sc)
+    ft0 = simulate.simulate(ga.run(ctx, sc.cost.ci, seed=seed).plan(), ctx).time_s
+    W = rta.Windows.contiguous(ft0, sc.rta.windows, sc.rta.window_s)
+    reach = rta.reachable_range(ctx, seed)
+    st = rta.RTASettings.variant(1)
+    rta.run(ctx, W, ft0, rta.RTASettings.variant(1, generations=2), seed=seed, reach=reach)      # warm-up
+    best = None
+    for _ in range(repeats):
+        r = rta.run(ctx, W, ft0, st, seed=seed, reach=reach)
+        if best is None or r.wall_s < best.wall_s:
+            best = r
+    return {"scenario": sc.name, "windows": W.n, "rta_s": best.wall_s, "plans": best.evaluations,
+            "sim_share": best.sim_s / best.wall_s, "filled": int(best.filled.sum())}

@@ -153,3 +153,43 @@ def bench_batch(flights, generations):
     d = run(flights, generations, report=console.print)
     console.print(f"RESULT flights_per_min_1={d['flights_per_min_1']:.2f} flights_per_min_2={d['flights_per_min_2']:.2f} "
                   f"scaling={d['scaling']:.3f}")
+
+
+@bench.command("ga")
+@click.option("--scenario", "scenario_name", default="demo", show_default=True, help=SCENARIO_HELP)
+@click.option("--seed", default=1, show_default=True, type=int, help="Random seed of the GA.")
+@click.option("--repeats", default=3, show_default=True, type=click.IntRange(1, 20), help="Timed runs (best kept).")
+def bench_ga(scenario_name, seed, repeats):
+    """Time one total-cost GA (population 30 x 500 generations, the scenario's
+    CI, one core, after a warm-up): wall time [s], plans simulated and the
+    share of the time spent in the simulation (the rest: the operators).
+
+    Example: flightopt bench ga --scenario demo
+    """
+    from flightopt.bench import bench_ga as run
+
+    d = run(scenario_name, seed=seed, repeats=repeats)
+    console.print(f"{d['scenario']}: GA 30 x 500 in {d['ga_s']:.3f} s, {d['plans']:,} plans, "
+                  f"{d['sim_share']:.0%} of it simulating; best total cost {d['best_cost_kg']:,.1f} kg")
+    result_line(d, ["ga_s", "plans", "sim_share"])
+
+
+@bench.command("rta")
+@click.option("--scenario", "scenario_name", default="demo", show_default=True, help=SCENARIO_HELP)
+@click.option("--seed", default=1, show_default=True, type=int, help="Random seed of the runs.")
+@click.option("--repeats", default=3, show_default=True, type=click.IntRange(1, 20), help="Timed runs (best kept).")
+def bench_rta(scenario_name, seed, repeats):
+    """Time one RTA-window optimisation (the scenario's windows, 31 x 20 s on
+    demo, around its CI-optimal arrival; variant 1: population 62 x 300
+    generations; one core, after a warm-up): wall time [s], plans simulated,
+    share of the time spent simulating.
+
+    Example: flightopt bench rta --scenario demo
+    """
+    from flightopt.bench import bench_rta as run
+
+    d = run(scenario_name, seed=seed, repeats=repeats)
+    console.print(f"{d['scenario']}: {d['windows']} windows, {d['filled']} filled in {d['rta_s']:.3f} s, "
+                  f"{d['plans']:,} plans, {d['sim_share']:.0%} of it simulating")
+    result_line(d, ["rta_s", "plans", "sim_share"])
+

@@ -63,6 +63,7 @@ class GAResult:
     wall_s: float = 0.0
     interrupted: bool = False
     generations_done: int = 0
+    sim_s: float = 0.0                  # of wall_s, the time spent in the simulation [s]
 
     def plan(self) -> FlightPlan:
         return decode(self.best_lat[None, :], self.best_vert[None, :].astype(np.int32))[0]
@@ -76,9 +77,12 @@ class Problem:
         self.ci = float(ci)
         self.penalty = ga_penalty(ctx.fuel_kg, self.ci, settings.penalty_fuel_factor, settings.penalty_time_h)
         self.evaluations = 0
+        self.sim_s = 0.0                # time spent in the simulation [s]
 
     def evaluate(self, lat: np.ndarray, vert: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        t = time.perf_counter()
         r = simulate.simulate_many(lat, vert, self.ctx, ci=self.ci)
+        self.sim_s += time.perf_counter() - t
         self.evaluations += lat.shape[0]
         cost = np.where(r["valid"], r["total_cost_kg"], self.penalty)
         return cost, r["valid"], r["vert"]
@@ -253,6 +257,7 @@ def run(ctx: SimContext, ci: float, settings: GASettings = GASettings(), seed: i
     except KeyboardInterrupt:
         interrupted = True
     res.evaluations = prob.evaluations
+    res.sim_s = prob.sim_s
     res.wall_s = time.perf_counter() - t0
     res.interrupted = interrupted
     res.generations_done = gen

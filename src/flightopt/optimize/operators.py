@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from flightopt import atmosphere as isa
 from flightopt.aircraft.base import MMO_MARGIN
@@ -76,22 +77,39 @@ def random_lateral(rng: np.random.Generator, grid) -> LateralPlan:
     pick a lateral step in [-Nw, Nw] that stays on the grid, keep it for a random
     number of along-track steps (up to the grid edge), repeat; the diamond is
     respected so the plan returns to 0 at the end."""
+    return LateralPlan(tuple(_random_offsets(rng, grid).tolist()))
+
+
+def _random_offsets(rng: np.random.Generator, grid) -> list:
     n, nw = grid.n_seg, grid.nw
-    lim = [int(x) for x in grid.max_offset(np.arange(n + 1))]
-    off = [0] * (n + 1)
+    lim = diamond(grid)
+    off = np.zeros(n + 1, dtype=np.int64)
     i = 0
     while i < n:
         step = int(rng.integers(-nw, nw + 1)) if nw > 0 else 0
-        keep = int(rng.integers(1, n - i + 1))
-        for _ in range(keep):
-            if i >= n:
-                break
-            cur = off[i]
-            nxt = max(-lim[i + 1], min(lim[i + 1], cur + step))
-            off[i + 1] = max(cur - nw, min(cur + nw, nxt))
-            i += 1
+        keep = int(rng.integers(1, n - i + 1))          # i + keep <= n
+        i = _walk(off, i, keep, step, lim, nw)
     off[-1] = 0
-    return LateralPlan(tuple(off))
+    return off
+
+
+@njit(cache=True)
+def _walk(off, i, keep, step, lim, nw):
+    """``keep`` nodes of a random route from node ``i``: move ``step`` lateral
+    steps per segment, held inside the diamond ``lim`` and within ``nw`` of the
+    previous node. Integers only: the same offsets as the loop in Python."""
+    for _ in range(keep):
+        cur = off[i]
+        nxt = max(-lim[i + 1], min(lim[i + 1], cur + step))
+        off[i + 1] = max(cur - nw, min(cur + nw, nxt))
+        i += 1
+    return i
+
+
+def _pick(rng: np.random.Generator, seq):
+    """One element of ``seq``, uniformly: the draw ``rng.choice(seq)`` makes
+    (the same random stream), without its overhead."""
+    return seq[int(rng.integers(0, len(seq)))]
 
 
 def _node_of_section(template, k: int) -> int:
@@ -126,8 +144,21 @@ def orthodrome_plan(grid, template, alt_ft: float, mach: float, climb_cas_kt=Non
 
 # ---------------------------------------------------------------- encoded-array operators (GA)
 def diamond(grid) -> np.ndarray:
-    """Largest |offset| at every along-track node."""
-    return np.asarray(grid.max_offset(np.arange(grid.n_seg + 1)), dtype=np.int64)
+    """Largest |offset| at every along-track node (computed once per grid; do not modify)."""
+    lim = grid.__dict__.get("_diamond")
+    if lim is None:
+        lim = np.asarray(grid.max_offset(np.arange(grid.n_seg + 1)), dtype=np.int64)
+        lim.setflags(write=False)
+        object.__setattr__(grid, "_diamond", lim)
+    return lim
+
+
+def _diamond_list(grid) -> list:
+    lim = grid.__dict__.get("_diamond_list")
+    if lim is None:
+        lim = diamond(grid).tolist()
+        object.__setattr__(grid, "_diamond_list", lim)
+    return lim
 
 
 def parallel_lateral(grid, offset: int) -> np.ndarray:
@@ -142,13 +173,18 @@ def lateral_crossover(rng, a: np.ndarray, b: np.ndarray, grid) -> np.ndarray:
     step as far as allowed (Nw) towards ``b``'s offset at the next node, then ``b``."""
     n = a.size - 1
     c = int(rng.integers(1, n))
-    lim = diamond(grid)
+    lim = _diamond_list(grid)
+    nw = grid.nw
     child = a.copy()
+    bl = b.tolist()
+    prev = int(a[c])
     for i in range(c + 1, n + 1):
-        prev = child[i - 1]
-        target = b[i]
-        step = int(np.clip(target - prev, -grid.nw, grid.nw))
-        child[i] = int(np.clip(prev + step, -lim[i], lim[i]))
+        if prev == bl[i - 1]:                    # on b's route: b's own moves are valid, the rest is b
+            child[i:] = b[i:]
+            break
+        step = min(max(bl[i] - prev, -nw), nw)
+        prev = min(max(prev + step, -lim[i]), lim[i])
+        child[i] = prev
     return child
 
 
@@ -277,7 +313,7 @@ def _mutate_section(rng, child, k, K, env, bounds, template, lv0, alt: bool, u=N
         cand = [j for j in range(max(lo_level, 0), env.levels_ft.size) if np.isfinite(env.mach_range(j, m)[0])]
         if not cand:
             cand = list(range(max(lo_level, 0), env.levels_ft.size))
-        j = int(rng.choice(cand))
+        j = int(_pick(rng, cand))
         j_old = int(child[v_alt(K, k)]) - lv0
         delta = lv0 + j - int(child[v_alt(K, k)])
         if rng.random() < 0.5:      # shift the whole tail by the same amount (like the lateral mutation)
@@ -321,6 +357,7 @@ class SectionTable:
     valid: np.ndarray       # (K, L) bool
     lo: np.ndarray          # (K, L) int, Mach x 1000
     hi: np.ndarray
+    ok: tuple = ()          # per section: the indices of its valid levels
 
 
 def section_table(ctx, env: Envelope) -> SectionTable:
@@ -338,7 +375,7 @@ def section_table(ctx, env: Envelope) -> SectionTable:
                 valid[k, j] = True
                 lo[k, j] = int(np.ceil(a * 1000 - 1e-9))
                 hi[k, j] = int(np.floor(b * 1000 + 1e-9))
-    return SectionTable(int(env.levels_ft[0] // 1000), valid, lo, hi)
+    return SectionTable(int(env.levels_ft[0] // 1000), valid, lo, hi, tuple(np.flatnonzero(row) for row in valid))
 
 
 def random_vertical_row(rng, tab: SectionTable, bounds: Bounds) -> np.ndarray:
@@ -349,15 +386,17 @@ def random_vertical_row(rng, tab: SectionTable, bounds: Bounds) -> np.ndarray:
     row = np.empty(v_width(K), dtype=np.int64)
     li = -1
     for k in range(K):
-        ok = np.flatnonzero(tab.valid[k, max(li, 0):]) + max(li, 0)
+        ok = tab.ok[k]
+        if li > 0:
+            ok = ok[ok >= li]
         if li < 0:
-            j = int(rng.choice(ok)) if ok.size else 0
+            j = int(_pick(rng, ok)) if ok.size else 0
         else:
             up = ok[ok <= li + 2]
             if (tab.valid[k, li] and rng.random() < 0.6) or up.size == 0:
                 j = li
             else:
-                j = int(rng.choice(up))
+                j = int(_pick(rng, up))
         li = j
         row[v_alt(K, k)] = tab.lv0 + j
         if tab.valid[k, j]:
@@ -417,7 +456,8 @@ def speed_mutation(rng, a: np.ndarray, K: int, tab: SectionTable, bounds: Bounds
 
 
 def random_lateral_row(rng, grid) -> np.ndarray:
-    return np.asarray(random_lateral(rng, grid).offsets, dtype=np.int64)
+    """:func:`random_lateral` as an encoded row."""
+    return _random_offsets(rng, grid)
 
 
 def fastest_row(row: np.ndarray, tab: SectionTable, bounds: Bounds) -> np.ndarray:

@@ -79,6 +79,7 @@ class RTAResult:
     interrupted: bool = False
     last_fuel: np.ndarray | None = None
     last_time: np.ndarray | None = None
+    sim_s: float = 0.0                  # of wall_s, the time spent in the simulation [s]
 
     @property
     def filled(self) -> np.ndarray:
@@ -107,9 +108,12 @@ class _Evaluator:
         self.pen_fuel, self.pen_time = rta_penalty(ctx.fuel_kg, ft0, settings.penalty_fuel_factor,
                                                    settings.penalty_time_factor)
         self.evaluations = 0
+        self.sim_s = 0.0                # time spent in the simulation [s]
 
     def __call__(self, lat, vert, cfp=False):
+        t = time.perf_counter()
         r = simulate.simulate_many(lat, vert, self.ctx_cfp if cfp else self.ctx_ncfp, ci=0.0)
+        self.sim_s += time.perf_counter() - t
         self.evaluations += lat.shape[0]
         fuel = np.where(r["valid"], r["fuel_kg"], self.pen_fuel)
         ft = np.where(r["valid"], r["time_s"], self.pen_time)
@@ -307,6 +311,7 @@ def run(ctx: SimContext, windows: Windows, ft0: float, settings: RTASettings = R
     except KeyboardInterrupt:
         res.interrupted = True
     res.evaluations = ev.evaluations
+    res.sim_s = ev.sim_s
     res.wall_s = time.perf_counter() - t0
     res.last_fuel, res.last_time = fuel, ft
     return res

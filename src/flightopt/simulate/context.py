@@ -69,15 +69,20 @@ class SimContext:
 
     @property
     def grid_args(self) -> GridArrays:
-        g = self.grid
-        return GridArrays(g.lat, g.lon, np.nan_to_num(g.seg_len_m, nan=1.0), np.nan_to_num(g.seg_az_dep),
-                          np.nan_to_num(g.seg_az_arr), g.node_id)
+        """The grid as the kernels read it (NaN-free), built once per context."""
+        ga = self._arrays.get("grid")
+        if ga is None:
+            g = self.grid
+            ga = GridArrays(g.lat, g.lon, np.nan_to_num(g.seg_len_m, nan=1.0), np.nan_to_num(g.seg_az_dep),
+                            np.nan_to_num(g.seg_az_arr), g.node_id)
+            self._arrays["grid"] = ga
+        return ga
 
     def with_policy(self, policy: str) -> "SimContext":
         cf = self.cf.copy()
         cf[L.POLICY] = POLICIES.index(_policy(policy))
         return SimContext(self.scenario, self.grid, self.aircraft, self.weather, self.adm, cf, self.ic, self.cn,
-                          self.settings, self.mass_kg, self.fuel_kg, self.notes)
+                          self.settings, self.mass_kg, self.fuel_kg, self.notes, self._arrays)
 
 
 def _policy(policy: str) -> str:
