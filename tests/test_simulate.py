@@ -309,3 +309,18 @@ def test_flight_outlasting_the_forecast_is_reported(tmp_path):
     sc = load_scenario_text(DEMO.replace('files = ["embedded"]', 'files = ["short.grib2"]'), str(tmp_path))
     r = simulate.simulate(level_plan(), simulate.context(sc))
     assert not r.valid and r.reason == L.REASONS[9]
+
+
+def test_parallel_batch_equals_one_thread(ctx, plans):
+    """simulate_many runs the plans on all of numba's threads: the same bytes as on one."""
+    import numba
+
+    lat, vert = encode(plans)
+    many = simulate.simulate_many(lat, vert, ctx)["raw"]
+    n = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        one = simulate.simulate_many(lat, vert, ctx)["raw"]
+    finally:
+        numba.set_num_threads(n)
+    assert np.array_equal(many, one)

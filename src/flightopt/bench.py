@@ -194,7 +194,8 @@ def bench_aircraft(type_: str = "B77W", backend: str | None = None, points: int 
 def bench_simulate(scenario: str = "demo", plans: int = 10_000, seed: int = 0, reference_plans: int = 3,
                    repeats: int = 3) -> dict:
     """Simulate ``plans`` random template plans drawn inside the envelope in one
-    compiled batch (one core, after warm-up, best of ``repeats`` timings: the
+    compiled batch (one core, and all of numba's threads, checking the results
+    are the same bytes; after warm-up, best of ``repeats`` timings: the
     machine's other load only ever slows a pass down); time the pure-Python reference on
     a few of them; and the ratio of simulation time via 4D interpolation only
     to the ADM path."""
@@ -208,19 +209,30 @@ def bench_simulate(scenario: str = "demo", plans: int = 10_000, seed: int = 0, r
     rng = np.random.default_rng(seed)
     env = op.envelope_for(ctx)
     lat, vert = encode(op.random_plans(rng, ctx, plans, env))
-    simulate.simulate_many(lat[:4], vert[:4], ctx)          # compile / load cache
-    r = simulate.simulate_many(lat, vert, ctx)
-    wall = _best_of(lambda: simulate.simulate_many(lat, vert, ctx), repeats)
-    ctx4 = simulate.context(sc, use_adm=False)
-    simulate.simulate_many(lat[:4], vert[:4], ctx4)
-    wall4 = _best_of(lambda: simulate.simulate_many(lat, vert, ctx4), repeats)
+    import numba
+
     from flightopt.simulate import reference
 
+    simulate.simulate_many(lat[:4], vert[:4], ctx)          # compile / load cache
+    threads = numba.get_num_threads()
+    r = simulate.simulate_many(lat, vert, ctx)
+    wall_n = _best_of(lambda: simulate.simulate_many(lat, vert, ctx), repeats)
+    numba.set_num_threads(1)                                 # the one-core numbers
+    try:
+        r1 = simulate.simulate_many(lat, vert, ctx)
+        wall = _best_of(lambda: simulate.simulate_many(lat, vert, ctx), repeats)
+        ctx4 = simulate.context(sc, use_adm=False)
+        simulate.simulate_many(lat[:4], vert[:4], ctx4)
+        wall4 = _best_of(lambda: simulate.simulate_many(lat, vert, ctx4), repeats)
+    finally:
+        numba.set_num_threads(threads)
+    same = bool(np.array_equal(r["raw"], r1["raw"]))
     ref = reference.run(lat[:reference_plans], vert[:reference_plans], ctx)[1]
     return {"scenario": scenario, "plans": plans, "plans_per_s": plans / wall,
             "valid_share": float(r["valid"].mean()), "us_per_plan": wall / plans * 1e6,
-            "reference_us_per_plan": ref * 1e6, "adm_speedup": wall4 / wall,
-            "backend": f"{ctx.aircraft.backend} ({ctx.aircraft.backend_version})"}
+            "reference_us_per_plan": ref * 1e6, "adm_speedup": wall4 / wall, "threads": threads,
+            "plans_per_s_all_cores": plans / wall_n, "speedup_all_cores": wall / wall_n,
+            "same_as_one_core": same, "backend": f"{ctx.aircraft.backend} ({ctx.aircraft.backend_version})"}
 
 
 def bench_dp(scenario_name: str = "demo", plans: int = 10, seed: int = 0) -> dict:

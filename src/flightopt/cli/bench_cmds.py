@@ -94,8 +94,9 @@ def bench_aircraft(type_, backend, bada_path, bada_version, points, seed):
               help="Random template plans drawn inside the envelope.")
 @click.option("--seed", default=0, show_default=True, type=int, help="Random seed for the plans.")
 def bench_simulate(scenario_name, plans, seed):
-    """Simulate random template plans in one compiled batch (one core, after
-    warm-up); also times the pure-Python reference path and the 4D-only path.
+    """Simulate random template plans in one compiled batch (one core, then all
+    of numba's threads, results checked identical; after warm-up); also times
+    the pure-Python reference path and the 4D-only path.
 
     Example: flightopt bench simulate --scenario demo
     """
@@ -106,7 +107,10 @@ def bench_simulate(scenario_name, plans, seed):
     console.print(f"compiled : {d['us_per_plan']:.1f} us/plan ({d['plans_per_s']:,.0f} plans/s)")
     console.print(f"reference: {d['reference_us_per_plan']:,.0f} us/plan (pure Python)")
     console.print(f"4D-only weather path / ADM path time: {d['adm_speedup']:.2f}")
-    result_line(d, ["plans_per_s", "valid_share", "us_per_plan", "reference_us_per_plan", "adm_speedup"])
+    console.print(f"{d['threads']} threads: {d['plans_per_s_all_cores']:,.0f} plans/s ({d['speedup_all_cores']:.2f}x), "
+                  f"results {'identical to' if d['same_as_one_core'] else 'DIFFERENT from'} one core")
+    result_line(d, ["plans_per_s", "valid_share", "us_per_plan", "reference_us_per_plan", "adm_speedup", "threads",
+                    "plans_per_s_all_cores", "speedup_all_cores", "same_as_one_core"])
 
 
 @bench.command("dp")

@@ -18,7 +18,7 @@ import csv
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from flightopt.errors import SimulationError
 from flightopt.plan import FlightPlan, encode
@@ -145,12 +145,12 @@ def _with_ci(cf, ci):
     return cf
 
 
-@njit(cache=True, error_model='numpy', fastmath=L.FAST)
+@njit(cache=True, error_model='numpy', fastmath=L.FAST, parallel=True)
 def _batch(b, P, w4, adm, grid, lat, vert, cf, ic, cn, out, buf, dbuf, record):
-    """The one compiled entry point: simulate every plan (``record``: the
-    trajectory of a single plan into buf/dbuf)."""
-    res = np.zeros(L.N_RESULT)
-    for k in range(lat.shape[0]):
+    """The one compiled entry point: simulate every plan, in parallel over
+    plans (``record``: the trajectory of a single plan into buf/dbuf)."""
+    for k in prange(lat.shape[0]):
+        res = np.zeros(L.N_RESULT)
         E.run(b, P, w4, adm, grid, lat[k], vert[k], cf, ic, cn, res, buf, dbuf, record)
         out[k, :] = res
     return out

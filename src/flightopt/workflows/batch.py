@@ -161,6 +161,9 @@ def plan_row(row: dict, template_name: str, mode: str, seed: int, out_dir: str, 
     from flightopt.optimize import ga, rta
     from flightopt.scenario import load_scenario
 
+    import numba
+
+    numba.set_num_threads(1)                 # one flight per worker process and core: no nested threads
     t0 = time.perf_counter()
     out = {"id": row["id"], "status": "error", "error": "", "fuel_kg": math.nan, "time_s": math.nan,
            "total_cost_kg": math.nan, "route": "", "backend": "", "seed": int(seed), "wall_s": 0.0,
