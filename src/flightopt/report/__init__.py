@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from flightopt.units import KT_4DP
@@ -98,6 +100,29 @@ def _cartopy():
     return ccrs, cfeature
 
 
+MAP_TOLERANCE_DEG = 0.02      # coastline/border simplification: about a third of a pixel on the route maps
+
+
+@lru_cache(maxsize=4)
+def _natural_earth(category: str, name: str) -> tuple:
+    """The shipped Natural Earth 50m geometries of a feature, read once per process."""
+    _, cfeature = _cartopy()
+    return tuple(cfeature.NaturalEarthFeature(category, name, "50m").geometries())
+
+
+def _simplified(cfeature, ccrs, category: str, name: str, extent: tuple):
+    """A Natural Earth 50m feature cut to ``extent`` (lon0, lon1, lat0, lat1,
+    deg) and simplified to MAP_TOLERANCE_DEG: projecting the full-resolution
+    lines was most of the time a route map took (1.3 s of 1.6 s)."""
+    from shapely.geometry import box
+
+    lon0, lon1, lat0, lat1 = extent
+    window = box(max(lon0, -180.0), max(lat0, -90.0), min(lon1, 180.0), min(lat1, 90.0))
+    geoms = [geom.intersection(window).simplify(MAP_TOLERANCE_DEG, preserve_topology=False)
+             for geom in _natural_earth(category, name) if geom.intersects(window)]
+    return cfeature.ShapelyFeature([geom for geom in geoms if not geom.is_empty], ccrs.PlateCarree())
+
+
 def route_map(grid, routes, path: str, *, wind=None, title: str = "") -> None:
     """Map of the routing grid's outline, the orthodrome and ``routes``
     ([(label, lat array, lon array, style dict)]), with coastlines and borders
@@ -125,10 +150,11 @@ def route_map(grid, routes, path: str, *, wind=None, title: str = "") -> None:
         step = max(1, la.shape[0] // 12)
         ax.quiver(lo[::step, ::step], la[::step, ::step], u[::step, ::step], v[::step, ::step], transform=pc,
                   color="0.3", width=0.0025, scale=2500)
-    ax.add_feature(cfeature.NaturalEarthFeature("physical", "coastline", "50m"), facecolor="none",
-                   edgecolor="0.2", linewidth=0.6)
-    ax.add_feature(cfeature.NaturalEarthFeature("cultural", "admin_0_boundary_lines_land", "50m"),
-                   facecolor="none", edgecolor="0.5", linewidth=0.4)
+    extent = (out_lon.min() - pad - 5.0, out_lon.max() + pad + 5.0, out_lat.min() - pad - 5.0, out_lat.max() + pad + 5.0)
+    for category, name, color, lw in (("physical", "coastline", "0.2", 0.6),
+                                      ("cultural", "admin_0_boundary_lines_land", "0.5", 0.4)):
+        ax.add_feature(_simplified(cfeature, ccrs, category, name, extent), facecolor="none", edgecolor=color,
+                       linewidth=lw)
     ax.plot(out_lon, out_lat, color="0.4", lw=0.8, ls="--", transform=pc, label="routing grid")
     ax.plot(grid.lon[:, c], grid.lat[:, c], color="k", lw=1.2, transform=pc, label="orthodrome")
     for label, la, lo, style in routes:
