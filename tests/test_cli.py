@@ -222,3 +222,19 @@ def test_demo_writes_a_self_contained_report(tmp_path):
     assert not re.search(r'(src|href)="(?!data:)', html)          # nothing loaded from elsewhere
     assert html.count("<tr>") >= 31 + 8 and "great circle" in html and "RTA options" in html
     assert "exact best route (DP, certified)" in html and "exact route for that vertical plan" in r.output
+
+
+@pytest.mark.parametrize("args, message, hint", [
+    (["optimize", "--scenario", "demo", "--generations", "-3"], "Invalid value for '--generations'", "flightopt optimize --help"),
+    (["optimize", "--frobnicate"], "No such option '--frobnicate'", "flightopt optimize --help"),
+    (["nosuch"], "No such command 'nosuch'", "flightopt --help"),
+    (["aircraft", "point", "B77W"], "Missing option '--mass-kg'", "flightopt aircraft point --help"),
+    (["simulate", "--scenario", "demo", "--plan", "p.json", "--policy", "maybe", "--out", "o"], "Invalid value for '--policy'",
+     "flightopt simulate --help"),
+])
+def test_usage_errors_are_one_error_line_and_a_hint(args, message, hint):
+    r = run(*args)
+    assert r.exit_code == 2, r.output
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 2 and lines[0].startswith("error: ") and message in lines[0], r.stderr
+    assert lines[1] == f"hint: {hint}" and "Usage:" not in r.stderr

@@ -24,7 +24,7 @@ from flightopt.cli.track_cmds import reference_cmd, track
 from flightopt.cli.weather_cmds import weather
 
 
-@click.group(cls=Group, context_settings={"help_option_names": ["-h", "--help"]})
+@click.group(name="flightopt", cls=Group, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="flightopt")
 def cli():
     """flightopt: cost-optimal flight plans in real forecast weather.

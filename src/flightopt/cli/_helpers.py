@@ -3,6 +3,7 @@ the RESULT line, common options and the rich rendering of workflow progress."""
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Any
@@ -20,8 +21,36 @@ err_console = Console(stderr=True)
 SCENARIO_HELP = "Bundled scenario name (demo, aal107, swr40, tsc601, wk24) or path to a scenario TOML file."
 
 
+# click >= 8.2 signals "a group called without a command" as a usage error of its own
+_NO_ARGS_IS_HELP = getattr(click.exceptions, "NoArgsIsHelpError", ())
+
+
 class Group(click.Group):
     """A click group that turns flightopt errors into one line and exit code 2."""
+
+    def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):  # noqa: ANN001
+        """Click's usage errors (unknown option, bad value, missing argument)
+        as one ``error:`` line and a hint naming the command's --help, exit 2
+        (click itself prints a usage block, a 'Try' line and the error)."""
+        if not standalone_mode:
+            return super().main(args, prog_name, complete_var, standalone_mode, **extra)
+        try:
+            rv = super().main(args, prog_name, complete_var, False, **extra)
+        except click.UsageError as e:
+            if isinstance(e, _NO_ARGS_IS_HELP):          # a group called bare: its help, as click shows it
+                e.show()
+                sys.exit(e.exit_code)
+            path = e.ctx.command_path if e.ctx is not None else (prog_name or "flightopt")
+            click.echo(f"error: {e.format_message()}", err=True)
+            click.echo(f"hint: {path} --help", err=True)
+            sys.exit(2)
+        except click.ClickException as e:
+            click.echo(f"error: {e.format_message()}", err=True)
+            sys.exit(e.exit_code)
+        except click.Abort:
+            click.echo("interrupted", err=True)
+            sys.exit(130)
+        sys.exit(rv if isinstance(rv, int) else 0)
 
     def invoke(self, ctx: click.Context) -> Any:
         try:
