@@ -230,3 +230,72 @@ def test_experiments_journal_finished_runs(tmp_path):
     r = run("experiment", "rta", "--scenario", "demo", "--variants", "1", "--runs", 1, "--generations", 10,
             "--out", out2)
     assert r.exit_code == 0 and (out2 / "rta_experiment.csv").read_text().split(",")[:8] == before.split(",")[:8]
+
+
+@pytest.mark.parametrize("value", ["nan", "inf", "-inf", "NaN"])
+def test_non_finite_numbers_are_refused_everywhere(tmp_path, monkeypatch, value):
+    """#24 class 6: NaN and infinity in options, scenario files, plan files and
+    environment variables: one line naming the field, exit 2 / a typed error."""
+    import json
+
+    from flightopt.errors import PlanError, ResourceError, ScenarioError
+    from flightopt.plan import FlightPlan
+    from flightopt.resources import budget_bytes
+    from flightopt.scenario import parse_scenario
+
+    for args, field in ((["optimize", "--scenario", "demo", "--ci", value, "--out", tmp_path / "o"], "--ci"),
+                        (["aircraft", "point", "B77W", "--mass-kg", value, "--alt-ft", "35000", "--mach", "0.84"],
+                         "--mass-kg"),
+                        (["grid", "--scenario", "demo", "--max-dev-nm", value], "--max-dev-nm"),
+                        (["rta", "--scenario", "demo", "--window-s", value, "--out", tmp_path / "r"], "--window-s")):
+        r = run(*args)
+        assert r.exit_code == 2 and field in r.stderr and ("finite" in r.stderr or "not in the range" in r.stderr), \
+            (args, r.output)
+    toml = ('name = "x"\n[aircraft]\ntype = "B77W"\n[start]\nairport = "EGLL"\nmass_kg = 300000\nfuel_kg = 90000\n'
+            'time_utc = 2011-01-15T12:00:00Z\n[end]\nairport = "KJFK"\n[cost]\nci = VALUE\n').replace("VALUE", value.lower())
+    with pytest.raises(ScenarioError, match="cost.ci: Input should be a finite number"):
+        parse_scenario(toml, "x.toml")
+    plan = json.loads(run("plan", "ort", "--scenario", "demo", "--alt-ft", "35000", "--mach", "0.84", "--out",
+                          tmp_path / "p.json").exit_code == 0 and (tmp_path / "p.json").read_text())
+    for key in ("cruise_mach", "cruise_alt_ft"):
+        bad = json.loads(json.dumps(plan))
+        bad["vertical"][key][1] = float(value)
+        with pytest.raises(PlanError, match=f"vertical.{key} must be a list of finite numbers"):
+            FlightPlan.from_dict(bad, "p.json")
+    bad = json.loads(json.dumps(plan))
+    bad["vertical"]["final_mach"] = float(value)
+    with pytest.raises(PlanError, match="vertical.final_mach must be a number"):
+        FlightPlan.from_dict(bad, "p.json")
+    monkeypatch.setenv("FLIGHTOPT_MEMORY_BUDGET_MB", value)
+    with pytest.raises(ResourceError, match="must be a finite number > 0 MB"):
+        budget_bytes()
+
+
+@pytest.mark.parametrize("change, message", [
+    (("mass_kg = 300000", "mass_kg = 400000"), "start mass 400000 kg exceeds MTOW"),
+    (("fuel_kg = 90000", "fuel_kg = 250000"), "exceeds the aircraft's maximum fuel"),
+    (("mass_kg = 300000", "mass_kg = 150000"), "is below OEW"),
+    (('type = "B77W"', 'type = "ZZ99"'), "aircraft: aircraft type 'ZZ99' is not covered"),
+])
+def test_scenario_checks_come_before_any_work(tmp_path, change, message):
+    """#24 class 7: masses against the aircraft and unknown types are refused by
+    `scenario show` and `plan ort` (not only once a simulation starts)."""
+    toml = ('name = "x"\n[aircraft]\ntype = "B77W"\n[start]\nairport = "EGLL"\nmass_kg = 300000\nfuel_kg = 90000\n'
+            'time_utc = 2011-01-15T12:00:00Z\n[end]\nairport = "KJFK"\n').replace(*change)
+    p = tmp_path / "s.toml"
+    p.write_text(toml)
+    for args in (["scenario", "show", p], ["plan", "ort", "--scenario", p, "--alt-ft", "35000", "--mach", "0.84",
+                                           "--out", tmp_path / "p.json"]):
+        r = run(*args)
+        assert r.exit_code == 2 and message in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.output
+    assert not (tmp_path / "p.json").exists()
+
+
+def test_rta_bad_windows_refused_before_work_and_run_json(tmp_path):
+    for args, message in ((["--windows", "4"], "--windows 4 must be odd"),
+                          (["--window-list", "2011-01-15T19:00Z/2011-01-15T18:59Z"], "the end must be after the start"),
+                          (["--window-list", "tomorrow/later"], "is not a UTC time")):
+        out = tmp_path / "r"
+        r = run("rta", "--scenario", "demo", *args, "--out", out)
+        assert r.exit_code == 2 and message in r.stderr, r.output
+        assert not out.exists()                                  # no run.json left behind

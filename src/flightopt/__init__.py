@@ -6,7 +6,6 @@ interpolation), ``errors`` (typed exceptions) and ``cli``.
 """
 
 from flightopt._version import __version__  # noqa: E402
-
 from flightopt.api import plan_flight, rta_options  # noqa: E402  (the one-call API)
 
 __all__ = ["plan_flight", "rta_options", "__version__"]

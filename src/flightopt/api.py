@@ -23,6 +23,7 @@ import numpy as np
 
 if TYPE_CHECKING:
     import pandas as pd
+
     from flightopt.scenario import Scenario
     from flightopt.simulate import SimResult
     from flightopt.simulate.context import SimContext

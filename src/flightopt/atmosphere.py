@@ -21,6 +21,7 @@ import math
 
 import numpy as np
 from numba.extending import register_jitable
+
 from flightopt.units import G0
 
 T0 = 288.15            # K, sea-level ISA temperature

@@ -3,9 +3,8 @@ the CLI prints them and a final ``RESULT key=value ...`` line."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -14,6 +13,7 @@ from flightopt.weather.interp import interp_many
 
 if TYPE_CHECKING:
     from collections.abc import Callable
+
     from flightopt.scenario import Scenario
 
 

@@ -21,7 +21,6 @@ import json
 from dataclasses import asdict, dataclass
 
 import numpy as np
-
 from numba.extending import register_jitable
 
 from flightopt import geo
@@ -154,8 +153,9 @@ class FlightPlan:
                 raise PlanError(f"{source}: lateral.offsets must be whole numbers")
             vals = {k: v[k] for k in fields}
             for k in ("cruise_alt_ft", "cruise_mach"):
-                if not isinstance(vals[k], list) or not all(isinstance(x, (int, float)) for x in vals[k]):
-                    raise PlanError(f"{source}: vertical.{k} must be a list of numbers")
+                if not isinstance(vals[k], list) or not all(
+                        isinstance(x, (int, float)) and not isinstance(x, bool) and np.isfinite(x) for x in vals[k]):
+                    raise PlanError(f"{source}: vertical.{k} must be a list of finite numbers (got {vals[k]!r})")
             for k in fields - {"cruise_alt_ft", "cruise_mach"}:
                 if not isinstance(vals[k], (int, float)) or isinstance(vals[k], bool) or not np.isfinite(vals[k]):
                     raise PlanError(f"{source}: vertical.{k} must be a number (got {vals[k]!r})")

@@ -3,6 +3,7 @@ anything is allocated, with the estimate and the way to raise the budget."""
 
 from __future__ import annotations
 
+import math
 import os
 
 from flightopt.errors import ResourceError
@@ -19,8 +20,8 @@ def budget_bytes() -> float:
         mb = float(raw)
     except ValueError:
         raise ResourceError(f"{ENV}={raw!r} is not a number of MB") from None
-    if mb <= 0:
-        raise ResourceError(f"{ENV}={raw!r} must be > 0 MB")
+    if not math.isfinite(mb) or mb <= 0:
+        raise ResourceError(f"{ENV}={raw!r} must be a finite number > 0 MB")
     return mb * 2 ** 20
 
 

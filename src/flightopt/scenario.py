@@ -12,15 +12,13 @@ argument is a path.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import datetime as dt
 import difflib
 import os
 import tomllib
 from functools import lru_cache
 from importlib import resources
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
@@ -32,6 +30,7 @@ from flightopt.units import FT, NM
 
 if TYPE_CHECKING:
     from importlib.resources.abc import Traversable
+
     from flightopt.weather import WeatherGrid
 
 BUNDLED = ("demo", "aal107", "swr40", "tsc601", "wk24")
@@ -39,7 +38,7 @@ EMBEDDED_WEATHER = "embedded"
 
 
 class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 @lru_cache(maxsize=1)
@@ -363,8 +362,20 @@ class Scenario(_Model):
         return float(atmosphere.pressure(top)), float(atmosphere.pressure(bottom))
 
     def check(self, check_weather: bool = True) -> None:
-        """Cross-field checks that need the grid (and, optionally, the forecast)."""
+        """Cross-field checks that need the aircraft model (known type, start
+        mass and fuel against its MTOW, OEW and fuel capacity), the grid and,
+        optionally, the forecast: all before any work starts."""
+        from flightopt import aircraft as acmod
+        from flightopt.errors import AircraftError
+
         where = self._where()
+        try:
+            ac = acmod.load(self.aircraft.type, self.aircraft.backend, path=self.aircraft.path)
+            self.start.masses(ac.oew_kg, ac.max_payload_kg, ac.max_fuel_kg, ac.mtow_kg)
+        except AircraftError as e:
+            raise ScenarioError(f"{where}aircraft: {e}") from None
+        except ScenarioError as e:
+            raise ScenarioError(f"{where}{e}") from None
         a, b = self.endpoints()
         if geo.inverse(a[0], a[1], b[0], b[1], self.grid.earth)[0] < 1.0:
             raise ScenarioError(f"{where}end: the end point equals the start point")

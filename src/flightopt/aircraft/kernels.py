@@ -9,14 +9,13 @@ compiled engine then serves every backend and is cached on disk by numba
 
 from __future__ import annotations
 
+import math
+
 from numba.extending import register_jitable
 
 from flightopt.aircraft import bada4 as _b4
 from flightopt.aircraft import openap as _oa
 from flightopt.aircraft import ps as _ps
-
-import math
-
 from flightopt.backends import REGISTRY
 
 BACKEND_IDS = {name: b.id for name, b in REGISTRY.items()}

@@ -20,8 +20,8 @@ import numpy as np
 from numba.extending import register_jitable
 
 from flightopt._jit import all_, where
-from flightopt.units import G0 as G
 from flightopt.units import FT
+from flightopt.units import G0 as G
 
 KAPPA = 1.4
 R_D = 287.05            # pycontrails' gas constant (its Mach and Reynolds numbers use it)

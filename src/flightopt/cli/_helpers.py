@@ -3,6 +3,7 @@ the RESULT line, common options and the rich rendering of workflow progress."""
 
 from __future__ import annotations
 
+import math
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -17,6 +18,29 @@ from flightopt.errors import FlightoptError
 
 console = Console()
 err_console = Console(stderr=True)
+
+class FiniteFloatRange(click.FloatRange):
+    """click's FloatRange that also refuses NaN and infinity (click lets NaN
+    through every range check)."""
+
+    def convert(self, value, param, ctx):  # noqa: ANN001, ANN201
+        rv = super().convert(value, param, ctx)
+        if not math.isfinite(rv):
+            self.fail(f"{value!r} is not a finite number.", param, ctx)
+        return rv
+
+
+class FiniteFloat(click.types.FloatParamType):
+    """click's FLOAT that refuses NaN and infinity."""
+
+    def convert(self, value, param, ctx):  # noqa: ANN001, ANN201
+        rv = super().convert(value, param, ctx)
+        if not math.isfinite(rv):
+            self.fail(f"{value!r} is not a finite number.", param, ctx)
+        return rv
+
+
+FINITE = FiniteFloat()               # any finite float
 
 SCENARIO_HELP = "Bundled scenario name (demo, aal107, swr40, tsc601, wk24) or path to a scenario TOML file."
 
@@ -87,7 +111,7 @@ RESUMABLE = [
                  help="Write OUT/checkpoint.npz every N generations (atomically)."),
     click.option("--resume", default=None, type=click.Path(file_okay=False),
                  help="Continue the run whose output folder is DIR from its last checkpoint."),
-    click.option("--max-wall-s", type=click.FloatRange(min=0.0), default=None,
+    click.option("--max-wall-s", type=FiniteFloatRange(min=0.0), default=None,
                  help="Stop after this many seconds [s]; the best results so far are written.")]
 resumable = with_options(RESUMABLE)
 
@@ -143,9 +167,9 @@ FLIGHT_OPTIONS = [
     click.option("--aircraft", "aircraft_type", default=None, help="ICAO aircraft type (with --from), e.g. B77W."),
     click.option("--departure", default=None, help="UTC time at the first 10,000 ft point (with --from), "
                  "e.g. 2011-01-15T12:00Z."),
-    click.option("--mass-kg", type=click.FloatRange(min=0.0, min_open=True), default=None,
+    click.option("--mass-kg", type=FiniteFloatRange(min=0.0, min_open=True), default=None,
                  help="Start mass [kg] (with --from)."),
-    click.option("--fuel-kg", type=click.FloatRange(min=0.0, min_open=True), default=None,
+    click.option("--fuel-kg", type=FiniteFloatRange(min=0.0, min_open=True), default=None,
                  help="Fuel on board [kg] (with --from)."),
     click.option("--weather", "weather_files", multiple=True, type=click.Path(), default=None,
                  help="Forecast file(s) (with --from; default: the embedded GFS forecast)."),

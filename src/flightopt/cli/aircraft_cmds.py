@@ -7,7 +7,7 @@ import json
 import click
 from rich.table import Table
 
-from flightopt.cli._helpers import Group, backend_options, console, with_options
+from flightopt.cli._helpers import FINITE, Group, backend_options, console, with_options
 
 
 @click.group(cls=Group)
@@ -50,10 +50,10 @@ def _num(v) -> str:
 
 
 POINT_OPTS = [
-    click.option("--mass-kg", type=float, required=True, help="Gross mass [kg]."),
-    click.option("--alt-ft", type=float, required=True, help="Pressure altitude [ft]."),
-    click.option("--mach", type=float, required=True, help="Mach number."),
-    click.option("--isa-dev", type=float, default=0.0, show_default=True, help="Temperature deviation from ISA [K]."),
+    click.option("--mass-kg", type=FINITE, required=True, help="Gross mass [kg]."),
+    click.option("--alt-ft", type=FINITE, required=True, help="Pressure altitude [ft]."),
+    click.option("--mach", type=FINITE, required=True, help="Mach number."),
+    click.option("--isa-dev", type=FINITE, default=0.0, show_default=True, help="Temperature deviation from ISA [K]."),
 ]
 
 
@@ -118,7 +118,7 @@ def aircraft_compare(type_, mass_kg, alt_ft, mach, isa_dev):
 
 @aircraft.command("envelope")
 @click.argument("type_")
-@click.option("--mass-kg", type=float, required=True, help="Gross mass [kg].")
+@click.option("--mass-kg", type=FINITE, required=True, help="Gross mass [kg].")
 @click.option("--png", type=click.Path(dir_okay=False, writable=True), required=True, help="Output image.")
 @backend_options
 def aircraft_envelope(type_, mass_kg, png, backend, bada_path, bada_version):

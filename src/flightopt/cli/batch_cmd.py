@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from flightopt.cli._helpers import console, load, rich_progress
+from flightopt.cli._helpers import FiniteFloatRange, console, load, rich_progress
 
 
 @click.command("batch")
@@ -20,11 +20,11 @@ from flightopt.cli._helpers import console, load, rich_progress
               help="Scenario giving the grid, aircraft backend, levels and speed ranges.")
 @click.option("--generations", type=click.IntRange(1, 100_000), default=500, show_default=True,
               help="GA generations per flight.")
-@click.option("--initial-cruise-nm", type=click.FloatRange(1, 5000), default=400.0, show_default=True,
+@click.option("--initial-cruise-nm", type=FiniteFloatRange(1, 5000), default=400.0, show_default=True,
               help="End of the initial cruise section [NM from the start].")
-@click.option("--change-every-nm", type=click.FloatRange(1, 5000), default=250.0, show_default=True,
+@click.option("--change-every-nm", type=FiniteFloatRange(1, 5000), default=250.0, show_default=True,
               help="Distance between cruise change points [NM].")
-@click.option("--eoc-before-nm", type=click.FloatRange(1, 5000), default=400.0, show_default=True,
+@click.option("--eoc-before-nm", type=FiniteFloatRange(1, 5000), default=400.0, show_default=True,
               help="End of cruise [NM before the end].")
 def batch_cmd(flights_csv, out_dir, mode, workers, scheduler, seed, template, generations, initial_cruise_nm,
               change_every_nm, eoc_before_nm):

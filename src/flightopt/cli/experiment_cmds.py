@@ -5,7 +5,7 @@ from __future__ import annotations
 import click
 from rich.table import Table
 
-from flightopt.cli._helpers import SCENARIO_HELP, Group, console, load, rich_progress
+from flightopt.cli._helpers import SCENARIO_HELP, FiniteFloatRange, Group, console, load, rich_progress
 
 
 @click.group(cls=Group)
@@ -127,7 +127,7 @@ def _add_options(f, default_out):
         click.option("--scenario", "scenario_name", default="demo", show_default=True, help=SCENARIO_HELP),
         click.option("--runs", type=click.IntRange(1, 1000), default=10, show_default=True,
                      help="GA and RTA runs (seeds 1..N)."),
-        click.option("--ci", type=click.FloatRange(0, 999), default=None,
+        click.option("--ci", type=FiniteFloatRange(0, 999), default=None,
                      help="Cost index [kg/min] (default: the scenario's)."),
         click.option("--generations", type=click.IntRange(1, 100_000), default=None,
                      help="Generations of both optimisers (default: theirs, 500 and 300)."),

@@ -7,8 +7,17 @@ import os
 import click
 from rich.table import Table
 
-from flightopt.cli._helpers import (FLIGHT_KEYS, SCENARIO_HELP, console, flight_options, load, resumable,
-                                    rich_progress, scenario_of)
+from flightopt.cli._helpers import (
+    FLIGHT_KEYS,
+    SCENARIO_HELP,
+    FiniteFloatRange,
+    console,
+    flight_options,
+    load,
+    resumable,
+    rich_progress,
+    scenario_of,
+)
 from flightopt.units import hours_minutes
 
 
@@ -20,7 +29,7 @@ def _flight(given: dict) -> dict:
 
 @click.command("optimize")
 @click.option("--scenario", "scenario_name", default=None, help=SCENARIO_HELP)
-@click.option("--ci", type=click.FloatRange(0, 999), default=None, help="Cost index [kg/min] (default: the scenario's).")
+@click.option("--ci", type=FiniteFloatRange(0, 999), default=None, help="Cost index [kg/min] (default: the scenario's).")
 @click.option("--seed", type=int, default=None, help="Random seed (same seed, same result) [default: 1].")
 @click.option("--population", type=click.IntRange(6, 1000), default=None, help="GA population [default: 30].")
 @click.option("--generations", type=click.IntRange(0, 100_000), default=None, help="GA generations [default: 500].")
@@ -86,7 +95,7 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybri
 @click.command("rta")
 @click.option("--scenario", "scenario_name", default=None, help=SCENARIO_HELP)
 @click.option("--windows", type=click.IntRange(1, 1001), default=None, help="Number of windows (odd; default: the scenario's).")
-@click.option("--window-s", type=click.FloatRange(1, 3600), default=None, help="Window width [s] (default: the scenario's).")
+@click.option("--window-s", type=FiniteFloatRange(1, 3600), default=None, help="Window width [s] (default: the scenario's).")
 @click.option("--rta0", default=None, help="Centre arrival time (UTC, e.g. 2011-01-15T19:05:00Z) or 'auto' = the "
               "arrival of the scenario's CI-optimal plan (default: the scenario's).")
 @click.option("--window-list", default=None, help="Explicit windows instead: START/END pairs in UTC, comma-separated.")
@@ -115,9 +124,14 @@ def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, 
 
     Example: flightopt rta --scenario demo --windows 31 --window-s 20 --rta0 auto --out rta/
     """
-    from flightopt.workflows.common import run_options
+    from flightopt.errors import ScenarioError
+    from flightopt.workflows.common import parse_window_list, run_options
     from flightopt.workflows.rta import RTARunSettings, rta_options
 
+    if windows is not None and windows % 2 == 0:          # refused before any work (and before run.json)
+        raise ScenarioError(f"--windows {windows} must be odd (the centre window is RTA0's)")
+    if window_list:
+        parse_window_list(window_list)
     o = run_options(out_dir, resume, {"scenario_name": scenario_name, "windows": windows, "window_s": window_s,
                                        "rta0": rta0, "window_list": window_list, "variant": variant, "seed": seed,
                                        "population": population, "generations": generations, "hybrid": hybrid,
@@ -163,17 +177,17 @@ def _print_rta(summary, rows, variant, seed, out_dir):
 @click.option("--plan", "plan_path", required=True, type=click.Path(dir_okay=False),
               help="Plan JSON whose vertical plan is kept (its route is replaced; a file with only 'format' and "
                    "'vertical' also works).")
-@click.option("--ci", type=click.FloatRange(0, 999), default=None,
+@click.option("--ci", type=FiniteFloatRange(0, 999), default=None,
               help="Cost index [kg/min] of the total-cost objective (default: the scenario's).")
 @click.option("--rta", "rta_mode", is_flag=True,
               help="Minimum fuel per arrival window instead (windows from --windows/--window-s/--rta0 or "
                    "--window-list, default the scenario's).")
 @click.option("--windows", type=click.IntRange(1, 1001), default=None, help="Number of windows (odd; with --rta).")
-@click.option("--window-s", type=click.FloatRange(1, 3600), default=None, help="Window width [s] (with --rta).")
+@click.option("--window-s", type=FiniteFloatRange(1, 3600), default=None, help="Window width [s] (with --rta).")
 @click.option("--rta0", default=None, help="Centre arrival time (UTC) or 'auto' = the arrival of this vertical "
               "plan's total-cost optimum (with --rta; default: the scenario's).")
 @click.option("--window-list", default=None, help="Explicit windows: START/END pairs in UTC, comma-separated.")
-@click.option("--bucket-s", type=click.FloatRange(0.1, 600), default=None,
+@click.option("--bucket-s", type=FiniteFloatRange(0.1, 600), default=None,
               help="Time bucket of the windows objective [s] (default: a quarter of the narrowest window).")
 @click.option("--label-cap", type=click.IntRange(0, 1_000_000), default=0, show_default=True,
               help="At most this many labels per node (0: none); a capped result is not certified.")

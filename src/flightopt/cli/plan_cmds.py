@@ -5,7 +5,7 @@ from __future__ import annotations
 import click
 from rich.table import Table
 
-from flightopt.cli._helpers import SCENARIO_HELP, Group, console, load
+from flightopt.cli._helpers import FINITE, SCENARIO_HELP, FiniteFloatRange, Group, console, load
 from flightopt.units import hours_minutes
 
 
@@ -16,8 +16,8 @@ def plan():
 
 @plan.command("ort")
 @click.option("--scenario", "scenario_name", required=True, help=SCENARIO_HELP)
-@click.option("--alt-ft", type=float, required=True, help="Cruise altitude [ft], a multiple of 1,000.")
-@click.option("--mach", type=float, required=True, help="Cruise Mach (also the climb and descent Mach).")
+@click.option("--alt-ft", type=FINITE, required=True, help="Cruise altitude [ft], a multiple of 1,000.")
+@click.option("--mach", type=FINITE, required=True, help="Cruise Mach (also the climb and descent Mach).")
 @click.option("--climb-cas-kt", type=int, default=300, show_default=True, help="Climb CAS [kt].")
 @click.option("--descent-cas-kt", type=int, default=290, show_default=True, help="Descent CAS [kt].")
 @click.option("--out", type=click.Path(dir_okay=False, writable=True), default="plan.json", show_default=True,
@@ -43,7 +43,7 @@ def plan_ort(scenario_name, alt_ft, mach, climb_cas_kt, descent_cas_kt, out):
 @click.option("--plan", "plan_path", required=True, type=click.Path(dir_okay=False), help="Plan JSON file.")
 @click.option("--policy", type=click.Choice(["ncfp", "cfp"]), default="ncfp", show_default=True,
               help="Envelope violations: ncfp = invalid plan; cfp = corrected plan.")
-@click.option("--ci", type=click.FloatRange(0, 999), default=None, help="Cost index [kg/min] (default: the scenario's).")
+@click.option("--ci", type=FiniteFloatRange(0, 999), default=None, help="Cost index [kg/min] (default: the scenario's).")
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Output folder.")
 def simulate_cmd(scenario_name, plan_path, policy, ci, out_dir):
     """Fly one plan in the scenario's weather and write summary.json (fuel kg,

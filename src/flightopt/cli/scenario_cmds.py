@@ -7,7 +7,7 @@ import json
 import click
 from rich.table import Table
 
-from flightopt.cli._helpers import SCENARIO_HELP, Group, console
+from flightopt.cli._helpers import FINITE, SCENARIO_HELP, Group, console
 
 
 @click.group(cls=Group)
@@ -57,10 +57,10 @@ def scenario_show(name, as_json, no_weather_check):
 
 @click.command("grid")
 @click.option("--scenario", "scenario_name", required=True, help=SCENARIO_HELP)
-@click.option("--max-dev-nm", type=float, help="Maximum lateral deviation from the orthodrome [NM].")
-@click.option("--lateral-step-nm", type=float, help="Spacing of the lateral nodes [NM].")
+@click.option("--max-dev-nm", type=FINITE, help="Maximum lateral deviation from the orthodrome [NM].")
+@click.option("--lateral-step-nm", type=FINITE, help="Spacing of the lateral nodes [NM].")
 @click.option("--max-lateral-steps", type=int, help="Largest sideways move per segment [lateral steps].")
-@click.option("--step-nm", type=float, help="Longest along-track segment [NM].")
+@click.option("--step-nm", type=FINITE, help="Longest along-track segment [NM].")
 @click.option("--earth", type=click.Choice(["wgs84", "sphere"]), help="Earth model for the geodesics.")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON (ort_nm, segments, segment_nm, nodes_total, max_across, ...).")
 @click.option("--geojson", type=click.Path(dir_okay=False, writable=True), help="Write the nodes, grid outline and orthodrome as GeoJSON.")

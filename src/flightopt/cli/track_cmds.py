@@ -7,7 +7,7 @@ import json
 import click
 from rich.table import Table
 
-from flightopt.cli._helpers import Group, console, load, rich_progress
+from flightopt.cli._helpers import FiniteFloatRange, Group, console, load, rich_progress
 
 
 @click.group(cls=Group)
@@ -68,7 +68,7 @@ def track_info(file, as_json):
 @click.option("--scenario", "scenario_name", default=None,
               help="Scenario for mass, weather, grid and CI (e.g. wk24); its endpoints are replaced by the "
                    "track's 10,000 ft points. Default: the embedded forecast and a mass from the recorded time.")
-@click.option("--ci", type=click.FloatRange(0, 999), default=None, help="Cost index [kg/min] (default: the scenario's, 30).")
+@click.option("--ci", type=FiniteFloatRange(0, 999), default=None, help="Cost index [kg/min] (default: the scenario's, 30).")
 @click.option("--seed", type=int, default=1, show_default=True, help="Random seed (same seed, same result).")
 @click.option("--generations", type=click.IntRange(1, 100_000), default=None,
               help="GA generations for both searches (default: 300 for the reference, 500 for the optimum).")

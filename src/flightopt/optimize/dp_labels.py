@@ -12,8 +12,8 @@ import math
 import numpy as np
 from numba import njit
 
-from flightopt.plan import V_CLIMB_MACH, v_alt, v_descent_cas, v_descent_mach, v_final_mach, v_mach
 from flightopt.objective import total_cost
+from flightopt.plan import V_CLIMB_MACH, v_alt, v_descent_cas, v_descent_mach, v_final_mach, v_mach
 from flightopt.simulate import engine as E
 from flightopt.simulate import layout as LY
 from flightopt.units import FT, KT_4DP

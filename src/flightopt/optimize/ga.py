@@ -8,10 +8,9 @@ and the stopping rule (a generation count, or Ctrl-C) are separate; one
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -25,6 +24,7 @@ from flightopt.plan import decode, encode
 
 if TYPE_CHECKING:
     from collections.abc import Callable
+
     from flightopt.plan import FlightPlan
     from flightopt.simulate.context import SimContext
 

@@ -13,8 +13,21 @@ from numba import njit
 
 from flightopt import atmosphere as isa
 from flightopt.aircraft.base import MMO_MARGIN
-from flightopt.plan import (V_CLIMB_CAS, V_CLIMB_MACH, FlightPlan, LateralPlan, VerticalPlan, v_alt, v_alts, v_descent_cas,
-                           v_descent_mach, v_final_mach, v_mach, v_machs, v_width)
+from flightopt.plan import (
+    V_CLIMB_CAS,
+    V_CLIMB_MACH,
+    FlightPlan,
+    LateralPlan,
+    VerticalPlan,
+    v_alt,
+    v_alts,
+    v_descent_cas,
+    v_descent_mach,
+    v_final_mach,
+    v_mach,
+    v_machs,
+    v_width,
+)
 from flightopt.units import FT, KT
 
 

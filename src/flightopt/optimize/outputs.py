@@ -3,11 +3,10 @@ route.geojson, convergence.csv, map.png, profile.png."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import csv
 import json
 import os
+from typing import TYPE_CHECKING
 
 import numpy as np
 

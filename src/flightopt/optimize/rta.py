@@ -11,10 +11,9 @@ of every TS member (local search); the best N_pop by fronts survive.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -28,6 +27,7 @@ from flightopt.plan import decode, v_width
 
 if TYPE_CHECKING:
     from collections.abc import Callable
+
     from flightopt.plan import FlightPlan
     from flightopt.simulate.context import SimContext
 

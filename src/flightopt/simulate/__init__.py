@@ -23,8 +23,8 @@ from numba import njit, prange
 from flightopt.errors import SimulationError
 from flightopt.plan import FlightPlan, encode
 from flightopt.simulate import engine as E
-from flightopt.simulate.context import DEFAULTS, POLICIES, SimContext, context  # noqa: F401  (the package's API)
 from flightopt.simulate import layout as L
+from flightopt.simulate.context import DEFAULTS, POLICIES, SimContext, context  # noqa: F401  (the package's API)
 from flightopt.simulate.layout import reason_text
 from flightopt.units import FT, KT, NM, utc_iso
 

@@ -9,14 +9,13 @@ rows and the seconds per plan."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import json
 import os
 import subprocess
 import sys
 import tempfile
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 

@@ -15,9 +15,9 @@ import math
 from numba import njit
 
 from flightopt import atmosphere as isa
-from flightopt.plan import V_CLIMB_CAS, V_CLIMB_MACH, v_alt
 from flightopt.aircraft import kernels as ak
 from flightopt.aircraft.base import MARGIN_LOAD_FACTOR, MMO_MARGIN
+from flightopt.plan import V_CLIMB_CAS, V_CLIMB_MACH, v_alt
 from flightopt.simulate.layout import (
     ACCEL_ROC,
     CAS0,

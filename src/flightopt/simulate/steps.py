@@ -21,8 +21,7 @@ from numba import njit
 
 from flightopt import atmosphere as isa
 from flightopt.aircraft import kernels as ak
-from flightopt.aircraft.base import (CLIMB_MARGIN_FPM, MARGIN_LOAD_FACTOR, MMO_MARGIN, STABILITY_DMACH,
-                                     VMO_MARGIN_KT)
+from flightopt.aircraft.base import CLIMB_MARGIN_FPM, MARGIN_LOAD_FACTOR, MMO_MARGIN, STABILITY_DMACH, VMO_MARGIN_KT
 from flightopt.simulate.layout import (
     C_CAS,
     C_FF,

@@ -18,8 +18,6 @@ and renamed); a rerun with the same OUT skips the flights already there.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import json
 import math
 import os
@@ -28,6 +26,7 @@ import shutil
 import tempfile
 import time
 from functools import lru_cache
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -36,6 +35,7 @@ from flightopt.units import NM
 
 if TYPE_CHECKING:
     from collections.abc import Callable
+
     from flightopt.grid import RoutingGrid
     from flightopt.scenario import Scenario
 
@@ -157,11 +157,11 @@ def plan_row(row: dict, template_name: str, mode: str, seed: int, out_dir: str, 
                 places: dict) -> dict:
     """One task: plan one flight, write OUT/plans/ID/, return its result row.
     Any failure becomes an error row: the batch goes on."""
+    import numba
+
     from flightopt import simulate
     from flightopt.optimize import ga, rta
     from flightopt.scenario import load_scenario
-
-    import numba
 
     numba.set_num_threads(1)                 # one flight per worker process and core: no nested threads
     t0 = time.perf_counter()

@@ -4,14 +4,12 @@ table (rta_options.csv + plans/)."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import csv
 import json
 import os
 from collections.abc import Callable, Iterator
 from contextlib import AbstractContextManager, contextmanager
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from flightopt.errors import CheckpointError, ScenarioError
 from flightopt.objective import total_cost
@@ -20,6 +18,7 @@ from flightopt.units import utc_iso
 
 if TYPE_CHECKING:
     import numpy.typing as npt
+
     from flightopt.scenario import Scenario
     from flightopt.simulate.context import SimContext
 
@@ -47,16 +46,24 @@ def utc_arg(s: str, what: str) -> float:
         raise ScenarioError(f"{what} {s!r} is not a UTC time like 2011-01-15T19:05:00Z") from None
 
 
+def parse_window_list(window_list: str) -> list[tuple[float, float]]:
+    """'START/END,START/END' (UTC) -> [(start, end)] epoch seconds, each start before its end."""
+    pairs = []
+    for item in window_list.split(","):
+        a, _, b = item.strip().partition("/")
+        lo, hi = utc_arg(a, "--window-list start"), utc_arg(b, "--window-list end")
+        if hi <= lo:
+            raise ScenarioError(f"--window-list {item.strip()!r}: the end must be after the start")
+        pairs.append((lo, hi))
+    return pairs
+
+
 def build_windows(window_list: str | None, t0: float, ft0: float, n_win: int, width: float) -> Windows:
     """Arrival windows (flight-time bounds [s]): the explicit START/END UTC
     pairs of ``window_list``, or ``n_win`` contiguous windows of ``width`` s
     centred on the flight time ``ft0``."""
     if window_list:
-        pairs = []
-        for item in window_list.split(","):
-            a, _, b = item.strip().partition("/")
-            pairs.append((utc_arg(a, "--window-list start") - t0, utc_arg(b, "--window-list end") - t0))
-        return Windows.explicit(pairs)
+        return Windows.explicit([(a - t0, b - t0) for a, b in parse_window_list(window_list)])
     return Windows.contiguous(ft0, n_win, width)
 
 

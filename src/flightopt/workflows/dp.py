@@ -3,11 +3,10 @@ vertical plan (total cost, or minimum fuel per arrival window)."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import json
 import os
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from flightopt.errors import PlanError
 from flightopt.plan import PLAN_FORMAT, FlightPlan, LateralPlan, VerticalPlan

@@ -4,11 +4,10 @@ OUT/runs.jsonl and reused by the same call again."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import os
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 

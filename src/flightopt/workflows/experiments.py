@@ -4,11 +4,10 @@ are journaled (OUT/runs.jsonl) so the same call again reuses them."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import os
 from dataclasses import dataclass
 from types import SimpleNamespace
+from typing import TYPE_CHECKING
 
 import numpy as np
 

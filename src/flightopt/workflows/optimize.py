@@ -3,10 +3,9 @@ optimum, its summary, and the files ``flightopt optimize`` writes."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from flightopt.optimize import ga
 from flightopt.plan import FlightPlan

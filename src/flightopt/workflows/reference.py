@@ -4,11 +4,10 @@ the same mass, weather and cost index; and the thesis' Table 4.6 over CIs."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import os
 from dataclasses import dataclass
 from importlib import resources
+from typing import TYPE_CHECKING
 
 import numpy as np
 

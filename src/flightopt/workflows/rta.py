@@ -3,20 +3,18 @@ arrival window, the rta_options table and the files ``flightopt rta`` writes."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import json
 import os
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from flightopt.optimize import rta
 from flightopt.optimize.windows import Windows
 from flightopt.units import utc_iso
-from flightopt.workflows.common import (ProgressFactory, build_windows, no_progress, rta0_setting, utc_arg,
-                                        write_windows)
+from flightopt.workflows.common import ProgressFactory, build_windows, no_progress, rta0_setting, utc_arg, write_windows
 
 if TYPE_CHECKING:
     from flightopt.plan import FlightPlan

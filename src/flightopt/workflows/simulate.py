@@ -3,10 +3,9 @@ flown through the scenario's weather with its files."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import os
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from flightopt.plan import FlightPlan
 from flightopt.workflows.common import write_json
