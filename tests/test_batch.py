@@ -141,3 +141,27 @@ def test_a_flight_outside_its_forecast_is_an_error_row(tmp_path):
     df = pd.read_parquet(tmp_path / "o" / "results.parquet").set_index("id")
     assert s["ok"] == 1 and df.loc["IN", "status"] == "ok"
     assert df.loc["OUT", "status"] == "error" and "longitude" in df.loc["OUT", "error"]
+
+
+def test_a_changed_flight_is_planned_again_never_reused(tmp_path):
+    """#24 class 1: a finished flight is reused only while its inputs are the
+    same (row, mode, seed, template, generations, forecast files, version)."""
+    src = batch.synthetic_flights(str(tmp_path / "f.csv"), 3, bad=0)
+    out = str(tmp_path / "out")
+    first = batch.run(src, out, workers=1, generations=5)
+    assert first["planned"] == 3 and first["changed"] == 0
+    again = batch.run(src, out, workers=1, generations=5)
+    assert again["planned"] == 0 and again["skipped"] == 3          # nothing changed: nothing recomputed
+    lines = Path(src).read_text().splitlines()
+    cols = lines[0].split(",")
+    row = lines[2].split(",")
+    row[cols.index("destination")] = "LIRF" if row[cols.index("destination")] != "LIRF" else "LEMD"
+    lines[2] = ",".join(row)
+    Path(src).write_text("\n".join(lines) + "\n")
+    edited = batch.run(src, out, workers=1, generations=5)
+    assert edited["planned"] == 1 and edited["changed"] == 1         # the edited row only
+    by_id = {r["id"]: r for r in batch.load_results(out)}
+    assert len({r["fingerprint"] for r in by_id.values()}) == 3
+    reseeded = batch.run(src, out, workers=1, generations=5, seed=2)
+    assert reseeded["planned"] == 3 and reseeded["changed"] == 3     # another seed: every flight again
+    assert all(r["seed"] == 2 for r in batch.load_results(out))

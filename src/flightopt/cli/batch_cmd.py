@@ -51,6 +51,9 @@ def batch_cmd(flights_csv, out_dir, mode, workers, scheduler, seed, template, ge
                       template=template, generations=generations, progress=progress,
                       places={"initial_nm": initial_cruise_nm, "every_nm": change_every_nm,
                               "eoc_before_nm": eoc_before_nm})
+    if s["changed"]:
+        console.print(f"{s['changed']} flight(s) done before with other inputs (row, mode, seed, template, forecast "
+                      "files or version): planned again")
     console.print(f"{s['flights']} flights: {s['ok']} ok, {s['errors']} errors ({s['skipped']} done before, "
                   f"{s['planned']} planned now in {s['wall_s']:.1f} s)")
     for r in batch.load_results(out_dir):

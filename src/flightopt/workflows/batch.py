@@ -42,7 +42,7 @@ if TYPE_CHECKING:
 REQUIRED = ("id", "aircraft", "origin", "destination", "departure_utc", "mass_kg", "fuel_kg", "ci")
 OPTIONAL = ("weather", "rta0_utc", "windows", "window_s")
 RESULT_COLUMNS = ("id", "status", "error", "fuel_kg", "time_s", "total_cost_kg", "route", "backend", "seed",
-                  "wall_s", "windows_filled")
+                  "wall_s", "windows_filled", "fingerprint")
 SAFE_ID = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")
 
 
@@ -207,6 +207,21 @@ def plan_row(row: dict, template_name: str, mode: str, seed: int, out_dir: str, 
     return out
 
 
+def flight_fingerprint(row: dict, template, mode: str, seed: int, generations: int, places: dict) -> str:
+    """What determines a flight's result: its row, the template scenario, the
+    mode, seed, generations and change-point rule, the forecast files (size and
+    modification time) and flightopt's version. A finished flight is reused
+    only while this is unchanged."""
+    from flightopt import checkpoint as ckpt
+    from flightopt.scenario import _file_stamps
+
+    files = [w for w in str(row.get("weather") or "").split(";") if w]
+    return ckpt.fingerprint(kind="batch flight", row={k: str(v) for k, v in row.items()},
+                            template=template.model_dump(mode="json"), mode=mode, seed=int(seed),
+                            generations=int(generations), places=places or {}, weather=list(zip(files, _file_stamps(files))),
+                            template_weather=_file_stamps(template.weather_paths()))
+
+
 def load_results(out_dir: str) -> list[dict]:
     import pandas as pd
 
@@ -239,11 +254,13 @@ def run(flights_csv: str, out_dir: str, *, mode: str = "optimize", workers: int 
 
     if mode not in ("optimize", "rta"):
         raise ScenarioError(f"--mode {mode!r}: one of optimize, rta")
-    load_scenario(template, check=False)          # a bad template fails before any cluster starts
+    tpl = load_scenario(template, check=False)    # a bad template fails before any cluster starts
     rows = read_flights(flights_csv)
     os.makedirs(out_dir, exist_ok=True)
     results = {r["id"]: r for r in load_results(out_dir)}
-    todo = [r for r in rows if r["id"] not in results]
+    fps = {r["id"]: flight_fingerprint(r, tpl, mode, seed, generations, places or {}) for r in rows}
+    todo = [r for r in rows if results.get(r["id"], {}).get("fingerprint") != fps[r["id"]]]
+    changed = sum(r["id"] in results for r in todo)          # done before, with other inputs: planned again
     skipped = len(rows) - len(todo)
     t0 = time.perf_counter()
     if todo:
@@ -264,6 +281,7 @@ def run(flights_csv: str, out_dir: str, *, mode: str = "optimize", workers: int 
             done = failed = 0
             for fut in as_completed(futures):
                 res = fut.result()
+                res["fingerprint"] = fps[res["id"]]
                 results[res["id"]] = res
                 write_results(out_dir, list(results.values()))
                 done += 1
@@ -275,7 +293,7 @@ def run(flights_csv: str, out_dir: str, *, mode: str = "optimize", workers: int 
             if cluster is not None:
                 cluster.close()
     ok = sum(r["status"] == "ok" for r in results.values())
-    return {"flights": len(rows), "ok": ok, "errors": len(results) - ok, "skipped": skipped,
+    return {"flights": len(rows), "ok": ok, "errors": len(results) - ok, "skipped": skipped, "changed": changed,
             "planned": len(todo), "wall_s": time.perf_counter() - t0, "out": out_dir}
 
 
