@@ -299,3 +299,42 @@ def test_rta_bad_windows_refused_before_work_and_run_json(tmp_path):
         r = run("rta", "--scenario", "demo", *args, "--out", out)
         assert r.exit_code == 2 and message in r.stderr, r.output
         assert not out.exists()                                  # no run.json left behind
+
+
+def test_os_and_encoding_errors_are_one_line(tmp_path):
+    """#24 class 5: unreadable or non-UTF-8 inputs, pathologically nested JSON,
+    outputs that cannot be written, a truncated checkpoint: one error line
+    naming the path, exit 2, no traceback."""
+    bad_toml = tmp_path / "bad.toml"
+    bad_toml.write_bytes(b'name = "\xff\xfe"\n')
+    bad_json = tmp_path / "bad.json"
+    bad_json.write_bytes(b'{"format": "\xff"}')
+    deep = tmp_path / "deep.json"
+    deep.write_text("[" * 100_000 + "]" * 100_000)
+    ok_plan = tmp_path / "p.json"
+    assert run("plan", "ort", "--scenario", "demo", "--alt-ft", "35000", "--mach", "0.84", "--out", ok_plan).exit_code == 0
+    cases = [
+        (["scenario", "show", bad_toml], f"{bad_toml}: not UTF-8 text"),
+        (["simulate", "--scenario", "demo", "--plan", bad_json, "--out", tmp_path / "s"], f"{bad_json}: not UTF-8 text"),
+        (["dp", "--scenario", "demo", "--plan", bad_json, "--out", tmp_path / "d"], f"{bad_json}: not UTF-8 text"),
+        (["simulate", "--scenario", "demo", "--plan", deep, "--out", tmp_path / "s"], "nested too deeply"),
+        (["track", "info", deep], "nested too deeply"),
+        (["simulate", "--scenario", "demo", "--plan", tmp_path, "--out", tmp_path / "s"], "Invalid value for '--plan'"),
+        (["plan", "ort", "--scenario", "demo", "--alt-ft", "35000", "--mach", "0.84", "--out",
+          tmp_path / "missing" / "p.json"], f"{tmp_path / 'missing' / 'p.json'}: No such file or directory"),
+        (["simulate", "--scenario", "demo", "--plan", ok_plan, "--out", "/proc/flightopt-test/out"],
+         "/proc/flightopt-test"),
+    ]
+    for args, message in cases:
+        r = run(*args)
+        assert r.exit_code == 2 and message in r.stderr and "Traceback" not in r.output, (args, r.output)
+        assert r.stderr.startswith("error: "), r.stderr
+    out = tmp_path / "run"
+    r = run("optimize", "--scenario", "demo", "--generations", 100_000, "--checkpoint-every", 5, "--max-wall-s", 0.5,
+            "--out", out)
+    ck = out / "checkpoint.npz"
+    assert r.exit_code == 0 and ck.exists(), r.output       # stopped by the deadline: the checkpoint is kept
+    ck.write_bytes(ck.read_bytes()[:100])                   # truncated, then resumed
+    r = run("optimize", "--resume", out)
+    assert r.exit_code == 2 and "not a readable flightopt checkpoint" in r.stderr and "Traceback" not in r.output, \
+        r.output

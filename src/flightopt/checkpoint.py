@@ -15,6 +15,7 @@ import hashlib
 import json
 import os
 import tempfile
+import zipfile
 
 import numpy as np
 
@@ -57,11 +58,11 @@ def load(directory: str, kind: str, fp: str | None = None) -> tuple[dict, dict]:
     if not os.path.exists(path):
         raise CheckpointError(f"{path}: no checkpoint to resume (the run finished, or never wrote one)")
     try:
-        with np.load(path, allow_pickle=False) as z:
+        with open(path, "rb") as fh, np.load(fh, allow_pickle=False) as z:   # our handle: closed on any error
             arrays = {k: z[k] for k in z.files if k != "__meta__"}
             meta = json.loads(bytes(z["__meta__"]).decode())
-    except (OSError, ValueError, KeyError) as e:
-        raise CheckpointError(f"{path}: not a readable flightopt checkpoint ({e})") from None
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as e:     # truncated, corrupt, foreign
+        raise CheckpointError(f"{path}: not a readable flightopt checkpoint ({type(e).__name__}: {e})") from None
     if meta.get("kind") != kind:
         raise CheckpointError(f"{path}: a {meta.get('kind')!r} checkpoint, not {kind!r}")
     if meta.get("version") != __version__:

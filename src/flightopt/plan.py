@@ -169,6 +169,8 @@ class FlightPlan:
             d = json.loads(text)
         except json.JSONDecodeError as e:
             raise PlanError(f"{source}: not valid JSON ({e.msg} at line {e.lineno})") from None
+        except RecursionError:
+            raise PlanError(f"{source}: JSON nested too deeply to be a plan") from None
         return cls.from_dict(d, source)
 
     @classmethod
@@ -176,6 +178,8 @@ class FlightPlan:
         try:
             with open(path, encoding="utf-8") as fh:
                 return cls.from_json(fh.read(), str(path))
+        except UnicodeDecodeError as e:
+            raise PlanError(f"{path}: not UTF-8 text (byte {e.start}: {e.reason})") from None
         except OSError as e:
             raise PlanError(f"{path}: cannot read ({e.strerror})") from None
 

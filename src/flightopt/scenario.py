@@ -515,8 +515,13 @@ def load_scenario(name_or_path: str, *, check: bool = True, check_weather: bool 
         if not os.path.exists(name_or_path):
             raise ScenarioError(f"{name_or_path}: no such scenario file, and not a bundled scenario "
                                 f"(bundled: {', '.join(BUNDLED)})")
-        with open(name_or_path, encoding="utf-8") as fh:
-            text, source = fh.read(), name_or_path
+        try:
+            with open(name_or_path, encoding="utf-8") as fh:
+                text, source = fh.read(), name_or_path
+        except UnicodeDecodeError as e:
+            raise ScenarioError(f"{name_or_path}: not UTF-8 text (byte {e.start}: {e.reason})") from None
+        except OSError as e:
+            raise ScenarioError(f"{name_or_path}: cannot read ({e.strerror})") from None
     sc = parse_scenario(text, source)
     if check:
         sc.check(check_weather=check_weather)

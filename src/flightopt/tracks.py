@@ -113,6 +113,8 @@ def read(path) -> Track:
         except json.JSONDecodeError as e:
             raise TrackError(f"{path}: not valid JSON (truncated or corrupt?): {e.msg} at line {e.lineno} "
                              f"column {e.colno}") from None
+        except RecursionError:
+            raise TrackError(f"{path}: JSON nested too deeply to be a track") from None
         return _read_fr24(path, doc)
     return _read_table(path, _read_csv(path))
 

@@ -82,6 +82,13 @@ class Group(click.Group):
         except FlightoptError as e:
             click.echo(f"error: {e}", err=True)
             ctx.exit(2)
+        except OSError as e:              # an output folder or file that cannot be made or written
+            where = e.filename if e.filename is not None else "file system"
+            click.echo(f"error: {where}: {e.strerror or e}", err=True)
+            ctx.exit(2)
+        except RecursionError:
+            click.echo("error: input nested too deeply", err=True)
+            ctx.exit(2)
         except KeyboardInterrupt:
             click.echo("interrupted", err=True)
             ctx.exit(130)

@@ -23,10 +23,14 @@ def load_vertical(path: str, n_nodes: int) -> tuple[VerticalPlan, LateralPlan | 
     try:
         with open(path, encoding="utf-8") as fh:
             d = json.loads(fh.read())
+    except UnicodeDecodeError as e:
+        raise PlanError(f"{path}: not UTF-8 text (byte {e.start}: {e.reason})") from None
     except OSError as e:
         raise PlanError(f"{path}: cannot read ({e.strerror})") from None
     except json.JSONDecodeError as e:
         raise PlanError(f"{path}: not valid JSON ({e.msg} at line {e.lineno})") from None
+    except RecursionError:
+        raise PlanError(f"{path}: JSON nested too deeply to be a plan") from None
     if isinstance(d, dict) and d.get("format") == PLAN_FORMAT and "lateral" not in d:
         d = dict(d, lateral={"offsets": [0] * n_nodes})
         return FlightPlan.from_dict(d, path).vertical, None
