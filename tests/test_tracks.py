@@ -13,7 +13,7 @@ from geographiclib.geodesic import Geodesic
 from flightopt import grid as gridmod
 from flightopt import tracks
 from flightopt.errors import GridError, TrackError
-from flightopt.units import NM
+from flightopt.units import NM, utc_iso
 
 WK24 = str(resources.files("flightopt") / "data" / "fr24_wk24_lszh_mmun_20240406.json")
 
@@ -79,8 +79,8 @@ def test_cut_points_at_10000_ft(wk24):
     i0, i1 = tracks.cut_points(wk24)
     assert wk24.alt_ft[i0] <= 10000 and wk24.alt_ft[i1] <= 10000
     assert wk24.alt_ft[i0 + 1] > 10000 and wk24.alt_ft[i1 - 1] > 10000
-    assert tracks._iso(wk24.time_s[i0]) == "2024-04-06T11:11:32Z"
-    assert tracks._iso(wk24.time_s[i1]) == "2024-04-06T21:28:27Z"
+    assert utc_iso(wk24.time_s[i0]) == "2024-04-06T11:11:32Z"
+    assert utc_iso(wk24.time_s[i1]) == "2024-04-06T21:28:27Z"
 
 
 def test_info_lists_the_recorded_step_climbs(wk24):

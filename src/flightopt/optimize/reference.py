@@ -25,7 +25,7 @@ from flightopt import simulate, tracks
 from flightopt.errors import FlightoptError
 from flightopt.optimize import ga
 from flightopt.scenario import template_nodes
-from flightopt.units import FT, NM
+from flightopt.units import FT, NM, utc_iso
 
 REFERENCE_GA = dict(population=30, generations=300, elites=2, children=16, mutants=6, randoms=6)
 REFERENCE_RUNS = 5
@@ -81,7 +81,7 @@ lat = {tr.lat[i0]:.6f}
 lon = {tr.lon[i0]:.6f}
 alt_ft = 10000
 cas_kt = 250
-time_utc = {tracks._iso(tr.time_s[i0])}
+time_utc = {utc_iso(tr.time_s[i0])}
 payload_fraction = {mass['payload_fraction']}
 fuel_kg = {mass['fuel_kg']}
 [end]

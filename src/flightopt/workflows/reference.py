@@ -45,7 +45,7 @@ def compare(track_file: str, settings: ReferenceSettings = ReferenceSettings(), 
     """Reference plan of a recorded track vs the optimum; writes
     reference_plan.json, optimized_plan.json, comparison.json/.md, map.png
     and profile.png into ``out_dir`` and returns the comparison."""
-    from flightopt import tracks
+    from flightopt import geo, tracks
     from flightopt.optimize import reference as R
     from flightopt.optimize.outputs import cruise_wind
     from flightopt.report import comparison_profile, route_map
@@ -109,7 +109,7 @@ def compare(track_file: str, settings: ReferenceSettings = ReferenceSettings(), 
         fh.write("\n".join(md) + "\n")
     g = ctx.grid
     la_o, lo_o = res.plan().lateral.latlon(g)
-    routes = [("recorded track", tr.lat[i0:i1 + 1], np.asarray(tracks.geo.unwrap_lon(tr.lon[i0:i1 + 1])),
+    routes = [("recorded track", tr.lat[i0:i1 + 1], np.asarray(geo.unwrap_lon(tr.lon[i0:i1 + 1])),
                {"color": "0.5", "lw": 1.0}),
               ("reference plan", route.lat, route.lon, {"color": "tab:blue", "lw": 1.6}),
               ("optimum", la_o, lo_o, {"color": "tab:red", "lw": 2.0})]
