@@ -338,3 +338,27 @@ def test_os_and_encoding_errors_are_one_line(tmp_path):
     r = run("optimize", "--resume", out)
     assert r.exit_code == 2 and "not a readable flightopt checkpoint" in r.stderr and "Traceback" not in r.output, \
         r.output
+
+
+def test_an_output_folder_never_mixes_two_runs(tmp_path):
+    """#24 class 4: a folder holding another run's files is refused (its
+    checkpoint and run.json stay), unless --force, which replaces flightopt's
+    own outputs only."""
+    out = tmp_path / "o"
+    assert run("optimize", "--scenario", "demo", "--generations", 100_000, "--checkpoint-every", 5, "--max-wall-s", 0.4,
+               "--out", out).exit_code == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
+    assert "checkpoint.npz" in before                               # a stopped, resumable run
+    for args in (["optimize", "--scenario", "demo", "--generations", 5], ["rta", "--scenario", "demo", "--windows", 3,
+                                                                          "--generations", 5]):
+        r = run(*args, "--out", out)
+        assert r.exit_code == 2 and "holds files of another run" in r.stderr and "--resume" in r.stderr, r.output
+        assert {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()} == before   # nothing touched
+    r = run("rta", "--scenario", "demo", "--windows", 3, "--generations", 5, "--out", out, "--force")
+    assert r.exit_code == 0, r.output
+    names = {p.name for p in out.iterdir()}
+    assert "rta_options.csv" in names and not names & {"plan.json", "convergence.csv", "checkpoint.npz", "map.png"}
+    (out / "notes.txt").write_text("mine")
+    r = run("optimize", "--scenario", "demo", "--generations", 5, "--out", out, "--force")
+    assert r.exit_code == 2 and "also holds notes.txt" in r.stderr
+    assert (out / "notes.txt").read_text() == "mine" and (out / "rta_options.csv").exists()

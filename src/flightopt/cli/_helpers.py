@@ -119,7 +119,9 @@ RESUMABLE = [
     click.option("--resume", default=None, type=click.Path(file_okay=False),
                  help="Continue the run whose output folder is DIR from its last checkpoint."),
     click.option("--max-wall-s", type=FiniteFloatRange(min=0.0), default=None,
-                 help="Stop after this many seconds [s]; the best results so far are written.")]
+                 help="Stop after this many seconds [s]; the best results so far are written."),
+    click.option("--force", is_flag=True, help="Replace the flightopt outputs of an earlier run in OUT (a folder "
+                 "holding files is refused otherwise).")]
 resumable = with_options(RESUMABLE)
 
 BACKEND_OPTS = [

@@ -41,7 +41,7 @@ def _flight(given: dict) -> dict:
 @flight_options
 @resumable
 def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybrid, origin, destination, aircraft_type,
-                 departure, mass_kg, fuel_kg, weather_files, out_dir, checkpoint_every, resume, max_wall_s):
+                 departure, mass_kg, fuel_kg, weather_files, out_dir, checkpoint_every, resume, max_wall_s, force):
     """Find the flight plan (route through the grid and altitude/speed profile)
     of minimum total cost = fuel [kg] + CI [kg/min] x time [min] with the
     genetic algorithm, and compare it with the best great-circle plan at one
@@ -67,7 +67,8 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybri
     o = run_options(out_dir, resume, {"scenario_name": scenario_name, "ci": ci, "seed": seed,
                                        "population": population, "generations": generations, "policy": policy,
                                        "hybrid": hybrid, "out_dir": out_dir, **_flight(locals())},
-                     {"seed": 1, "population": 30, "generations": 500, "policy": "ncfp", "hybrid": False}, "optimize")
+                     {"seed": 1, "population": 30, "generations": 500, "policy": "ncfp", "hybrid": False}, "optimize",
+                     force=force)
     st = OptimizeSettings(ci=o["ci"], seed=o["seed"], population=o["population"], generations=o["generations"],
                           policy=o["policy"], hybrid=o.get("hybrid", False), checkpoint_every=checkpoint_every,
                           resume=resume is not None, max_wall_s=max_wall_s)
@@ -110,7 +111,7 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybri
 @resumable
 def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, population, generations, hybrid,
             origin, destination, aircraft_type, departure, mass_kg, fuel_kg, weather_files, out_dir, checkpoint_every,
-            resume, max_wall_s):
+            resume, max_wall_s, force):
     """One minimum-fuel plan per Required-Time-of-Arrival window at WPT_final
     (the thesis' NSGA-II variant): a dispatcher can pick the next window's plan
     when ATC refuses one. Writes rta_options.csv (window, arrival UTC, fuel kg,
@@ -125,18 +126,20 @@ def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, 
     Example: flightopt rta --scenario demo --windows 31 --window-s 20 --rta0 auto --out rta/
     """
     from flightopt.errors import ScenarioError
-    from flightopt.workflows.common import parse_window_list, run_options
+    from flightopt.workflows.common import parse_window_list, run_options, utc_arg
     from flightopt.workflows.rta import RTARunSettings, rta_options
 
     if windows is not None and windows % 2 == 0:          # refused before any work (and before run.json)
         raise ScenarioError(f"--windows {windows} must be odd (the centre window is RTA0's)")
     if window_list:
         parse_window_list(window_list)
+    if rta0 is not None and rta0 != "auto":
+        utc_arg(rta0, "--rta0")
     o = run_options(out_dir, resume, {"scenario_name": scenario_name, "windows": windows, "window_s": window_s,
                                        "rta0": rta0, "window_list": window_list, "variant": variant, "seed": seed,
                                        "population": population, "generations": generations, "hybrid": hybrid,
                                        "out_dir": out_dir, **_flight(locals())},
-                     {"variant": 1, "seed": 1, "population": 62, "hybrid": False}, "rta")
+                     {"variant": 1, "seed": 1, "population": 62, "hybrid": False}, "rta", force=force)
     st = RTARunSettings(windows=o["windows"], window_s=o["window_s"], rta0=o["rta0"], window_list=o["window_list"],
                         variant=o["variant"], seed=o["seed"], population=o["population"],
                         generations=o["generations"], hybrid=o.get("hybrid", False),

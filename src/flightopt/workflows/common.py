@@ -115,10 +115,43 @@ def write_windows(out_dir: str, ctx: SimContext, W: Windows, plans: list, fuel: 
     return rows
 
 
-def run_options(out_dir: str | None, resume: str | None, given: dict, defaults: dict, command: str) -> dict:
-    """The options of a resumable run: those given (written to OUT/run.json),
-    or with ``resume`` (a folder) those stored in its run.json (options given
-    again must agree with them)."""
+#: what optimize, rta and dp write into their output folder (``--force`` replaces these, and only these)
+OUTPUT_NAMES = frozenset({"run.json", "checkpoint.npz", "summary.json", "plan.json", "trajectory.csv", "route.geojson",
+                          "convergence.csv", "convergence.png", "map.png", "profile.png", "rta_options.csv",
+                          "objective_space.png", "evolution.png", "dp.json", "plans"})
+
+
+def prepare_out_dir(out_dir: str, force: bool = False) -> None:
+    """An output folder for a new run: created if missing; one that holds
+    files is refused (never a mix of two runs' files, never a stopped run's
+    checkpoint lost) unless ``force``, which removes flightopt's own outputs
+    there first and still refuses a folder holding anything else."""
+    import shutil
+
+    if os.path.isdir(out_dir) and os.listdir(out_dir):
+        names = sorted(os.listdir(out_dir))
+        if not force:
+            raise CheckpointError(f"{out_dir}: holds files of another run ({', '.join(names[:4])}"
+                                  f"{', ...' if len(names) > 4 else ''}); choose an empty folder, --resume {out_dir} "
+                                  "to continue a stopped run, or --force to replace its flightopt outputs")
+        foreign = [n for n in names if n not in OUTPUT_NAMES and not n.startswith(".")]
+        if foreign:
+            raise CheckpointError(f"{out_dir}: --force replaces flightopt's outputs only, and the folder also holds "
+                                  f"{', '.join(foreign[:4])}")
+        for n in names:
+            path = os.path.join(out_dir, n)
+            if os.path.isdir(path) and not os.path.islink(path):
+                shutil.rmtree(path)
+            else:
+                os.remove(path)
+    os.makedirs(out_dir, exist_ok=True)
+
+
+def run_options(out_dir: str | None, resume: str | None, given: dict, defaults: dict, command: str,
+                force: bool = False) -> dict:
+    """The options of a resumable run: those given (written to OUT/run.json,
+    into a folder :func:`prepare_out_dir` accepts), or with ``resume`` (a
+    folder) those stored in its run.json (options given again must agree)."""
     if not resume:
         missing = [k for k in ("scenario_name", "out_dir") if given.get(k) is None
                    and not (k == "scenario_name" and given.get("origin") is not None)]
@@ -126,7 +159,7 @@ def run_options(out_dir: str | None, resume: str | None, given: dict, defaults: 
             raise CheckpointError(f"{command}: missing option {'--scenario' if 'scenario_name' in missing else '--out'}"
                                   " (or --from/--to ..., or --resume DIR)")
         opts = {k: (given[k] if given.get(k) is not None else defaults.get(k)) for k in set(given) | set(defaults)}
-        os.makedirs(opts["out_dir"], exist_ok=True)
+        prepare_out_dir(opts["out_dir"], force)
         with open(os.path.join(opts["out_dir"], "run.json"), "w") as fh:
             json.dump({"command": command, **opts}, fh, indent=2)
         return opts
