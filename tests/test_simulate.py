@@ -324,3 +324,21 @@ def test_parallel_batch_equals_one_thread(ctx, plans):
     finally:
         numba.set_num_threads(n)
     assert np.array_equal(many, one)
+
+
+def test_cached_kernels_follow_every_kernel_source(tmp_path):
+    """numba invalidates a cached kernel only when its own file changes; the
+    package drops every cached kernel when any kernel source changed (a cached
+    _batch would otherwise keep the engine's old steps inlined)."""
+    from flightopt import _kernel_cache
+
+    pkg = tmp_path / "pkg"
+    (pkg / "simulate" / "__pycache__").mkdir(parents=True)
+    (pkg / "simulate" / "steps.py").write_text("X = 1\n")
+    cached = pkg / "simulate" / "__pycache__" / "engine.run-1.py311.nbi"
+    cached.write_bytes(b"index")
+    assert _kernel_cache.refresh(pkg) and not cached.exists()      # unknown sources: dropped, hash recorded
+    cached.write_bytes(b"index")
+    assert not _kernel_cache.refresh(pkg) and cached.exists()      # same sources: kept
+    (pkg / "simulate" / "steps.py").write_text("X = 2\n")
+    assert _kernel_cache.refresh(pkg) and not cached.exists()      # a step changed: dropped

@@ -98,6 +98,9 @@ def context(scenario: Scenario, *, policy: str = "ncfp", ci: float | None = None
     ``grid``: a prebuilt grid (e.g. :func:`flightopt.grid.from_waypoints` for a
     route off the routing grid) instead of the scenario's; ``weather``: an
     already loaded forecast covering it (batch workers load each file once)."""
+    from flightopt import _kernel_cache
+
+    _kernel_cache.refresh()                    # cached kernels compiled from other sources are dropped first
     unknown = set(settings) - set(DEFAULTS)
     if unknown:
         raise SimulationError(f"unknown simulation settings {sorted(unknown)}; valid: {sorted(DEFAULTS)}")
