@@ -31,16 +31,24 @@ def aircraft_info(type_, backend, bada_path, bada_version, as_json):
     Example: flightopt aircraft info B77W
     """
     info = _load_ac(type_, backend, bada_path, bada_version).info()
-    if as_json:
-        click.echo(json.dumps(info, indent=2))
+    if _show(info, as_json, f"{info['type']}: {info['name']}", ("type", "name", "notes")):
         return
-    table = Table(title=f"{info['type']}: {info['name']}", show_header=False)
-    for k, v in info.items():
-        if k not in ("type", "name", "notes"):
-            table.add_row(k, _num(v))
-    console.print(table)
     for n in info["notes"]:
         console.print(f"note: {n}")
+
+
+def _show(d: dict, as_json: bool, title: str, skip: tuple) -> bool:
+    """``d`` as JSON, or as a two-column table without the ``skip`` keys (None
+    shown as an empty envelope); True when printed as JSON."""
+    if as_json:
+        click.echo(json.dumps(d, indent=2))
+        return True
+    table = Table(title=title, show_header=False)
+    for k, v in d.items():
+        if k not in skip:
+            table.add_row(k, "none (empty envelope)" if v is None else _num(v))
+    console.print(table)
+    return False
 
 
 def _num(v) -> str:
@@ -73,14 +81,7 @@ def aircraft_point(type_, mass_kg, alt_ft, mach, isa_dev, backend, bada_path, ba
     from flightopt import aircraft as acmod
 
     d = acmod.point_performance(_load_ac(type_, backend, bada_path, bada_version), mass_kg, alt_ft, mach, isa_dev)
-    if as_json:
-        click.echo(json.dumps(d, indent=2))
-        return
-    table = Table(title=f"{d['type']} ({d['backend']}, {d['backend_version']})", show_header=False)
-    for k, v in d.items():
-        if k not in ("type", "backend", "backend_version"):
-            table.add_row(k, "none (empty envelope)" if v is None else _num(v))
-    console.print(table)
+    _show(d, as_json, f"{d['type']} ({d['backend']}, {d['backend_version']})", ("type", "backend", "backend_version"))
 
 
 @aircraft.command("compare")
