@@ -145,6 +145,12 @@ def _columns(kind: str) -> tuple:
         return (TextColumn("[bold]RTA[/bold] gen {task.completed}/{task.total}"), BarColumn(),
                 TextColumn("windows filled {task.fields[filled]}/{task.fields[n]}  mean TS fuel "
                            "{task.fields[fuel]:,.0f} kg"), TimeElapsedColumn())
+    if kind == "certify":
+        return (TextColumn("[bold]certify[/bold] (exact search of the space around the plan)"), BarColumn(),
+                TextColumn("best TC {task.fields[best]:,.0f} kg"), TimeElapsedColumn())
+    if kind == "polish":
+        return (TextColumn("[bold]local search[/bold]"), BarColumn(),
+                TextColumn("best TC {task.fields[best]:,.0f} kg"), TimeElapsedColumn())
     if kind == "batch":
         return (TextColumn("[bold]flights[/bold] {task.completed}/{task.total}"), BarColumn(),
                 TextColumn("failed {task.fields[failed]}  running {task.fields[running]}"), TimeElapsedColumn(),

@@ -38,14 +38,23 @@ def _flight(given: dict) -> dict:
 @click.option("--hybrid", is_flag=True, default=None,
               help="GA + DP: every 25 generations the best member's route becomes the exact DP route for its "
                    "vertical plan, and the 5 best vertical plans at the end get theirs (never worse than the GA).")
+@click.option("--no-polish", "no_polish", is_flag=True, default=None,
+              help="The GA's own answer: leave out the local search that follows it by default (steepest descent "
+                   "on the vertical plan alternating with the exact DP route; about 1-5 s, never worse).")
+@click.option("--certify", is_flag=True, default=None,
+              help="Then prove the answer: the exact optimum (label-search DP over routes and profiles) of every "
+                   "route x each section's altitude +-1,000 ft and Mach +-0.002 x the final Mach +-0.002; "
+                   "summary.json 'certificate' gives lower_bound_kg, gap_pct and the space. About 20-40 s and "
+                   "1-2 GB on demo.")
 @flight_options
 @resumable
-def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybrid, origin, destination, aircraft_type,
+def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybrid, no_polish, certify, origin, destination, aircraft_type,
                  departure, mass_kg, fuel_kg, weather_files, out_dir, checkpoint_every, resume, max_wall_s, force):
     """Find the flight plan (route through the grid and altitude/speed profile)
     of minimum total cost = fuel [kg] + CI [kg/min] x time [min] with the
-    genetic algorithm, and compare it with the best great-circle plan at one
-    level and Mach. Writes summary.json, plan.json, trajectory.csv,
+    genetic algorithm followed by a deterministic local search (vertical moves
+    and the exact DP route for the vertical plan, until neither improves), and
+    compare it with the best great-circle plan at one level and Mach. Writes summary.json, plan.json, trajectory.csv,
     route.geojson, convergence.csv, map.png, profile.png. Ctrl-C, --max-wall-s
     or a kill stop it; the first two still write the best plan found so far,
     and --resume DIR continues from the last checkpoint to the same result as
@@ -66,11 +75,16 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybri
 
     o = run_options(out_dir, resume, {"scenario_name": scenario_name, "ci": ci, "seed": seed,
                                        "population": population, "generations": generations, "policy": policy,
-                                       "hybrid": hybrid, "out_dir": out_dir, **_flight(locals())},
-                     {"seed": 1, "population": 30, "generations": 500, "policy": "ncfp", "hybrid": False}, "optimize",
+                                       "hybrid": hybrid, "no_polish": no_polish, "certify": certify,
+                                       "out_dir": out_dir,
+                                       **_flight(locals())},
+                     {"seed": 1, "population": 30, "generations": 500, "policy": "ncfp", "hybrid": False,
+                      "no_polish": False, "certify": False}, "optimize",
                      force=force)
     st = OptimizeSettings(ci=o["ci"], seed=o["seed"], population=o["population"], generations=o["generations"],
-                          policy=o["policy"], hybrid=o.get("hybrid", False), checkpoint_every=checkpoint_every,
+                          policy=o["policy"], hybrid=o.get("hybrid", False), polish=not o.get("no_polish", False),
+                          certify=bool(o.get("certify", False)),
+                          checkpoint_every=checkpoint_every,
                           resume=resume is not None, max_wall_s=max_wall_s)
     s = optimize(scenario_of(o, o["ci"]), st, out_dir=o["out_dir"], progress=rich_progress()).summary
     out_dir = o["out_dir"]
@@ -88,6 +102,17 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybri
     if s["improvement_pct"] is not None:
         console.print(f"improvement over the great-circle baseline: {s['improvement_pct']:.2f} %")
     console.print(f"route: {s['route']}")
+    if s["polish"]:
+        console.print(f"local search after the GA: {s['polish']['start_total_cost_kg']:,.1f} -> "
+                      f"{s['polish']['total_cost_kg']:,.1f} kg ({s['polish']['vertical_steps']} vertical steps, "
+                      f"{s['polish']['dp_routes']} DP routes)")
+    if s.get("certificate"):
+        c = s["certificate"]
+        if c["certified"]:
+            console.print(f"certified: no plan of the space ({c['space']['vertical_plans']:,} vertical plans x every "
+                          f"route) costs less than {c['lower_bound_kg']:,.1f} kg; gap {c['gap_pct']:.3f} %")
+        else:
+            console.print(f"not certified: {'; '.join(c['not_certified_because'])}")
     console.print(f"{s['evaluations']:,} plans evaluated in {s['wall_s']:.1f} s"
                   + (" (interrupted: best so far written)" if s["interrupted"] else ""))
     console.print(f"wrote {out_dir}/")

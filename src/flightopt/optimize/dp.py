@@ -82,7 +82,20 @@ from flightopt.optimize.dp_labels import (
     label_search,
     time_to_go,
 )
-from flightopt.plan import FlightPlan, LateralPlan, VerticalPlan, encode
+from flightopt.plan import (
+    V_CLIMB_CAS,
+    V_CLIMB_MACH,
+    FlightPlan,
+    LateralPlan,
+    VerticalPlan,
+    encode,
+    v_alt,
+    v_descent_cas,
+    v_descent_mach,
+    v_final_mach,
+    v_mach,
+    v_sections,
+)
 from flightopt.simulate import layout as LY
 
 if TYPE_CHECKING:
@@ -156,6 +169,37 @@ def _node_tables(ctx):
     return kind, sec_of, sec_end
 
 
+def uncertified_because(st: np.ndarray, cap: int = 0) -> list[str]:
+    """Why a label search's result is not exact, from its statistics (none: exact)."""
+    reasons = []
+    if st[S_CAPPED]:
+        reasons.append(f"the label cap ({cap} per node) dropped labels")
+    if st[S_MARKED_FAILS]:
+        reasons.append(f"{int(st[S_MARKED_FAILS])} flights that had pruned another failed later "
+                       "(the pruned one might not have)")
+    if st[S_SPILL_FAILS]:
+        reasons.append(f"{int(st[S_SPILL_FAILS])} flights had their TOD inside the manoeuvre that passed the EOC "
+                       "(not represented by the DP)")
+    if st[S_FINAL_KILLS]:
+        reasons.append(f"{int(st[S_FINAL_KILLS])} final-level cruises failed before WPT_final (a plan whose "
+                       "TOD comes first would still be valid)")
+    return reasons
+
+
+def one_plan_space(row: np.ndarray) -> tuple:
+    """The label search's space of one encoded vertical row: its climb law,
+    section k's (altitude, Mach) as the one state section k allows, its final
+    Mach and its descent."""
+    K = v_sections(row.size)
+    row = np.asarray(row, dtype=np.int64)
+    climbs = np.array([[row[V_CLIMB_CAS], row[V_CLIMB_MACH]]], dtype=np.int64)
+    states = np.array([[row[v_alt(K, k)], row[v_mach(K, k)]] for k in range(K)], dtype=np.int64)
+    allowed = np.eye(K, dtype=np.bool_)
+    finals = np.array([row[v_final_mach(K)]], dtype=np.int64)
+    descents = np.array([[row[v_descent_mach(K)], row[v_descent_cas(K)]]], dtype=np.int64)
+    return climbs, states, allowed, finals, descents
+
+
 def _offsets(lab, fin, fpath, g, side):
     a = int(fin[g, G_LAB])
     ptr, ln = int(fin[g, G_PTR]), int(fin[g, G_LEN])
@@ -206,18 +250,19 @@ def solve(ctx: SimContext, vertical: VerticalPlan, *, ci: float | None = None, w
     kind, sec_of, sec_end = _node_tables(ctx)
     maxoff = ctx.grid.max_offset(np.arange(ctx.grid.n_seg + 1)).astype(np.int64)
     args = (ac.backend_id, ac.params, ctx.w4, ctx.adm_args, ctx.grid_args, maxoff, kind, sec_of, sec_end,
-            vert[0].astype(np.int64), cf, ctx.ic, ctx.cn)
+            *one_plan_space(vert[0]), cf, ctx.ic, ctx.cn)
     n1 = ctx.grid.n_seg + 1
     no_go = np.zeros((n1, 2 * ctx.grid.side + 1))
     lab, n_lab, fin, n_fin, fpath, st = label_search(*args, 0.0, int(cap) if windows is None else 0, int(finish_depth),
-                                            no_go, np.inf)
+                                            no_go, np.inf, 0)
     late = 0
     if windows is not None and not st[S_ERROR]:
         # windows: a total-cost pass gives every node's time to go; the bucketed pass then drops labels that
         # would arrive after the last window even by the quickest way on (plus a margin)
         r_node = time_to_go(lab, n_lab, fin, n_fin, n1 - 1, ctx.grid.side)
         deadline = ctx.cf[LY.T0] + float(windows.hi.max()) + LATE_MARGIN_S
-        lab, n_lab, fin, n_fin, fpath, st = label_search(*args, bucket, int(cap), int(finish_depth), r_node, deadline)
+        lab, n_lab, fin, n_fin, fpath, st = label_search(*args, bucket, int(cap), int(finish_depth), r_node, deadline,
+                                                         0)
         late = int(st[S_LATE])
     if st[S_ERROR]:
         raise PlanError(f"dp: vertical plan not supported: {ERRORS[int(st[S_ERROR])]} (from node "
@@ -229,18 +274,7 @@ def solve(ctx: SimContext, vertical: VerticalPlan, *, ci: float | None = None, w
              "label_cap": int(cap) or None}
     if windows is not None:
         stats["dropped_as_late"] = late
-    reasons = []
-    if st[S_CAPPED]:
-        reasons.append(f"the label cap ({cap} per node) dropped labels")
-    if st[S_MARKED_FAILS]:
-        reasons.append(f"{int(st[S_MARKED_FAILS])} flights that had pruned another failed later "
-                       "(the pruned one might not have)")
-    if st[S_SPILL_FAILS]:
-        reasons.append(f"{int(st[S_SPILL_FAILS])} flights had their TOD inside the manoeuvre that passed the EOC "
-                       "(not represented by the DP)")
-    if st[S_FINAL_KILLS]:
-        reasons.append(f"{int(st[S_FINAL_KILLS])} final-level cruises failed before WPT_final (a plan whose "
-                       "TOD comes first would still be valid)")
+    reasons = uncertified_because(st, cap)
     certified = not reasons
     side = ctx.grid.side
     t_f = fin[:, G_T] - ctx.cf[LY.T0]

@@ -1,8 +1,8 @@
 """The routing-grid DP's compiled label search (see :mod:`flightopt.optimize.dp`
-for the method): label arrays and their layouts, the expansion of labels
-along the grid with the simulator's own phases (through
-:mod:`flightopt.simulate.engine`), Pareto pruning, finishing labels with
-the TOD loop, time to go and path recovery. Internal API of
+for the method): the expansion of labels along the grid with the
+simulator's own phases (through :mod:`flightopt.simulate.engine`), over one
+vertical plan or a space of them, Pareto pruning and time to go. Layouts,
+paths and finishing: :mod:`flightopt.optimize.dp_paths`. Internal API of
 :mod:`flightopt.optimize.dp`."""
 
 from __future__ import annotations
@@ -13,108 +13,96 @@ import numpy as np
 from numba import njit
 
 from flightopt.objective import total_cost
-from flightopt.plan import V_CLIMB_MACH, v_alt, v_descent_cas, v_descent_mach, v_final_mach, v_mach
+from flightopt.plan import V_CLIMB_CAS, V_CLIMB_MACH, v_alt, v_width
 from flightopt.simulate import engine as E
 from flightopt.simulate import layout as LY
-from flightopt.units import FT, KT_4DP
-
-FINISH_DEPTH = 3          # labels this many segments before WPT_final are finished along every remaining path
-MAX_SUPER = 6             # deepest continuation of a manoeuvre (segments)
-LATE_MARGIN_S = 60.0      # windows: labels later than the last window by more than their time to go + this are dropped
-
-# label columns
-(L_I, L_J, L_PAR, L_S, L_T, L_M, L_FLAG, L_NEXT, N_L) = range(9)
-F_VIRTUAL, F_PRUNED, F_MARKED, F_SPILL = 1, 2, 4, 8       # F_SPILL: landed past the EOC by a manoeuvre
-# final columns: start label, arrival time, final mass, path pointer, path length
-(G_LAB, G_T, G_M, G_PTR, G_LEN, N_G) = range(6)
-# statistics
-(S_ERROR, S_ERR_NODE, S_EXPANSIONS, S_PRUNED, S_CAPPED, S_FINAL_KILLS, S_MARKED_FAILS, S_MAX_LABELS, S_FINISHES,
- S_FALLBACKS, S_LABELS, S_LATE, S_SPILL_FAILS, N_S) = range(14)
-ERRORS = {1: "a manoeuvre (speed change / step climb) reaches WPT_final's segment",
-          2: f"a manoeuvre (speed change / step climb) reaches more than {MAX_SUPER} segments"}
-# node kinds
-K_PLAIN, K_START, K_EOC, K_FINAL = range(4)
-
+from flightopt.optimize.dp_paths import (  # noqa: F401  (the layouts are this module's API too)
+    ERRORS,
+    F_MARKED,
+    F_PRUNED,
+    F_SPILL,
+    F_VIRTUAL,
+    FINISH_DEPTH,
+    G_DESC,
+    G_FM,
+    G_LAB,
+    G_LEN,
+    G_M,
+    G_PTR,
+    G_T,
+    K_EOC,
+    K_FINAL,
+    K_PLAIN,
+    K_START,
+    L_CL,
+    L_FLAG,
+    L_FM,
+    L_I,
+    L_J,
+    L_M,
+    L_NEXT,
+    L_PAR,
+    L_S,
+    L_ST,
+    L_T,
+    LATE_MARGIN_S,
+    MAX_SUPER,
+    N_G,
+    N_L,
+    N_S,
+    S_ABORTED,
+    S_CAPPED,
+    S_ERR_NODE,
+    S_ERROR,
+    S_EXPANSIONS,
+    S_FALLBACKS,
+    S_FINAL_KILLS,
+    S_FINISHES,
+    S_LABELS,
+    S_LATE,
+    S_MARKED_FAILS,
+    S_MAX_LABELS,
+    S_PRUNED,
+    S_SPILL_EXCLUDED,
+    S_SPILL_FAILS,
+    _dfs_next,
+    _finish_all,
+    _grow,
+    _set_node,
+)
+from flightopt.units import FT
 
 # ---------------------------------------------------------------- compiled kernel
-@njit(cache=True, error_model='numpy', fastmath=LY.FAST)
-def _grow(a):
-    out = np.empty((a.shape[0] * 2, a.shape[1]))
-    out[:a.shape[0]] = a
-    return out
-
-
-@njit(cache=True, error_model='numpy', fastmath=LY.FAST)
-def _grow1(a):
-    out = np.empty(a.size * 2, dtype=a.dtype)
-    out[:a.size] = a
-    return out
-
-
 @njit(cache=True, error_model='numpy', fastmath=LY.FAST, _nrt=False)
-def _set_node(grid, i0, side, nw, cols, q, cum, plat, plon, azd, aza, nid, L):
-    """Fill entry q of the local path arrays (node i0 + q, column cols[q]) and
-    the segment arriving at it, as ``engine.path`` does for a whole plan."""
-    i = i0 + q
-    j = cols[q]
-    nid[q] = grid.node_id[i, j]
-    plat[q] = grid.lat[i, j]
-    plon[q] = grid.lon[i, j]
-    if q > 0:
-        jp = cols[q - 1]
-        s = j - jp + nw
-        L[q - 1] = grid.seg_len_m[i - 1, jp, s]
-        a = math.radians(grid.az_dep[i - 1, jp, s])
-        azd[q - 1] = complex(math.cos(a), math.sin(a))
-        a = math.radians(grid.az_arr[i - 1, jp, s])
-        aza[q - 1] = complex(math.cos(a), math.sin(a))
-        cum[q] = cum[q - 1] + L[q - 1]
-
-
-@njit(cache=True, error_model='numpy', fastmath=LY.FAST, _nrt=False)
-def _open_section(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, cs, alt, mach, level, final_mach,
-                  buf, nr0, rec0):
-    """End section cs and open the next one at s: its speed change and step
-    climb, or after the last section the speed change to the final Mach at
-    the EOC. Returns (m, t, s, code) and the new section's altitude [m], Mach
-    and ADM level."""
-    K = alt.size
-    if cs + 1 < K:
-        m, t, s, nr, code = E.section_start(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, alt[cs],
-                                             mach[cs], alt[cs + 1], mach[cs + 1], buf, nr0, rec0)
-        return m, t, s, code, alt[cs + 1] * FT, mach[cs + 1], level[cs + 1]
+def _open_section(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, cur_alt, cur_mach, cur_level, last,
+                  nxt_alt, nxt_mach, nxt_level, final_mach, buf, nr0, rec0):
+    """End the section flown at (cur_alt [ft], cur_mach) and open the next one
+    (nxt_alt, nxt_mach) at s: its speed change and step climb, or when
+    ``last`` the speed change to the final Mach at the EOC. Returns (m, t, s,
+    code) and the new section's altitude [m], Mach and ADM level."""
+    if not last:
+        m, t, s, nr, code = E.section_start(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, cur_alt,
+                                             cur_mach, nxt_alt, nxt_mach, buf, nr0, rec0)
+        return m, t, s, code, nxt_alt * FT, nxt_mach, nxt_level
     m, t, s, nr, code = E.speed_change(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s,
-                                        alt[K - 1] * FT, mach[K - 1], final_mach, buf, nr0, rec0,
-                                        E.as_flag(cf, False))
-    return m, t, s, code, alt[K - 1] * FT, final_mach, level[K - 1]
+                                        cur_alt * FT, cur_mach, final_mach, buf, nr0, rec0, E.as_flag(cf, False))
+    return m, t, s, code, cur_alt * FT, final_mach, cur_level
 
 
 @njit(cache=True, error_model='numpy', fastmath=LY.FAST, _nrt=False)
-def _dfs_next(cols, cur, d, i, side, nw, maxoff):
-    """Depth-first walk over the paths from node i (column cols[0]): from the
-    candidate cur[d] at depth d, the next valid one (its column put in
-    cols[d]); returns its depth, 0 when every path has been seen. Start with
-    d = -1; the caller goes deeper with cur[d + 1] = cols[d] - nw, d + 1, or on
-    with cur[d] += 1."""
-    if d < 0:
-        d = 1
-        cur[1] = cols[0] - nw
-    while d >= 1:
-        if cur[d] > cols[d - 1] + nw:
-            d -= 1
-            if d >= 1:
-                cur[d] += 1
-            continue
-        if abs(cur[d] - side) > maxoff[i + d]:
-            cur[d] += 1
-            continue
-        cols[d] = cur[d]
-        return d
-    return 0
+def _only(allowed, k):
+    """The one state section k allows, or -1 when it allows several."""
+    q = -1
+    for r in range(allowed.shape[1]):
+        if allowed[k, r]:
+            if q >= 0:
+                return -1
+            q = r
+    return q
 
 
 @njit(cache=True, error_model='numpy', fastmath=LY.FAST)
-def _add(lab, n_lab, head, i, j, parent, s, t, m, flag):
+def _add(lab, n_lab, head, i, j, parent, s, t, m, flag, st, cl, fm):
     if n_lab >= lab.shape[0]:
         lab = _grow(lab)
     lab[n_lab, L_I] = i
@@ -125,6 +113,9 @@ def _add(lab, n_lab, head, i, j, parent, s, t, m, flag):
     lab[n_lab, L_M] = m
     lab[n_lab, L_FLAG] = flag
     lab[n_lab, L_NEXT] = -1
+    lab[n_lab, L_ST] = st
+    lab[n_lab, L_CL] = cl
+    lab[n_lab, L_FM] = fm
     if not flag & F_VIRTUAL:
         lab[n_lab, L_NEXT] = head[i]
         head[i] = n_lab
@@ -132,26 +123,37 @@ def _add(lab, n_lab, head, i, j, parent, s, t, m, flag):
 
 
 @njit(cache=True, error_model='numpy', fastmath=LY.FAST)
-def label_search(b, P, w4, adm, grid, maxoff, kind, sec_of, sec_end, vert, cf, ic, cn, bucket_s, cap, fd, rnode,
-        deadline):
+def label_search(b, P, w4, adm, grid, maxoff, kind, sec_of, sec_end, climbs, states, allowed, finals, descents, cf,
+                 ic, cn, bucket_s, cap, fd, rnode, deadline, max_labels):
+    """The label search over the plans of a space: every lateral plan of the
+    grid; climb laws ``climbs`` (rows: CAS kt, Mach x1000); per section k the
+    (altitude / 1000 ft, Mach x1000) rows of ``states`` that ``allowed[k]``
+    marks (altitudes never decreasing); final Machs ``finals`` (x1000);
+    descents ``descents`` (rows: Mach x1000, CAS kt). One vertical plan is the
+    space with one choice each. A manoeuvre at a change node that reaches the
+    next section's end opens that section too when it allows one state; with
+    several, such plans are left out of the space (counted). More than
+    ``max_labels`` labels (0: no limit) aborts the search."""
     n = ic[LY.IC_N]
     side = ic[LY.IC_SIDE]
     nw = ic[LY.IC_NW]
     K = ic[LY.IC_NCHANGE] + 1
     eoc = ic[LY.IC_EOC]
     init = ic[LY.IC_INIT_NODE]
-    alt = np.empty(K)
-    mach = np.empty(K)
-    level = np.empty(K, dtype=np.int64)
+    n_st = states.shape[0]
+    n_fm = finals.size
+    st_alt = np.empty(n_st)
+    st_mach = np.empty(n_st)
+    st_level = np.empty(n_st, dtype=np.int64)
+    for q in range(n_st):
+        st_alt[q] = states[q, 0] * 1000.0
+        st_mach[q] = states[q, 1] / 1000.0
+        st_level[q] = E.level_index(cf, ic, st_alt[q])
+    only = np.empty(K + 1, dtype=np.int64)            # per section its one state (-1: several); K: the final Mach
     for k in range(K):
-        alt[k] = vert[v_alt(K, k)] * 1000.0
-        mach[k] = vert[v_mach(K, k)] / 1000.0
-        level[k] = E.level_index(cf, ic, alt[k])
-    climb_mach = vert[V_CLIMB_MACH] / 1000.0
-    final_mach = vert[v_final_mach(K)] / 1000.0
-    desc_mach = vert[v_descent_mach(K)] / 1000.0
-    desc_cas = vert[v_descent_cas(K)] * KT_4DP
-    h_c = alt[K - 1] * FT
+        only[k] = _only(allowed, k)
+    only[K] = 0 if n_fm == 1 else -1
+    vrow = np.zeros(v_width(K), dtype=np.int64)       # the climb's part of a vertical row, for climb_to_toc
     stats = np.zeros(N_S)
     head = -np.ones(n + 1, dtype=np.int64)
     lab = np.empty((4096, N_L))
@@ -181,109 +183,155 @@ def label_search(b, P, w4, adm, grid, maxoff, kind, sec_of, sec_end, vert, cf, i
     rec0 = E.as_flag(cf, False)
 
     # the root: WPT_init
-    lab, n_lab = _add(lab, n_lab, head, 0, side, -1, 0.0, cf[LY.T0], cf[LY.M0], F_VIRTUAL)
+    lab, n_lab = _add(lab, n_lab, head, 0, side, -1, 0.0, cf[LY.T0], cf[LY.M0], F_VIRTUAL, -1, -1, -1)
     for i in range(n):
         if i == 0:
             todo = np.zeros(1, dtype=np.int64)          # the root
         else:
-            todo = _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline)
+            todo = _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline, n_st, n_fm)
+        if max_labels > 0 and n_lab > max_labels:
+            stats[S_ABORTED] = 1
+            break
         for li in todo:
             j0 = int(lab[li, L_J])
             flag = int(lab[li, L_FLAG]) & F_MARKED
             s0 = lab[li, L_S]
             t0 = lab[li, L_T]
             m0 = lab[li, L_M]
+            st0 = int(lab[li, L_ST])
+            cl0 = int(lab[li, L_CL])
+            fm0 = int(lab[li, L_FM])
             kd = kind[i]
             if i == 0 or kd == K_START or (kd == K_EOC and eoc < n - fd):
-                # a manoeuvre and its continuations: depth-first over the paths it reaches
-                cols[0] = j0
-                cum[0] = s0
-                _set_node(grid, i, side, nw, cols, 0, cum, plat, plon, azd, aza, nid, L)
+                # a manoeuvre and its continuations, for every choice it opens: depth-first over the paths it reaches
                 sec = 0 if i == 0 else sec_of[i]
-                last = n - 1
-                d = -1
-                while True:
-                    d = _dfs_next(cols, cur, d, i, side, nw, maxoff)
-                    if d == 0:
-                        break
-                    jj = cols[d]
-                    _set_node(grid, i, side, nw, cols, d, cum, plat, plon, azd, aza, nid, L)
-                    c1 = cum[:d + 1]
-                    la = plat[:d + 1]
-                    lo = plon[:d + 1]
-                    ad = azd[:d + 1]
-                    aa = aza[:d + 1]
-                    ni = nid[:d + 1]
-                    stats[S_EXPANSIONS] += 1
-                    code = 0
+                if i == 0:
+                    n_choice = climbs.shape[0] * n_st
+                elif kd == K_START:
+                    n_choice = n_st
+                else:
+                    n_choice = n_fm
+                for ch in range(n_choice):
+                    cl1, st1, fm1 = cl0, st0, fm0
                     if i == 0:
-                        m, t, s, h, nr, code = E.climb_to_toc(b, P, w4, adm, cf, c1, la, lo, ad, aa, ni, vert, buf, nr0,
-                                                        rec0)
-                        if d >= init and s >= cum[init]:
-                            cur[d] += 1                     # TOC beyond the initial-cruise node: invalid
+                        cl1 = ch // n_st
+                        st1 = ch % n_st
+                        if not allowed[0, st1]:
                             continue
-                        if code == 0 and s < c1[d] - 1e-3:
-                            m, t, s, nr, code = E.section_start(b, P, w4, adm, cf, c1, la, lo, ad, aa, ni, m, t,
-                                                                 s, alt[0], climb_mach, alt[0], mach[0], buf, nr0,
-                                                                 rec0)
-                        hs = alt[0] * FT
-                        mq = mach[0]
-                        lv = level[0]
-                    else:                                   # K_START: section sec; K_EOC: the final one
-                        m, t, s, code, hs, mq, lv = _open_section(b, P, w4, adm, cf, c1, la, lo, ad, aa, ni, m0, t0,
-                                                                  s0, (sec if kd == K_START else K) - 1, alt,
-                                                                  mach, level, final_mach, buf, nr0, rec0)
-                    # a manoeuvre that ends past its section's end opens the next section(s) there, as in
-                    # the simulator (the last one: the speed change to the final Mach at the EOC)
-                    cs = 0 if i == 0 else (sec if kd == K_START else K)
-                    while code == 0 and cs < K and sec_end[cs] - i <= d and s >= c1[sec_end[cs] - i] - 1e-3:
-                        m, t, s, code, hs, mq, lv = _open_section(b, P, w4, adm, cf, c1, la, lo, ad, aa, ni, m, t,
-                                                                  s, cs, alt, mach, level, final_mach, buf, nr0, rec0)
-                        cs += 1
-                    spill = F_SPILL if cs == K and kd != K_EOC else 0
-                    if s >= c1[d] - 1e-3:                   # reaches past this path: continue it
-                        if i + d >= last or d >= MAX_SUPER:
-                            stats[S_ERROR] = 1 if i + d >= last else 2
-                            stats[S_ERR_NODE] = i
-                            return lab, n_lab, fin, n_fin, fpath, stats
-                        d += 1
-                        cur[d] = cols[d - 1] - nw
-                        continue
-                    if code == 0:
-                        m, t, s, nr, code, g1, f1 = E.cruise_to(b, P, w4, adm, cf, c1, la, lo, ad, aa, ni, m, t, s,
-                                                              c1[d], hs, mq, lv, buf, nr0, rec0, E.as_int(cf, 2),
-                                                              nocache)
-                        if code and cs == K and s >= c1[d] - 1e-3:
-                            stats[S_FINAL_KILLS] += 1
-                    if code:
-                        if flag:
-                            stats[S_MARKED_FAILS] += 1
+                    elif kd == K_START:
+                        st1 = ch
+                        if not allowed[sec, st1] or st_alt[st1] < st_alt[st0]:
+                            continue
                     else:
-                        par = li
-                        for q in range(1, d):               # the nodes passed during the manoeuvre
-                            lab, n_lab = _add(lab, n_lab, head, i + q, cols[q], par, cum[q], -1.0, -1.0,
-                                              F_VIRTUAL | flag)
-                            par = n_lab - 1
-                        lab, n_lab = _add(lab, n_lab, head, i + d, jj, par, s, t, m, flag | spill)
-                    cur[d] += 1
+                        fm1 = ch
+                    cols[0] = j0
+                    cum[0] = s0
+                    _set_node(grid, i, side, nw, cols, 0, cum, plat, plon, azd, aza, nid, L)
+                    d = -1
+                    while True:
+                        d = _dfs_next(cols, cur, d, i, side, nw, maxoff)
+                        if d == 0:
+                            break
+                        jj = cols[d]
+                        _set_node(grid, i, side, nw, cols, d, cum, plat, plon, azd, aza, nid, L)
+                        c1 = cum[:d + 1]
+                        la = plat[:d + 1]
+                        lo = plon[:d + 1]
+                        ad = azd[:d + 1]
+                        aa = aza[:d + 1]
+                        ni = nid[:d + 1]
+                        stats[S_EXPANSIONS] += 1
+                        code = 0
+                        st = st1
+                        fm = fm1
+                        if i == 0:
+                            vrow[V_CLIMB_CAS] = climbs[cl1, 0]
+                            vrow[V_CLIMB_MACH] = climbs[cl1, 1]
+                            vrow[v_alt(K, 0)] = states[st1, 0]
+                            m, t, s, h, nr, code = E.climb_to_toc(b, P, w4, adm, cf, c1, la, lo, ad, aa, ni, vrow,
+                                                                  buf, nr0, rec0)
+                            if d >= init and s >= cum[init]:
+                                cur[d] += 1                     # TOC beyond the initial-cruise node: invalid
+                                continue
+                            if code == 0 and s < c1[d] - 1e-3:
+                                m, t, s, nr, code = E.section_start(b, P, w4, adm, cf, c1, la, lo, ad, aa, ni, m, t,
+                                                                     s, st_alt[st1], climbs[cl1, 1] / 1000.0,
+                                                                     st_alt[st1], st_mach[st1], buf, nr0, rec0)
+                            hs = st_alt[st1] * FT
+                            mq = st_mach[st1]
+                            lv = st_level[st1]
+                        else:                       # K_START: section sec opens; K_EOC: the final Mach
+                            last = kd != K_START
+                            m, t, s, code, hs, mq, lv = _open_section(b, P, w4, adm, cf, c1, la, lo, ad, aa, ni, m0,
+                                                                      t0, s0, st_alt[st0], st_mach[st0],
+                                                                      st_level[st0], last, st_alt[st1], st_mach[st1],
+                                                                      st_level[st1], finals[max(fm1, 0)] / 1000.0,
+                                                                      buf, nr0, rec0)
+                        # a manoeuvre that ends past its section's end opens the next section(s) there, as in
+                        # the simulator (the last one: the speed change to the final Mach at the EOC) -- when
+                        # that section allows one state; otherwise the plan is outside the space
+                        cs = 0 if i == 0 else (sec if kd == K_START else K)
+                        excluded = False
+                        while code == 0 and cs < K and sec_end[cs] - i <= d and s >= c1[sec_end[cs] - i] - 1e-3:
+                            nxt = only[cs + 1]
+                            if nxt < 0:
+                                excluded = True
+                                break
+                            if cs + 1 < K:
+                                m, t, s, code, hs, mq, lv = _open_section(b, P, w4, adm, cf, c1, la, lo, ad, aa, ni,
+                                                                          m, t, s, st_alt[st], st_mach[st],
+                                                                          st_level[st], False, st_alt[nxt],
+                                                                          st_mach[nxt], st_level[nxt], 0.0, buf,
+                                                                          nr0, rec0)
+                                st = nxt
+                            else:
+                                m, t, s, code, hs, mq, lv = _open_section(b, P, w4, adm, cf, c1, la, lo, ad, aa, ni,
+                                                                          m, t, s, st_alt[st], st_mach[st],
+                                                                          st_level[st], True, 0.0, 0.0, 0,
+                                                                          finals[0] / 1000.0, buf, nr0, rec0)
+                                fm = 0
+                            cs += 1
+                        if excluded:
+                            stats[S_SPILL_EXCLUDED] += 1
+                            cur[d] += 1
+                            continue
+                        spill = F_SPILL if cs == K and kd != K_EOC else 0
+                        if s >= c1[d] - 1e-3:                   # reaches past this path: continue it
+                            if i + d >= n - 1 or d >= MAX_SUPER:
+                                stats[S_ERROR] = 1 if i + d >= n - 1 else 2
+                                stats[S_ERR_NODE] = i
+                                return lab, n_lab, fin, n_fin, fpath, stats
+                            d += 1
+                            cur[d] = cols[d - 1] - nw
+                            continue
+                        if code == 0:
+                            m, t, s, nr, code, g1, f1 = E.cruise_to(b, P, w4, adm, cf, c1, la, lo, ad, aa, ni, m, t,
+                                                                  s, c1[d], hs, mq, lv, buf, nr0, rec0,
+                                                                  E.as_int(cf, 2), nocache)
+                            if code and cs == K and s >= c1[d] - 1e-3:
+                                stats[S_FINAL_KILLS] += 1
+                        if code:
+                            if flag:
+                                stats[S_MARKED_FAILS] += 1
+                        else:
+                            par = li
+                            for q in range(1, d):               # the nodes passed during the manoeuvre
+                                lab, n_lab = _add(lab, n_lab, head, i + q, cols[q], par, cum[q], -1.0, -1.0,
+                                                  F_VIRTUAL | flag, st, cl1, fm)
+                                par = n_lab - 1
+                            lab, n_lab = _add(lab, n_lab, head, i + d, jj, par, s, t, m, flag | spill, st, cl1, fm)
+                        cur[d] += 1
                 continue
             if kd == K_EOC or (kd == K_FINAL and i >= n - fd):
                 fin, n_fin, fpath, n_fp = _finish_all(b, P, w4, adm, grid, maxoff, cf, ic, lab, li, i, j0, n, side,
-                                                      nw, eoc, h_c, level[K - 1], mach[K - 1], final_mach,
-                                                      desc_mach, desc_cas, cols, cur, cum, plat, plon, azd, aza,
-                                                      nid, L, chain, buf, dbuf, res, fin, n_fin, fpath, n_fp,
-                                                      flag, stats, nr0, rec0)
+                                                      nw, eoc, st_alt, st_mach, st_level, finals, descents, cols,
+                                                      cur, cum, plat, plon, azd, aza, nid, L, chain, buf, dbuf, res,
+                                                      fin, n_fin, fpath, n_fp, flag, stats, nr0, rec0)
                 continue
             # a plain edge: one cruise step to each successor
-            sec = sec_of[i]
-            if kd == K_FINAL:
-                hs = h_c
-                mq = final_mach
-                lv = level[K - 1]
-            else:
-                hs = alt[sec] * FT
-                mq = mach[sec]
-                lv = level[sec]
+            hs = st_alt[st0] * FT
+            lv = st_level[st0]
+            mq = finals[fm0] / 1000.0 if kd == K_FINAL else st_mach[st0]
             cols[0] = j0
             cum[0] = s0
             _set_node(grid, i, side, nw, cols, 0, cum, plat, plon, azd, aza, nid, L)
@@ -302,15 +350,16 @@ def label_search(b, P, w4, adm, grid, maxoff, kind, sec_of, sec_end, vert, cf, i
                     if flag:
                         stats[S_MARKED_FAILS] += 1
                     continue
-                lab, n_lab = _add(lab, n_lab, head, i + 1, jj, li, s, t, m, flag)
+                lab, n_lab = _add(lab, n_lab, head, i + 1, jj, li, s, t, m, flag, st0, cl0, fm0)
     stats[S_LABELS] = n_lab
     return lab, n_lab, fin, n_fin, fpath, stats
 
 
 @njit(cache=True, error_model='numpy', fastmath=LY.FAST)
-def _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline):
-    """The labels at stage i that survive: per node and time bucket, those no
-    other label is earlier-or-equal and heavier-or-equal than; at most ``cap``
+def _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline, n_st, n_fm):
+    """The labels at stage i that survive: per node, vertical state (section
+    state and final Mach) and time bucket, those no other label is
+    earlier-or-equal and heavier-or-equal than; at most ``cap``
     per node (the lowest cost so far) when cap > 0; none whose time plus the
     node's estimated time to go (``rnode``) is after ``deadline``. Survivors
     that pruned a label are marked."""
@@ -336,7 +385,8 @@ def _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline):
         bk = 0
         if bucket_s > 0.0 and bucket_s < 1e30:
             bk = int(math.floor((tt[k] - cf[LY.T0]) / bucket_s))
-        key[k] = int(lab[ids[k], L_J]) * 1000003 + bk
+        vs = int(lab[ids[k], L_ST]) * (n_fm + 1) + int(lab[ids[k], L_FM]) + 1
+        key[k] = (int(lab[ids[k], L_J]) * (n_st * (n_fm + 1)) + vs) * 1000003 + bk
     o = np.argsort(-mm, kind='mergesort')
     o = o[np.argsort(tt[o], kind='mergesort')]
     o = o[np.argsort(key[o], kind='mergesort')]
@@ -403,74 +453,6 @@ def _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline):
 
 
 @njit(cache=True, error_model='numpy', fastmath=LY.FAST)
-def _finish_all(b, P, w4, adm, grid, maxoff, cf, ic, lab, li, i, j0, n, side, nw, eoc, h_c, lv, last_mach,
-                final_mach, desc_mach, desc_cas, cols, cur, cum, plat, plon, azd, aza, nid, L, chain, buf, dbuf, res,
-                fin, n_fin, fpath, n_fp, flag, stats, nr0, rec0):
-    """Finish label ``li`` (node i, column j0) along every path to WPT_final
-    with the engine's TOD loop; when the TOD lies before node i, again from the
-    label's earlier labels (back to the EOC)."""
-    depth = n - i
-    cols[0] = j0
-    d = -1
-    while True:
-        d = _dfs_next(cols, cur, d, i, side, nw, maxoff)
-        if d == 0:
-            break
-        if d < depth:
-            d += 1
-            cur[d] = cols[d - 1] - nw
-            continue
-        # a whole path from the label to WPT_final: finish it, falling back to earlier labels
-        a = li
-        n_back = 0                      # parent links from label a down to label li
-        while True:
-            ia = int(lab[a, L_I])
-            npth = n_back + depth + 1
-            _path_from(lab, li, n_back, cols, depth, chain)
-            cum[0] = lab[a, L_S]
-            for r in range(npth):
-                _set_node(grid, ia, side, nw, chain, r, cum, plat, plon, azd, aza, nid, L)
-            cm = last_mach if ia == eoc else final_mach
-            for r in range(res.size):
-                res[r] = 0.0
-            stats[S_FINISHES] += 1
-            E.finish(b, P, w4, adm, cf, cum[:npth], plat[:npth], plon[:npth], azd[:npth], aza[:npth], nid[:npth],
-                      lab[a, L_M], lab[a, L_T], lab[a, L_S], h_c, lv, cm, final_mach, desc_mach, desc_cas, res,
-                      buf, dbuf, nr0, rec0)
-            if res[LY.R_VALID] > 0.5 or res[LY.R_EARLY] < 0.5 or ia == eoc:
-                break
-            if int(lab[a, L_FLAG]) & F_SPILL:       # its EOC lies inside the manoeuvre that brought it here
-                stats[S_SPILL_FAILS] += 1
-                break
-            # the TOD lies before this label's node: start from the label before it
-            a = int(lab[a, L_PAR])
-            n_back += 1
-            while int(lab[a, L_FLAG]) & F_VIRTUAL:
-                a = int(lab[a, L_PAR])
-                n_back += 1
-            stats[S_FALLBACKS] += 1
-        if res[LY.R_VALID] > 0.5:
-            if n_fin >= fin.shape[0]:
-                fin = _grow(fin)
-            npth = n_back + depth + 1
-            while n_fp + npth > fpath.size:
-                fpath = _grow1(fpath)
-            fin[n_fin, G_LAB] = a
-            fin[n_fin, G_T] = cf[LY.T0] + res[LY.R_TIME]
-            fin[n_fin, G_M] = res[LY.R_MASS]
-            fin[n_fin, G_PTR] = n_fp
-            fin[n_fin, G_LEN] = npth
-            for r in range(npth):
-                fpath[n_fp + r] = chain[r]
-            n_fp += npth
-            n_fin += 1
-        elif flag:
-            stats[S_MARKED_FAILS] += 1
-        cur[d] += 1
-    return fin, n_fin, fpath, n_fp
-
-
-@njit(cache=True, error_model='numpy', fastmath=LY.FAST)
 def time_to_go(lab, n_lab, fin, n_fin, n, side):
     """Per node, the shortest time from a label there to WPT_final among the
     flights a (total-cost) DP pass simulated: finals give their labels' times
@@ -505,18 +487,6 @@ def time_to_go(lab, n_lab, fin, n_fin, n, side):
                 r_lab[p] = min(r_lab[p], lab[c, L_T] - lab[p, L_T] + r_node[int(i), int(lab[c, L_J])])
         r = e
     return r_node
-
-
-@njit(cache=True, error_model='numpy', fastmath=LY.FAST, _nrt=False)
-def _path_from(lab, li, n_back, cols, depth, out):
-    """Columns of the path from the label ``n_back`` parent links above label
-    ``li`` to WPT_final: the labels' columns down to ``li``, then ``cols``."""
-    a = li
-    for r in range(n_back, 0, -1):
-        a = int(lab[a, L_PAR])
-        out[r - 1] = int(lab[a, L_J])
-    for r in range(depth + 1):
-        out[n_back + r] = cols[r]
 
 
 # ---------------------------------------------------------------- Python API

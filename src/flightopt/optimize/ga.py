@@ -64,6 +64,7 @@ class GAResult:
     interrupted: bool = False
     generations_done: int = 0
     sim_s: float = 0.0                  # of wall_s, the time spent in the simulation [s]
+    final: tuple | None = None          # the last population: (lat rows, vert rows, costs), best first
 
     def plan(self) -> FlightPlan:
         return decode(self.best_lat[None, :], self.best_vert[None, :].astype(np.int32))[0]
@@ -256,6 +257,8 @@ def run(ctx: SimContext, ci: float, settings: GASettings = GASettings(), seed: i
                 res.best_lat, res.best_vert, res.best_cost, res.best_valid = row, v_row, tc, True
     except KeyboardInterrupt:
         interrupted = True
+    order = np.argsort(cost, kind="stable")
+    res.final = (lat[order], vert[order], cost[order])
     res.evaluations = prob.evaluations
     res.sim_s = prob.sim_s
     res.wall_s = time.perf_counter() - t0

@@ -7,7 +7,8 @@ import time
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from flightopt.optimize import ga
+from flightopt.optimize import ga, polish
+from flightopt.optimize import operators as op
 from flightopt.plan import FlightPlan
 from flightopt.workflows.common import ProgressFactory, no_progress
 
@@ -45,6 +46,8 @@ class OptimizeSettings:
     generations: int = 500
     policy: str = "ncfp"
     hybrid: bool = False
+    polish: bool = True
+    certify: bool = False
     checkpoint_every: int | None = None
     resume: bool = False
     max_wall_s: float | None = None
@@ -85,17 +88,43 @@ def optimize(scenario: Scenario, settings: OptimizeSettings = OptimizeSettings()
     ci = sc.cost.ci if s.ci is None else s.ci
     gs = ga_settings(s.population, s.generations, s.policy, s.hybrid)
     ctx = sim.context(sc, policy=s.policy, weather=weather)
+    deadline = None if s.max_wall_s is None else time.perf_counter() + s.max_wall_s
     with progress("ga", s.generations, best=float("nan"), valid=0.0) as update:
         res = ga.run(ctx, ci, gs, seed=s.seed,
                      progress=lambda g, b, v: update(completed=g, best=b, valid=v),
                      checkpoint_dir=out_dir if s.checkpoint_every else None, checkpoint_every=s.checkpoint_every or 25,
-                     resume=s.resume,
-                     deadline=None if s.max_wall_s is None else time.perf_counter() + s.max_wall_s)
+                     resume=s.resume, deadline=deadline)
+    pol = None
+    if s.polish and not res.interrupted and res.best_valid:
+        with progress("polish", 1, best=res.best_cost, valid=1.0) as update:
+            pol = polish.polish(ctx, ci, res.best_lat, res.best_vert, res.best_cost, deadline=deadline)
+            update(completed=1, best=pol.cost, valid=1.0)
+        if pol.cost < res.best_cost:
+            res.best_lat, res.best_vert, res.best_cost = pol.lat, pol.vert, pol.cost
+        res.wall_s += pol.wall_s
+        res.evaluations += pol.evaluations
+        res.interrupted = pol.interrupted
+    cert = None
+    if s.certify and not res.interrupted and res.best_valid:
+        from flightopt.optimize import certify
+
+        incumbent, row = res.best_cost, res.best_vert.copy()
+        lo_ft, hi_ft = sc.vertical.cruise_alt_ft
+        bounds = op.bounds_for(ctx)
+        space = certify.around(row, alt_range=(int(lo_ft // 1000), int(hi_ft // 1000)), mach_range=bounds.cruise_mach)
+        with progress("certify", 1, best=incumbent, valid=1.0) as update:
+            c = certify.solve(ctx, ci, space)
+            update(completed=1, best=c.best_kg, valid=1.0)
+        cert = c.summary(ctx.grid, incumbent_kg=incumbent, incumbent_in_space=space.contains(row))
+        if c.lat is not None and c.best_kg < res.best_cost:
+            res.best_lat, res.best_vert, res.best_cost = c.lat, c.vert, c.best_kg
+        res.wall_s += c.wall_s
     base = ga.baseline(ctx, ci)
     summary = {"scenario": sc.name, "aircraft": ctx.aircraft.type, "backend": ctx.aircraft.backend,
                "backend_version": ctx.aircraft.backend_version, "ci": ci, "seed": s.seed, "policy": s.policy,
                "population": s.population, "generations": res.generations_done, "evaluations": res.evaluations,
-               "hybrid": bool(s.hybrid),
+               "hybrid": bool(s.hybrid), "polish": pol.summary() if pol is not None else None,
+               **({"certificate": cert} if s.certify else {}),
                "wall_s": round(res.wall_s, 3), "interrupted": res.interrupted, "valid": res.best_valid,
                "start_mass_kg": ctx.mass_kg, "fuel_on_board_kg": ctx.fuel_kg}
     plan = res.plan()

@@ -1,0 +1,233 @@
+"""The exact optimum over a stated space of whole plans (route AND profile),
+by the routing-grid DP's label search (:mod:`flightopt.optimize.dp_labels`)
+with the vertical state in the labels.
+
+A :class:`Space` is every lateral plan of the grid combined with, per cruise
+section, a set of (altitude, Mach) states (altitudes never decreasing from
+section to section, step climbs flown as the simulator flies them), a set of
+climb laws, final Machs and descents. Labels (time, mass) live per node,
+column and vertical state; a label is pruned only by one at the same node,
+column and state that is no later and no lighter, as in the lateral DP (same
+exactness argument and the same reasons a result is not certified). So the
+best plan found is the optimum of the space, and its total cost is a lower
+bound for every plan in it: ``lower_bound_kg`` = ``best_kg``, gap 0.
+
+What the certificate does not cover, it says: the space is listed in full
+(``space``), plans whose speed change or step climb at a change node reaches
+the next change node are outside it (``excluded_manoeuvres`` counts those
+met), and nothing is claimed about plans outside it (a finer Mach, another
+level). :func:`around` builds the default space: every route and, per
+section, the plan's own altitude +-1,000 ft and Mach +-0.002 (9 states per
+section, 9^K vertical combinations), the final Mach +-0.002, the plan's climb
+and descent.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from flightopt.errors import FlightoptError, PlanError
+from flightopt.objective import total_cost
+from flightopt.optimize import dp
+from flightopt.optimize.dp_labels import G_DESC, G_FM, G_LAB, G_M, G_T, L_CL, L_I, L_PAR, L_ST, S_ABORTED, \
+    S_ERR_NODE, S_ERROR, S_EXPANSIONS, S_PRUNED, S_SPILL_EXCLUDED, ERRORS, label_search
+from flightopt.plan import V_CLIMB_CAS, V_CLIMB_MACH, decode, v_alt, v_descent_cas, v_descent_mach, v_final_mach, \
+    v_mach, v_sections, v_width
+from flightopt.simulate import layout as LY
+
+if TYPE_CHECKING:
+    from flightopt.simulate.context import SimContext
+
+MAX_LABELS = 40_000_000          # about 4 GB of labels; more aborts the search (not certified)
+
+
+@dataclass(frozen=True)
+class Space:
+    """A space of whole plans in encoded units: climbs (CAS kt, Mach x1000);
+    per section a tuple of (altitude / 1000 ft, Mach x1000) states; final
+    Machs (x1000); descents (Mach x1000, CAS kt)."""
+
+    climbs: tuple
+    sections: tuple
+    finals: tuple
+    descents: tuple
+
+    def arrays(self) -> tuple:
+        states = sorted({s for sec in self.sections for s in sec})
+        index = {s: q for q, s in enumerate(states)}
+        allowed = np.zeros((len(self.sections), len(states)), dtype=np.bool_)
+        for k, sec in enumerate(self.sections):
+            for s in sec:
+                allowed[k, index[s]] = True
+        return (np.array(self.climbs, dtype=np.int64).reshape(-1, 2), np.array(states, dtype=np.int64).reshape(-1, 2),
+                allowed, np.array(self.finals, dtype=np.int64), np.array(self.descents, dtype=np.int64).reshape(-1, 2))
+
+    def vertical_plans(self) -> int:
+        """How many vertical plans the space holds (altitudes never decreasing)."""
+        counts = {}
+        for s in self.sections[0]:
+            counts[s[0]] = counts.get(s[0], 0) + 1
+        for sec in self.sections[1:]:
+            new = {}
+            for a, m in sec:
+                new[a] = new.get(a, 0) + sum(c for a0, c in counts.items() if a0 <= a)
+            counts = new
+        return sum(counts.values()) * len(self.climbs) * len(self.finals) * len(self.descents)
+
+    def contains(self, row: np.ndarray) -> bool:
+        K = v_sections(row.size)
+        return ((int(row[V_CLIMB_CAS]), int(row[V_CLIMB_MACH])) in self.climbs
+                and all((int(row[v_alt(K, k)]), int(row[v_mach(K, k)])) in self.sections[k] for k in range(K))
+                and int(row[v_final_mach(K)]) in self.finals
+                and (int(row[v_descent_mach(K)]), int(row[v_descent_cas(K)])) in self.descents)
+
+    def describe(self, grid) -> dict:
+        return {"lateral": f"every lateral plan of the grid ({grid.n_seg + 1} nodes, {grid.side} lateral steps "
+                           f"either side, at most {grid.nw} per segment)",
+                "climbs_cas_kt_mach": [[c, m / 1000] for c, m in self.climbs],
+                "sections_alt_ft_mach": [sorted([a * 1000, m / 1000] for a, m in sec) for sec in self.sections],
+                "final_mach": [m / 1000 for m in self.finals],
+                "descents_mach_cas_kt": [[m / 1000, c] for m, c in self.descents],
+                "altitudes": "never decreasing from section to section",
+                "vertical_plans": self.vertical_plans()}
+
+
+def around(row: np.ndarray, alt_levels: int = 1, mach_step: int = 2, mach_steps: int = 1,
+           alt_range: tuple[int, int] | None = None, mach_range: tuple[int, int] | None = None) -> Space:
+    """The space around an encoded vertical row: per section its altitude
+    +-``alt_levels`` levels and Mach +-``mach_steps`` x ``mach_step``
+    (thousandths), the final Mach likewise, the row's climb and descent;
+    clipped to ``alt_range`` (levels) and ``mach_range`` (thousandths)."""
+    row = np.asarray(row, dtype=np.int64)
+    K = v_sections(row.size)
+    a_lo, a_hi = alt_range or (-10**9, 10**9)
+    m_lo, m_hi = mach_range or (-10**9, 10**9)
+    dm = [q * mach_step for q in range(-mach_steps, mach_steps + 1)]
+    sections = []
+    for k in range(K):
+        a0, m0 = int(row[v_alt(K, k)]), int(row[v_mach(K, k)])
+        sections.append(tuple(sorted((a0 + da, m0 + d) for da in range(-alt_levels, alt_levels + 1) for d in dm
+                                     if a_lo <= a0 + da <= a_hi and m_lo <= m0 + d <= m_hi)))
+    f0 = int(row[v_final_mach(K)])
+    return Space(climbs=((int(row[V_CLIMB_CAS]), int(row[V_CLIMB_MACH])),), sections=tuple(sections),
+                 finals=tuple(f0 + d for d in dm if m_lo <= f0 + d <= m_hi),
+                 descents=((int(row[v_descent_mach(K)]), int(row[v_descent_cas(K)])),))
+
+
+@dataclass
+class Certificate:
+    space: Space
+    ci: float
+    lat: np.ndarray | None = None
+    vert: np.ndarray | None = None
+    best_kg: float = float("nan")
+    certified: bool = False
+    reasons: list = field(default_factory=list)
+    stats: dict = field(default_factory=dict)
+    wall_s: float = 0.0
+
+    def summary(self, grid, incumbent_kg: float | None = None, incumbent_in_space: bool | None = None) -> dict:
+        lb = self.best_kg if self.certified else None
+        d = {"lower_bound_kg": None if lb is None else round(lb, 3),
+             "best_kg": None if self.lat is None else round(self.best_kg, 3),
+             "gap_pct": 0.0 if self.certified else None, "certified": self.certified,
+             "not_certified_because": self.reasons, "space": self.space.describe(grid),
+             "excluded_manoeuvres": self.stats.get("excluded_manoeuvres", 0),
+             "labels": self.stats.get("labels", 0), "wall_s": round(self.wall_s, 3), "stats": self.stats}
+        if incumbent_kg is not None:
+            d["incumbent_kg"] = round(incumbent_kg, 3)
+            d["incumbent_in_space"] = incumbent_in_space
+            d["proven"] = ("no plan of the space costs less than lower_bound_kg; the space holds the optimiser's "
+                           "plan, so the plan returned is within gap_pct of the space's optimum"
+                           if self.certified and incumbent_in_space else
+                           "no plan of the space costs less than lower_bound_kg" if self.certified else "nothing")
+        return d
+
+
+def solve(ctx: SimContext, ci: float, space: Space, max_labels: int = MAX_LABELS) -> Certificate:
+    """The optimum over ``space`` at cost index ``ci`` (see the module doc);
+    the best plan re-simulated and checked against the search's numbers."""
+    from flightopt import simulate
+
+    t0 = time.perf_counter()
+    ctx = ctx.with_policy("ncfp")
+    if ctx.cf[LY.LEVEL0_FT] < -1e8:
+        raise PlanError("certify needs the ADM (a context built with use_adm=True)")
+    K = 1 + len(ctx.scenario.vertical.change_nodes)
+    if len(space.sections) != K or not all(space.sections) or not (space.climbs and space.finals and space.descents):
+        raise PlanError(f"certify: the space needs {K} non-empty sections, climbs, final Machs and descents")
+    ac = ctx.aircraft
+    cf = ctx.cf.copy()
+    cf[LY.CI] = float(ci)
+    kind, sec_of, sec_end = dp._node_tables(ctx)
+    g = ctx.grid
+    maxoff = g.max_offset(np.arange(g.n_seg + 1)).astype(np.int64)
+    climbs, states, allowed, finals, descents = space.arrays()
+    lab, n_lab, fin, n_fin, fpath, st = label_search(
+        ac.backend_id, ac.params, ctx.w4, ctx.adm_args, ctx.grid_args, maxoff, kind, sec_of, sec_end, climbs, states,
+        allowed, finals, descents, cf, ctx.ic, ctx.cn, 0.0, 0, dp.FINISH_DEPTH, np.zeros((g.n_seg + 1, 2 * g.side + 1)),
+        np.inf, int(max_labels))
+    if st[S_ERROR]:
+        raise PlanError(f"certify: space not supported: {ERRORS[int(st[S_ERROR])]} (from node {int(st[S_ERR_NODE])})")
+    out = Certificate(space, float(ci))
+    out.stats = {"labels": int(n_lab), "expansions": int(st[S_EXPANSIONS]), "pruned": int(st[S_PRUNED]),
+                 "finals": int(n_fin), "excluded_manoeuvres": int(st[S_SPILL_EXCLUDED]), "states": int(states.shape[0])}
+    out.reasons = dp.uncertified_because(st)
+    if st[S_ABORTED]:
+        out.reasons.append(f"more than {max_labels:,} labels: the search stopped (a smaller space would finish)")
+    if n_fin == 0 or st[S_ABORTED]:
+        if n_fin == 0 and not st[S_ABORTED]:
+            out.reasons.append("no valid plan in the space")
+        out.wall_s = time.perf_counter() - t0
+        return out
+    fuel = cf[LY.M0] - fin[:n_fin, G_M]
+    cost = total_cost(fuel, fin[:n_fin, G_T] - cf[LY.T0], float(ci))
+    gbest = int(np.argmin(cost))
+    lat_row, vert_row = _plan_of(lab, fin, fpath, gbest, g.side, K, sec_end, climbs, states, finals, descents)
+    r = simulate.simulate_many(lat_row[None, :], vert_row[None, :], ctx, ci=float(ci))
+    dev = abs(float(r["total_cost_kg"][0]) - float(cost[gbest]))
+    out.stats["resimulation_diff_kg"] = dev
+    if not r["valid"][0] or dev > 1e-6:
+        raise FlightoptError(f"certify: internal error: the simulator disagrees with the search on its best plan "
+                             f"({dev:.3g} kg); please report it")
+    out.lat, out.vert, out.best_kg = lat_row, vert_row, float(r["total_cost_kg"][0])
+    out.certified = not out.reasons
+    out.wall_s = time.perf_counter() - t0
+    return out
+
+
+def _plan_of(lab, fin, fpath, gi, side, K, sec_end, climbs, states, finals, descents):
+    """The encoded (lat row, vert row) of final ``gi``: the route from the
+    label chain and the final's path, each section's state from the chain's
+    label at the section's end node."""
+    offsets = np.array(dp._offsets(lab, fin, fpath, gi, side), dtype=np.int64)
+    state_at = {}
+    q = int(fin[gi, G_LAB])
+    cl = -1
+    while q >= 0:
+        state_at.setdefault(int(lab[q, L_I]), int(lab[q, L_ST]))
+        if lab[q, L_CL] >= 0:
+            cl = int(lab[q, L_CL])
+        q = int(lab[q, L_PAR])
+    vert = np.zeros(v_width(K), dtype=np.int64)
+    vert[V_CLIMB_CAS], vert[V_CLIMB_MACH] = climbs[cl]
+    for k in range(K):
+        node = int(sec_end[k])
+        # the label at the section's end node (or, when the final was finished from an earlier label, the latest
+        # label of the chain before it)
+        nodes = [i for i in state_at if i <= node]
+        vert[v_alt(K, k)], vert[v_mach(K, k)] = states[state_at[max(nodes)]]
+    vert[v_final_mach(K)] = finals[int(fin[gi, G_FM])]
+    vert[v_descent_mach(K)], vert[v_descent_cas(K)] = descents[int(fin[gi, G_DESC])]
+    return offsets, vert
+
+
+def plan_rows(cert: Certificate):
+    """The certificate's best plan as a FlightPlan (None without one)."""
+    if cert.lat is None:
+        return None
+    return decode(cert.lat[None, :].astype(np.int16), cert.vert[None, :].astype(np.int32))[0]

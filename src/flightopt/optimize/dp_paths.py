@@ -1,0 +1,186 @@
+"""Paths and label arrays of the routing-grid DP (internal API of
+:mod:`flightopt.optimize.dp_labels` and :mod:`flightopt.optimize.dp`): the
+label, final and statistics layouts, growing arrays, the local path arrays of
+a walk on the grid, the depth-first walk over paths and finishing a label
+with the engine's TOD loop along every remaining path."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from flightopt.simulate import engine as E
+from flightopt.simulate import layout as LY
+from flightopt.units import FT, KT_4DP
+
+FINISH_DEPTH = 3          # labels this many segments before WPT_final are finished along every remaining path
+MAX_SUPER = 6             # deepest continuation of a manoeuvre (segments)
+LATE_MARGIN_S = 60.0      # windows: labels later than the last window by more than their time to go + this are dropped
+
+# label columns: node, column, parent, distance, time, mass, flags, next label at the node, and the vertical
+# state: the section's (altitude, Mach) state index, the climb law index, the final-Mach index (-1 before the EOC)
+(L_I, L_J, L_PAR, L_S, L_T, L_M, L_FLAG, L_NEXT, L_ST, L_CL, L_FM, N_L) = range(12)
+F_VIRTUAL, F_PRUNED, F_MARKED, F_SPILL = 1, 2, 4, 8       # F_SPILL: landed past the EOC by a manoeuvre
+# final columns: start label, arrival time, final mass, path pointer, path length, final-Mach and descent indices
+(G_LAB, G_T, G_M, G_PTR, G_LEN, G_FM, G_DESC, N_G) = range(8)
+# statistics
+(S_ERROR, S_ERR_NODE, S_EXPANSIONS, S_PRUNED, S_CAPPED, S_FINAL_KILLS, S_MARKED_FAILS, S_MAX_LABELS, S_FINISHES,
+ S_FALLBACKS, S_LABELS, S_LATE, S_SPILL_FAILS, S_SPILL_EXCLUDED, S_ABORTED, N_S) = range(16)
+ERRORS = {1: "a manoeuvre (speed change / step climb) reaches WPT_final's segment",
+          2: f"a manoeuvre (speed change / step climb) reaches more than {MAX_SUPER} segments"}
+# node kinds
+K_PLAIN, K_START, K_EOC, K_FINAL = range(4)
+
+
+@njit(cache=True, error_model='numpy', fastmath=LY.FAST)
+def _grow(a):
+    out = np.empty((a.shape[0] * 2, a.shape[1]))
+    out[:a.shape[0]] = a
+    return out
+
+
+@njit(cache=True, error_model='numpy', fastmath=LY.FAST)
+def _grow1(a):
+    out = np.empty(a.size * 2, dtype=a.dtype)
+    out[:a.size] = a
+    return out
+
+
+@njit(cache=True, error_model='numpy', fastmath=LY.FAST, _nrt=False)
+def _set_node(grid, i0, side, nw, cols, q, cum, plat, plon, azd, aza, nid, L):
+    """Fill entry q of the local path arrays (node i0 + q, column cols[q]) and
+    the segment arriving at it, as ``engine.path`` does for a whole plan."""
+    i = i0 + q
+    j = cols[q]
+    nid[q] = grid.node_id[i, j]
+    plat[q] = grid.lat[i, j]
+    plon[q] = grid.lon[i, j]
+    if q > 0:
+        jp = cols[q - 1]
+        s = j - jp + nw
+        L[q - 1] = grid.seg_len_m[i - 1, jp, s]
+        a = math.radians(grid.az_dep[i - 1, jp, s])
+        azd[q - 1] = complex(math.cos(a), math.sin(a))
+        a = math.radians(grid.az_arr[i - 1, jp, s])
+        aza[q - 1] = complex(math.cos(a), math.sin(a))
+        cum[q] = cum[q - 1] + L[q - 1]
+
+
+@njit(cache=True, error_model='numpy', fastmath=LY.FAST, _nrt=False)
+def _dfs_next(cols, cur, d, i, side, nw, maxoff):
+    """Depth-first walk over the paths from node i (column cols[0]): from the
+    candidate cur[d] at depth d, the next valid one (its column put in
+    cols[d]); returns its depth, 0 when every path has been seen. Start with
+    d = -1; the caller goes deeper with cur[d + 1] = cols[d] - nw, d + 1, or on
+    with cur[d] += 1."""
+    if d < 0:
+        d = 1
+        cur[1] = cols[0] - nw
+    while d >= 1:
+        if cur[d] > cols[d - 1] + nw:
+            d -= 1
+            if d >= 1:
+                cur[d] += 1
+            continue
+        if abs(cur[d] - side) > maxoff[i + d]:
+            cur[d] += 1
+            continue
+        cols[d] = cur[d]
+        return d
+    return 0
+
+
+@njit(cache=True, error_model='numpy', fastmath=LY.FAST, _nrt=False)
+def _path_from(lab, li, n_back, cols, depth, out):
+    """Columns of the path from the label ``n_back`` parent links above label
+    ``li`` to WPT_final: the labels' columns down to ``li``, then ``cols``."""
+    a = li
+    for r in range(n_back, 0, -1):
+        a = int(lab[a, L_PAR])
+        out[r - 1] = int(lab[a, L_J])
+    for r in range(depth + 1):
+        out[n_back + r] = cols[r]
+
+
+@njit(cache=True, error_model='numpy', fastmath=LY.FAST)
+def _finish_all(b, P, w4, adm, grid, maxoff, cf, ic, lab, li, i, j0, n, side, nw, eoc, st_alt, st_mach, st_level,
+                finals, descents, cols, cur, cum, plat, plon, azd, aza, nid, L, chain, buf, dbuf, res, fin, n_fin,
+                fpath, n_fp, flag, stats, nr0, rec0):
+    """Finish label ``li`` (node i, column j0) along every path to WPT_final
+    with the engine's TOD loop, for every descent (and at the EOC every final
+    Mach); when the TOD lies before node i, again from the label's earlier
+    labels (back to the EOC)."""
+    depth = n - i
+    st = int(lab[li, L_ST])
+    h_c = st_alt[st] * FT
+    lv = st_level[st]
+    fm_own = int(lab[li, L_FM])
+    n_fm = finals.size if fm_own < 0 else 1
+    cols[0] = j0
+    d = -1
+    while True:
+        d = _dfs_next(cols, cur, d, i, side, nw, maxoff)
+        if d == 0:
+            break
+        if d < depth:
+            d += 1
+            cur[d] = cols[d - 1] - nw
+            continue
+        # a whole path from the label to WPT_final: finish it, falling back to earlier labels
+        for fq in range(n_fm):
+            fm = fq if fm_own < 0 else fm_own
+            final_mach = finals[fm] / 1000.0
+            for dq in range(descents.shape[0]):
+                desc_mach = descents[dq, 0] / 1000.0
+                desc_cas = descents[dq, 1] * KT_4DP
+                a = li
+                n_back = 0                      # parent links from label a down to label li
+                while True:
+                    ia = int(lab[a, L_I])
+                    npth = n_back + depth + 1
+                    _path_from(lab, li, n_back, cols, depth, chain)
+                    cum[0] = lab[a, L_S]
+                    for r in range(npth):
+                        _set_node(grid, ia, side, nw, chain, r, cum, plat, plon, azd, aza, nid, L)
+                    cm = st_mach[int(lab[a, L_ST])] if ia == eoc else final_mach
+                    for r in range(res.size):
+                        res[r] = 0.0
+                    stats[S_FINISHES] += 1
+                    E.finish(b, P, w4, adm, cf, cum[:npth], plat[:npth], plon[:npth], azd[:npth], aza[:npth],
+                              nid[:npth], lab[a, L_M], lab[a, L_T], lab[a, L_S], h_c, lv, cm, final_mach, desc_mach,
+                              desc_cas, res, buf, dbuf, nr0, rec0)
+                    if res[LY.R_VALID] > 0.5 or res[LY.R_EARLY] < 0.5 or ia == eoc:
+                        break
+                    if int(lab[a, L_FLAG]) & F_SPILL:       # its EOC lies inside the manoeuvre that brought it here
+                        stats[S_SPILL_FAILS] += 1
+                        break
+                    # the TOD lies before this label's node: start from the label before it
+                    a = int(lab[a, L_PAR])
+                    n_back += 1
+                    while int(lab[a, L_FLAG]) & F_VIRTUAL:
+                        a = int(lab[a, L_PAR])
+                        n_back += 1
+                    stats[S_FALLBACKS] += 1
+                if res[LY.R_VALID] > 0.5:
+                    if n_fin >= fin.shape[0]:
+                        fin = _grow(fin)
+                    npth = n_back + depth + 1
+                    while n_fp + npth > fpath.size:
+                        fpath = _grow1(fpath)
+                    fin[n_fin, G_LAB] = a
+                    fin[n_fin, G_T] = cf[LY.T0] + res[LY.R_TIME]
+                    fin[n_fin, G_M] = res[LY.R_MASS]
+                    fin[n_fin, G_PTR] = n_fp
+                    fin[n_fin, G_LEN] = npth
+                    fin[n_fin, G_FM] = fm
+                    fin[n_fin, G_DESC] = dq
+                    for r in range(npth):
+                        fpath[n_fp + r] = chain[r]
+                    n_fp += npth
+                    n_fin += 1
+                elif flag:
+                    stats[S_MARKED_FAILS] += 1
+        cur[d] += 1
+    return fin, n_fin, fpath, n_fp

@@ -1,0 +1,72 @@
+"""The certified optimum over a space of whole plans (flightopt.optimize.certify)
+against exhaustive enumeration: every lateral plan x every vertical plan of
+the space simulated, on a moving analytic jet and on the real GFS field."""
+
+import itertools
+
+import numpy as np
+import pytest
+
+from flightopt import simulate
+from flightopt.optimize import certify, dp
+from flightopt.plan import decode
+
+from test_dp import TOL_KG, _scenario, all_laterals, jet_grib  # noqa: F401  (jet_grib: the fixture)
+
+SPACE = certify.Space(climbs=((310, 840), (330, 850)),
+                      sections=(((33, 840), (35, 840), (33, 850), (35, 850)), ((35, 840), (35, 850), (37, 840))),
+                      finals=(840, 830), descents=((840, 290),))
+
+
+def _vertical_rows(space: certify.Space) -> np.ndarray:
+    rows = []
+    for cl, s0, s1, fm, de in itertools.product(space.climbs, *space.sections, space.finals, space.descents):
+        if s1[0] < s0[0]:
+            continue
+        rows.append([cl[0], cl[1], s0[0], s1[0], s0[1], s1[1], fm, de[0], de[1]])
+    return np.array(rows, dtype=np.int64)
+
+
+@pytest.mark.parametrize("wx", ["jet", "gfs"])
+def test_certified_optimum_equals_exhaustive_enumeration(tmp_path, jet_grib, wx):  # noqa: F811
+    ctx = simulate.context(_scenario(tmp_path, str(jet_grib) if wx == "jet" else "embedded", 1, cn="4", eoc=5))
+    lat = all_laterals(ctx.grid).astype(np.int64)
+    rows = _vertical_rows(SPACE)
+    assert SPACE.vertical_plans() == rows.shape[0] == 2 * 12 * 2
+    la = np.repeat(lat, rows.shape[0], axis=0)
+    ve = np.tile(rows, (lat.shape[0], 1))
+    r = simulate.simulate_many(la, ve, ctx.with_policy("ncfp"), ci=30.0)
+    assert r["valid"].sum() > 500
+    best = float(np.min(np.where(r["valid"], r["total_cost_kg"], np.inf)))
+    c = certify.solve(ctx, 30.0, SPACE)
+    assert c.certified, c.reasons
+    assert best - 1e-9 <= c.best_kg <= best + TOL_KG, (c.best_kg, best)
+    assert SPACE.contains(c.vert)
+    # the certificate's plan is a plan of the space, and the simulator gives it the certificate's number
+    rr = simulate.simulate_many(c.lat[None, :], c.vert[None, :], ctx.with_policy("ncfp"), ci=30.0)
+    assert rr["valid"][0] and float(rr["total_cost_kg"][0]) == c.best_kg
+    s = c.summary(ctx.grid, incumbent_kg=best, incumbent_in_space=True)
+    assert s["lower_bound_kg"] == round(c.best_kg, 3) and s["gap_pct"] == 0.0
+    assert s["space"]["vertical_plans"] == rows.shape[0]
+
+
+def test_a_space_of_one_plan_is_the_lateral_dp(tmp_path, jet_grib):  # noqa: F811
+    ctx = simulate.context(_scenario(tmp_path, str(jet_grib), 2, cn="4", eoc=5))
+    row = np.array([310, 840, 33, 35, 840, 850, 840, 840, 290])
+    sp = certify.around(row, alt_levels=0, mach_steps=0)
+    assert sp.vertical_plans() == 1
+    c = certify.solve(ctx, 30.0, sp)
+    v = decode(np.zeros((1, ctx.grid.n_seg + 1), dtype=np.int16), row[None, :].astype(np.int32))[0].vertical
+    d = dp.solve(ctx, v, ci=30.0)
+    assert c.certified and d.certified
+    assert c.best_kg == d.total_cost_kg and tuple(c.lat) == d.plan.lateral.offsets
+
+
+def test_around_and_the_label_limit(tmp_path, jet_grib):  # noqa: F811
+    ctx = simulate.context(_scenario(tmp_path, str(jet_grib), 2, cn="4", eoc=5))
+    row = np.array([310, 840, 33, 35, 840, 850, 840, 840, 290])
+    sp = certify.around(row, alt_range=(29, 41), mach_range=(700, 880))
+    assert len(sp.sections[0]) == 9 and sp.contains(row) and sp.finals == (838, 840, 842)
+    c = certify.solve(ctx, 30.0, sp, max_labels=50)
+    assert not c.certified and any("labels" in r for r in c.reasons)
+    assert c.summary(ctx.grid)["lower_bound_kg"] is None

@@ -1,0 +1,87 @@
+"""The local search after the GA (flightopt.optimize.polish) and its place in
+the default optimiser."""
+
+import time
+
+import numpy as np
+import pytest
+
+from flightopt import simulate as sim
+from flightopt.optimize import ga, polish
+from flightopt.optimize import operators as op
+from flightopt.plan import v_alts
+from flightopt.scenario import load_scenario
+from flightopt.workflows.optimize import OptimizeSettings, ga_settings, optimize
+
+
+@pytest.fixture(scope="module")
+def demo():
+    ctx = sim.context(load_scenario("demo"))
+    res = ga.run(ctx, 30.0, ga_settings(12, 15), seed=3)
+    return ctx, res
+
+
+def _cost(ctx, lat, vert):
+    r = sim.simulate_many(lat[None, :], vert[None, :], ctx.with_policy("ncfp"), ci=30.0)
+    assert r["valid"][0]
+    return float(r["total_cost_kg"][0])
+
+
+def test_polish_improves_and_reports_the_simulators_cost(demo):
+    ctx, res = demo
+    p = polish.polish(ctx, 30.0, res.best_lat, res.best_vert, res.best_cost)
+    assert p.start_cost == pytest.approx(res.best_cost)
+    assert p.cost < res.best_cost - 50.0            # a short GA leaves hundreds of kg
+    assert _cost(ctx, p.lat, p.vert) == pytest.approx(p.cost, abs=1e-6)
+    assert p.dp_routes >= 1 and p.rounds >= 1 and not p.interrupted
+    s = p.summary()
+    assert s["gain_kg"] == pytest.approx(p.start_cost - p.cost, abs=1e-3)
+
+
+def test_polish_ends_at_a_local_optimum_and_is_deterministic(demo):
+    ctx, res = demo
+    p = polish.polish(ctx, 30.0, res.best_lat, res.best_vert, res.best_cost)
+    q = polish.polish(ctx, 30.0, res.best_lat, res.best_vert, res.best_cost)
+    assert np.array_equal(p.lat, q.lat) and np.array_equal(p.vert, q.vert) and p.cost == q.cost
+    # no neighbour of the result is better, and the DP finds no better route for its vertical plan
+    K = 1 + len(ctx.scenario.vertical.change_nodes)
+    nb = polish.neighbours(p.vert, K, op.bounds_for(ctx), 28, 43)
+    r = sim.simulate_many(np.repeat(p.lat[None, :], nb.shape[0], 0), nb, ctx.with_policy("ncfp"), ci=30.0)
+    assert np.where(r["valid"], r["total_cost_kg"], np.inf).min() >= p.cost - 1e-6
+    from flightopt.optimize import hybrid
+
+    _, tc, _ = hybrid.dp_route(ctx, p.vert, 30.0)
+    assert tc >= p.cost - 1e-6
+
+
+def test_neighbours_stay_in_the_template():
+    ctx = sim.context(load_scenario("demo"))
+    K = 10
+    b = op.bounds_for(ctx)
+    row = np.array([300, 840] + [30, 31, 32, 33, 34, 35, 36, 37, 38, 43] + [830] * 10 + [830, 780, 300])
+    nb = polish.neighbours(row, K, b, 28, 43)
+    assert nb.shape[0] > 500 and len({tuple(r) for r in nb}) == nb.shape[0]
+    alts = nb[:, v_alts(K)]
+    assert (np.diff(alts, axis=1) >= 0).all() and alts.min() >= 28 and alts.max() <= 43
+    assert not (nb == row).all(axis=1).any()
+    machs = nb[:, 2 + K:2 + 2 * K + 1]
+    assert machs.min() >= b.cruise_mach[0] and machs.max() <= b.cruise_mach[1]
+    # the narrow tier is a subset of the wide one
+    narrow = {tuple(r) for r in polish.neighbours(row, K, b, 28, 43, wide=False)}
+    assert narrow < {tuple(r) for r in nb}
+
+
+def test_polish_stops_at_the_deadline_with_the_start_plan(demo):
+    ctx, res = demo
+    p = polish.polish(ctx, 30.0, res.best_lat, res.best_vert, res.best_cost, deadline=time.perf_counter() - 1)
+    assert p.interrupted and p.cost == res.best_cost and np.array_equal(p.vert, res.best_vert)
+
+
+def test_default_optimize_polishes_and_no_polish_is_the_ga():
+    sc = load_scenario("demo")
+    on = optimize(sc, OptimizeSettings(seed=2, population=12, generations=15))
+    off = optimize(sc, OptimizeSettings(seed=2, population=12, generations=15, polish=False))
+    assert off.summary["polish"] is None
+    assert on.summary["polish"]["start_total_cost_kg"] == pytest.approx(off.summary["total_cost_kg"], abs=1e-3)
+    assert on.summary["total_cost_kg"] < off.summary["total_cost_kg"]
+    assert on.summary["evaluations"] > off.summary["evaluations"]
