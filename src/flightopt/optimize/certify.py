@@ -33,8 +33,25 @@ import numpy as np
 from flightopt.errors import FlightoptError, PlanError
 from flightopt.objective import total_cost
 from flightopt.optimize import dp
-from flightopt.optimize.dp_labels import G_DESC, G_FM, G_LAB, G_M, G_T, L_CL, L_I, L_PAR, L_ST, S_ABORTED, \
-    S_ERR_NODE, S_ERROR, S_EXPANSIONS, S_PRUNED, S_SPILL_EXCLUDED, ERRORS, label_search
+from flightopt.optimize.dp_labels import label_search
+from flightopt.optimize.dp_paths import (
+    ERRORS,
+    G_DESC,
+    G_FM,
+    G_LAB,
+    G_M,
+    G_T,
+    L_CL,
+    L_I,
+    L_PAR,
+    L_ST,
+    S_ABORTED,
+    S_ERR_NODE,
+    S_ERROR,
+    S_EXPANSIONS,
+    S_PRUNED,
+    S_SPILL_EXCLUDED,
+)
 from flightopt.plan import V_CLIMB_CAS, V_CLIMB_MACH, decode, v_alt, v_descent_cas, v_descent_mach, v_final_mach, \
     v_mach, v_sections, v_width
 from flightopt.simulate import layout as LY

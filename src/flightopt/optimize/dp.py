@@ -52,7 +52,7 @@ import numpy as np
 
 from flightopt.errors import FlightoptError, PlanError
 from flightopt.objective import total_cost
-from flightopt.optimize.dp_labels import (
+from flightopt.optimize.dp_paths import (
     ERRORS,
     FINISH_DEPTH,
     G_LAB,
@@ -79,9 +79,8 @@ from flightopt.optimize.dp_labels import (
     S_MAX_LABELS,
     S_PRUNED,
     S_SPILL_FAILS,
-    label_search,
-    time_to_go,
 )
+from flightopt.optimize.dp_labels import label_search, time_to_go
 from flightopt.plan import (
     V_CLIMB_CAS,
     V_CLIMB_MACH,
