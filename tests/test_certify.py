@@ -3,12 +3,14 @@ against exhaustive enumeration: every lateral plan x every vertical plan of
 the space simulated, on a moving analytic jet and on the real GFS field."""
 
 import itertools
+import json
 
 import numpy as np
 import pytest
 
 from flightopt import simulate
 from flightopt.optimize import certify, dp
+from flightopt.optimize.windows import Windows
 from flightopt.plan import decode
 
 from test_dp import TOL_KG, _scenario, all_laterals, jet_grib  # noqa: F401  (jet_grib: the fixture)
@@ -70,3 +72,63 @@ def test_around_and_the_label_limit(tmp_path, jet_grib):  # noqa: F811
     c = certify.solve(ctx, 30.0, sp, max_labels=50)
     assert not c.certified and any("labels" in r for r in c.reasons)
     assert c.summary(ctx.grid)["lower_bound_kg"] is None
+
+
+@pytest.mark.parametrize("wx", ["jet", "gfs"])
+def test_window_bounds_equal_exhaustive_enumeration(tmp_path, jet_grib, wx):  # noqa: F811
+    """Per arrival window: the lower bound is the least fuel of any plan of the space arriving by the window's end,
+    the best plan the least fuel inside the window (both against every plan simulated)."""
+    ctx = simulate.context(_scenario(tmp_path, str(jet_grib) if wx == "jet" else "embedded", 1, cn="4", eoc=5))
+    lat = all_laterals(ctx.grid).astype(np.int64)
+    rows = _vertical_rows(SPACE)
+    la = np.repeat(lat, rows.shape[0], axis=0)
+    ve = np.tile(rows, (lat.shape[0], 1))
+    r = simulate.simulate_many(la, ve, ctx.with_policy("ncfp"), ci=0.0)
+    ok = r["valid"]
+    t, fuel = r["time_s"][ok], r["fuel_kg"][ok]
+    W = Windows.contiguous(float(np.median(t)), 9, 30.0)
+    bounds, stats, reasons = certify.solve_windows(ctx, SPACE, W)
+    assert not reasons and len(bounds) == W.n
+    inside = W.index(t)
+    assert len(set(inside[inside >= 0])) >= 4          # the windows test something
+    exact = 0
+    for k, b in enumerate(bounds):
+        by = t <= W.hi[k]
+        if not by.any():
+            assert b.lower_bound_kg is None and b.best_kg is None
+            continue
+        assert b.lower_bound_kg is not None and abs(b.lower_bound_kg - fuel[by].min()) <= TOL_KG, k
+        if b.best_kg is not None:                    # a plan of the space inside the window: bound <= optimum <= it
+            best = fuel[inside == k].min()
+            assert b.lower_bound_kg - TOL_KG <= best <= b.best_kg + TOL_KG, k
+            assert b.lower_bound_kg <= b.best_kg + 1e-9 and b.gap_pct >= 0.0
+            assert SPACE.contains(b.vert) and W.index(np.array([b.time_s]))[0] == k
+            if b.gap_pct == 0.0:
+                exact += 1
+        else:
+            assert b.summary()["gap_pct"] is None
+            assert not (inside == k).any() or fuel[inside == k].min() >= b.lower_bound_kg - TOL_KG
+    assert exact >= 2
+
+
+def test_rta_certify_per_window(tmp_path, jet_grib):  # noqa: F811
+    """rta --certify: every filled window gets a certificate over the space around its plan, never a worse plan."""
+    from flightopt.workflows.rta import RTARunSettings, rta_options
+
+    sc = _scenario(tmp_path, str(jet_grib), 1, cn="4", eoc=5)
+    plain = rta_options(sc, RTARunSettings(windows=3, window_s=60.0, generations=30, population=20),
+                        out_dir=str(tmp_path / "a"))
+    rr = rta_options(sc, RTARunSettings(windows=3, window_s=60.0, generations=30, population=20, certify=True),
+                     out_dir=str(tmp_path / "b"))
+    c = rr.summary["certificate"]
+    assert len(c["windows"]) == 3 and c["windows_certified"] >= 1
+    for k, w in enumerate(c["windows"]):
+        if not plain.result.filled[k]:
+            continue
+        assert w["incumbent_kg"] == round(float(plain.result.ts_fuel[k]), 3)
+        assert w["incumbent_in_space"] and float(rr.result.ts_fuel[k]) <= plain.result.ts_fuel[k] + 1e-9
+        if w["certified"]:
+            assert w["lower_bound_kg"] <= w["best_kg"] + 1e-9
+            assert abs(w["best_kg"] - float(rr.result.ts_fuel[k])) < 1e-3
+    on_disk = json.loads((tmp_path / "b" / "summary.json").read_text())
+    assert on_disk["certificate"]["windows"] == c["windows"]

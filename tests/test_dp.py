@@ -355,3 +355,28 @@ def test_hybrid_ga_resumes_to_the_same_result(small, tmp_path):
     resumed = ga.run(ctx, 30.0, st, seed=4, checkpoint_dir=str(ck), checkpoint_every=25, resume=True)
     assert first.best_cost == whole.best_cost == resumed.best_cost
     assert np.array_equal(resumed.best_lat, whole.best_lat) and np.array_equal(resumed.best_vert, whole.best_vert)
+
+
+def test_dp_full_certifies_route_and_profile(small, tmp_path):
+    """dp --full: the optimum over routes and the profiles around the plan, never worse than the DP route alone;
+    with --rta, per window bound <= best."""
+    p, plan, _ = small
+    out = tmp_path / "full"
+    r = _cli("dp", "--scenario", p, "--plan", plan, "--full", "--alt-levels", 1, "--mach-steps", 1, "--out", out)
+    assert r.exit_code == 0, r.output
+    s = json.loads((out / "summary.json").read_text())
+    c = s["certificate"]
+    assert c["certified"] and c["gap_pct"] == 0.0 and c["space"]["vertical_plans"] > 1
+    assert s["total_cost_kg"] <= s["input_plan_total_cost_kg"] + 1e-9
+    assert json.loads((out / "dp.json").read_text())["lower_bound_kg"] == c["lower_bound_kg"]
+    again = simulate.simulate(FlightPlan.load(out / "plan.json"), simulate.context(load_scenario(str(p))), ci=30.0)
+    assert again.total_cost_kg == pytest.approx(s["total_cost_kg"], abs=1e-6)
+    lateral_only = _cli("dp", "--scenario", p, "--plan", plan, "--out", tmp_path / "lat")
+    assert lateral_only.exit_code == 0
+    assert s["total_cost_kg"] <= json.loads((tmp_path / "lat" / "summary.json").read_text())["total_cost_kg"] + 1e-9
+    out2 = tmp_path / "fullr"
+    r = _cli("dp", "--scenario", p, "--plan", plan, "--full", "--rta", "--windows", 5, "--window-s", 20, "--out", out2)
+    assert r.exit_code == 0, r.output
+    w = json.loads((out2 / "summary.json").read_text())["windows"]
+    assert len(w) == 5 and any(x["gap_pct"] == 0.0 for x in w)
+    assert all(x["lower_bound_kg"] <= x["best_kg"] + 1e-9 for x in w if x["best_kg"] is not None)

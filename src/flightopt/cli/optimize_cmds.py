@@ -132,10 +132,16 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybri
 @click.option("--hybrid", is_flag=True, default=None,
               help="GA + DP: each filled window's vertical plan then gets the DP's minimum-fuel route for that "
                    "window; the window keeps the better plan.")
+@click.option("--certify", is_flag=True, default=None,
+              help="Then prove each window's plan: the label-search DP over every route x the window's plan with "
+                   "each section's altitude +-1,000 ft and Mach +-0.002 x the final Mach +-0.002 gives a lower "
+                   "bound on fuel [kg] for the window (least fuel of the space arriving by its end) and the "
+                   "space's best plan inside it (taken when it burns less); summary.json 'certificate' per window "
+                   "(lower_bound_kg, best_kg, gap_pct). About 20 s and 1-2 GB per window on demo.")
 @flight_options
 @resumable
 def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, population, generations, hybrid,
-            origin, destination, aircraft_type, departure, mass_kg, fuel_kg, weather_files, out_dir, checkpoint_every,
+            certify, origin, destination, aircraft_type, departure, mass_kg, fuel_kg, weather_files, out_dir, checkpoint_every,
             resume, max_wall_s, force):
     """One minimum-fuel plan per Required-Time-of-Arrival window at WPT_final
     (the thesis' NSGA-II variant): a dispatcher can pick the next window's plan
@@ -163,12 +169,14 @@ def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, 
     o = run_options(out_dir, resume, {"scenario_name": scenario_name, "windows": windows, "window_s": window_s,
                                        "rta0": rta0, "window_list": window_list, "variant": variant, "seed": seed,
                                        "population": population, "generations": generations, "hybrid": hybrid,
-                                       "out_dir": out_dir, **_flight(locals())},
-                     {"variant": 1, "seed": 1, "population": 62, "hybrid": False}, "rta", force=force)
+                                       "certify": certify, "out_dir": out_dir, **_flight(locals())},
+                     {"variant": 1, "seed": 1, "population": 62, "hybrid": False, "certify": False}, "rta",
+                     force=force)
     st = RTARunSettings(windows=o["windows"], window_s=o["window_s"], rta0=o["rta0"], window_list=o["window_list"],
                         variant=o["variant"], seed=o["seed"], population=o["population"],
                         generations=o["generations"], hybrid=o.get("hybrid", False),
-                        checkpoint_every=checkpoint_every, resume=resume is not None, max_wall_s=max_wall_s)
+                        certify=bool(o.get("certify", False)), checkpoint_every=checkpoint_every,
+                        resume=resume is not None, max_wall_s=max_wall_s)
     rr = rta_options(scenario_of(o), st, out_dir=o["out_dir"], progress=rich_progress())
     summary, rows = rr.summary, rr.rows
     _print_rta(summary, rows, o["variant"], o["seed"], o["out_dir"])
@@ -178,13 +186,19 @@ def _print_rta(summary, rows, variant, seed, out_dir):
     sc_name, W_n = summary["scenario"], summary["windows"]
     utc_lo, utc_hi = summary.get("reachable_utc", ("", ""))
     table = Table(title=f"{sc_name}: RTA options (RTA0 {summary['rta0_utc']}, variant {variant}, seed {seed})")
-    for col in ("k", "window (UTC)", "status", "arrival", "fuel kg", "TC kg"):
+    cert = {w["k"]: w for w in summary["certificate"]["windows"]} if summary.get("certificate") else None
+    for col in ("k", "window (UTC)", "status", "arrival", "fuel kg", "TC kg") + (("bound kg", "gap %") if cert else ()):
         table.add_column(col, justify="right")
     for r_ in rows:
+        extra = ()
+        if cert:
+            w = cert[r_["k"]]
+            extra = (f"{w['lower_bound_kg']:,.1f}" if w["certified"] and w["lower_bound_kg"] is not None else "-",
+                     f"{w['gap_pct']:.3f}" if w["certified"] and w["gap_pct"] is not None else "-")
         table.add_row(str(r_["k"]), f"{r_['window_start_utc'][11:19]}-{r_['window_end_utc'][11:19]}", r_["status"],
                       r_["arrival_utc"][11:19] if r_["arrival_utc"] else "",
                       f"{r_['fuel_kg']:,.0f}" if r_["fuel_kg"] != "" else "",
-                      f"{r_['total_cost_kg']:,.0f}" if r_["total_cost_kg"] != "" else "")
+                      f"{r_['total_cost_kg']:,.0f}" if r_["total_cost_kg"] != "" else "", *extra)
     console.print(table)
     if summary["unreachable"]:
         lo_r, hi_r = summary["reachable_flight_time_s"]
@@ -194,6 +208,12 @@ def _print_rta(summary, rows, variant, seed, out_dir):
         h = summary["hybrid"]
         console.print(f"GA + DP: {h['windows_improved']} window(s) improved by the DP routes, "
                       f"{h['fuel_saved_kg']:,.0f} kg in all ({h['dp_wall_s']:.1f} s)")
+    if summary.get("certificate"):
+        c = summary["certificate"]
+        gap = "" if c["max_gap_pct"] is None else f", largest gap {c['max_gap_pct']:.3f} %"
+        console.print(f"certified: {c['windows_certified']}/{summary['filled']} windows (each against every plan of "
+                      f"the space around its plan){gap}; {c['windows_improved']} window(s) took the space's better "
+                      f"plan ({c['wall_s']:.0f} s)")
     console.print(f"{summary['filled']}/{W_n} windows filled; {summary['evaluations']:,} plans in "
                   f"{summary['wall_s']:.1f} s" + (" (interrupted: the TS so far is written)" if summary["interrupted"]
                                                  else ""))
@@ -219,9 +239,21 @@ def _print_rta(summary, rows, variant, seed, out_dir):
               help="Time bucket of the windows objective [s] (default: a quarter of the narrowest window).")
 @click.option("--label-cap", type=click.IntRange(0, 1_000_000), default=0, show_default=True,
               help="At most this many labels per node (0: none); a capped result is not certified.")
+@click.option("--full", is_flag=True,
+              help="Route AND profile: the certified optimum over every route x the space around PLAN's vertical "
+                   "plan (each section's altitude +-ALT-LEVELS x 1,000 ft and Mach +-MACH-STEPS x MACH-STEP/1000, "
+                   "the final Mach likewise; PLAN's climb and descent); dp.json holds the certificate "
+                   "(lower_bound_kg, gap_pct, space). With --rta: per window a lower bound on fuel [kg] and the "
+                   "space's best plan inside it, from one search.")
+@click.option("--alt-levels", type=click.IntRange(0, 3), default=1, show_default=True,
+              help="With --full: altitudes +- this many 1,000 ft levels per section.")
+@click.option("--mach-step", type=click.IntRange(1, 20), default=2, show_default=True,
+              help="With --full: Mach step in thousandths.")
+@click.option("--mach-steps", type=click.IntRange(0, 3), default=1, show_default=True,
+              help="With --full: Machs +- this many steps per section and for the final Mach.")
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Output folder.")
-def dp_cmd(scenario_name, plan_path, ci, rta_mode, windows, window_s, rta0, window_list, bucket_s, label_cap,
-           out_dir):
+def dp_cmd(scenario_name, plan_path, ci, rta_mode, windows, window_s, rta0, window_list, bucket_s, label_cap, full,
+           alt_levels, mach_step, mach_steps, out_dir):
     """The optimal route through the routing grid for a fixed vertical plan
     (altitudes and Machs of PLAN), by dynamic programming over every lateral
     plan with the simulator's physics: certified minimum total cost = fuel
@@ -234,13 +266,19 @@ def dp_cmd(scenario_name, plan_path, ci, rta_mode, windows, window_s, rta0, wind
     cost is shown for comparison.
 
     Example: flightopt dp --scenario demo --plan opt/plan.json --ci 30 --out dp/
+
+    Example: flightopt dp --scenario demo --plan opt/plan.json --full --out dpfull/
     """
     from flightopt.workflows.dp import DPSettings, route_for_vertical
 
     sc = load(scenario_name)
     st = DPSettings(ci=ci, rta=rta_mode, windows=windows, window_s=window_s, rta0=rta0, window_list=window_list,
-                    bucket_s=bucket_s, label_cap=label_cap)
+                    bucket_s=bucket_s, label_cap=label_cap, full=full, alt_levels=alt_levels, mach_step=mach_step,
+                    mach_steps=mach_steps)
     res = route_for_vertical(sc, plan_path, st, out_dir=out_dir)
+    if full:
+        _print_full(res.summary, rta_mode, res.rows, out_dir)
+        return
     r = res.result
     if not rta_mode:
         ci = res.summary["ci"]
@@ -279,3 +317,34 @@ def dp_cmd(scenario_name, plan_path, ci, rta_mode, windows, window_s, rta0, wind
     if r.reasons:
         console.print(f"NOT certified: {'; '.join(r.reasons)}")
     console.print(f"wrote {out_dir}/")
+
+
+def _print_full(s: dict, rta_mode: bool, rows, out_dir: str) -> None:
+    if not rta_mode:
+        c = s["certificate"]
+        if s["valid"]:
+            console.print(f"best plan of the space: {s['total_cost_kg']:,.1f} kg total cost at CI {s['ci']:g} "
+                          f"(fuel {s['fuel_kg']:,.1f} kg, {hours_minutes(s['time_s'])})")
+            if s.get("input_plan_total_cost_kg") is not None:
+                console.print(f"input plan: {s['input_plan_total_cost_kg']:,.1f} kg")
+        if c["certified"]:
+            console.print(f"certified: no plan of the space ({c['space']['vertical_plans']:,} vertical plans x every "
+                          f"route) costs less than {c['lower_bound_kg']:,.1f} kg; gap {c['gap_pct']:.3f} %")
+        else:
+            console.print(f"NOT certified: {'; '.join(c['not_certified_because'])}")
+        console.print(f"{c['labels']:,} labels in {c['wall_s']:.1f} s; wrote {out_dir}/")
+        return
+    t = Table(title=f"{s['scenario']}: minimum fuel per window over the space (dp --full --rta)")
+    for col in ("k", "window (UTC)", "status", "arrival", "fuel kg", "bound kg", "gap %"):
+        t.add_column(col, justify="right")
+    for row, w in zip(rows, s["windows"]):
+        t.add_row(str(row["k"]), f"{row['window_start_utc'][11:19]}-{row['window_end_utc'][11:19]}", row["status"],
+                  row["arrival_utc"][11:19] if row["arrival_utc"] else "",
+                  f"{row['fuel_kg']:,.1f}" if row["fuel_kg"] != "" else "",
+                  f"{w['lower_bound_kg']:,.1f}" if w["lower_bound_kg"] is not None else "-",
+                  f"{w['gap_pct']:.3f}" if w["gap_pct"] is not None else "-")
+    console.print(t)
+    if s["not_certified_because"]:
+        console.print(f"NOT certified: {'; '.join(s['not_certified_because'])}")
+    console.print(f"{s['windows_filled']} window(s) with a plan of the space, {s['windows_certified']} with gap 0; "
+                  f"{s['stats']['labels']:,} labels; wrote {out_dir}/")

@@ -49,6 +49,7 @@ from flightopt.optimize.dp_paths import (
     S_ERR_NODE,
     S_ERROR,
     S_EXPANSIONS,
+    S_MARKED_FAILS,
     S_PRUNED,
     S_SPILL_EXCLUDED,
 )
@@ -135,6 +136,18 @@ def around(row: np.ndarray, alt_levels: int = 1, mach_step: int = 2, mach_steps:
                  descents=((int(row[v_descent_mach(K)]), int(row[v_descent_cas(K)])),))
 
 
+def default_space(ctx: SimContext, row: np.ndarray, alt_levels: int = 1, mach_step: int = 2,
+                  mach_steps: int = 1) -> Space:
+    """The space ``--certify`` searches around an encoded vertical row:
+    :func:`around` clipped to the scenario's cruise altitudes and the
+    optimiser's cruise-Mach bounds."""
+    from flightopt.optimize import operators as op
+
+    lo_ft, hi_ft = ctx.scenario.vertical.cruise_alt_ft
+    return around(row, alt_levels=alt_levels, mach_step=mach_step, mach_steps=mach_steps,
+                  alt_range=(int(lo_ft // 1000), int(hi_ft // 1000)), mach_range=op.bounds_for(ctx).cruise_mach)
+
+
 @dataclass
 class Certificate:
     space: Space
@@ -165,12 +178,52 @@ class Certificate:
         return d
 
 
-def solve(ctx: SimContext, ci: float, space: Space, max_labels: int = MAX_LABELS) -> Certificate:
-    """The optimum over ``space`` at cost index ``ci`` (see the module doc);
-    the best plan re-simulated and checked against the search's numbers."""
-    from flightopt import simulate
+@dataclass
+class _Front:
+    """What one label search over a space leaves: every final (arrival time
+    [s from the start], fuel [kg]) and how to rebuild its plan."""
 
-    t0 = time.perf_counter()
+    ctx: object
+    cf: np.ndarray
+    arrays: tuple
+    lab: np.ndarray
+    fin: np.ndarray
+    n_fin: int
+    fpath: np.ndarray
+    sec_end: np.ndarray
+    K: int
+    stats: dict
+    reasons: list
+    aborted: bool
+
+    @property
+    def time_s(self) -> np.ndarray:
+        return self.fin[:self.n_fin, G_T] - self.cf[LY.T0]
+
+    @property
+    def fuel_kg(self) -> np.ndarray:
+        return self.cf[LY.M0] - self.fin[:self.n_fin, G_M]
+
+    def plan(self, gi: int, ci: float) -> tuple:
+        """(lat row, vert row, the simulator's result) of final ``gi``,
+        checked against the search's numbers."""
+        from flightopt import simulate
+
+        climbs, states, _, finals, descents = self.arrays
+        lat_row, vert_row = _plan_of(self.lab, self.fin, self.fpath, gi, self.ctx.grid.side, self.K, self.sec_end,
+                                     climbs, states, finals, descents)
+        r = simulate.simulate_many(lat_row[None, :], vert_row[None, :], self.ctx, ci=float(ci))
+        dev = abs(float(r["fuel_kg"][0]) - float(self.fuel_kg[gi]))
+        self.stats["resimulation_diff_kg"] = max(self.stats.get("resimulation_diff_kg", 0.0), dev)
+        if not r["valid"][0] or dev > 1e-6:
+            raise FlightoptError(f"certify: internal error: the simulator disagrees with the search on its best plan "
+                                 f"({dev:.3g} kg); please report it")
+        return lat_row, vert_row, r
+
+
+def _search(ctx: SimContext, ci: float, space: Space, max_labels: int) -> _Front:
+    """The label search over ``space``: every (time, mass) final no other
+    plan of the space beats in both (see the module doc)."""
     ctx = ctx.with_policy("ncfp")
     if ctx.cf[LY.LEVEL0_FT] < -1e8:
         raise PlanError("certify needs the ADM (a context built with use_adm=True)")
@@ -183,38 +236,100 @@ def solve(ctx: SimContext, ci: float, space: Space, max_labels: int = MAX_LABELS
     kind, sec_of, sec_end = dp._node_tables(ctx)
     g = ctx.grid
     maxoff = g.max_offset(np.arange(g.n_seg + 1)).astype(np.int64)
-    climbs, states, allowed, finals, descents = space.arrays()
+    arrays = space.arrays()
     lab, n_lab, fin, n_fin, fpath, st = label_search(
-        ac.backend_id, ac.params, ctx.w4, ctx.adm_args, ctx.grid_args, maxoff, kind, sec_of, sec_end, climbs, states,
-        allowed, finals, descents, cf, ctx.ic, ctx.cn, 0.0, 0, dp.FINISH_DEPTH, np.zeros((g.n_seg + 1, 2 * g.side + 1)),
-        np.inf, int(max_labels))
+        ac.backend_id, ac.params, ctx.w4, ctx.adm_args, ctx.grid_args, maxoff, kind, sec_of, sec_end, *arrays, cf,
+        ctx.ic, ctx.cn, 0.0, 0, dp.FINISH_DEPTH, np.zeros((g.n_seg + 1, 2 * g.side + 1)), np.inf, int(max_labels))
     if st[S_ERROR]:
         raise PlanError(f"certify: space not supported: {ERRORS[int(st[S_ERROR])]} (from node {int(st[S_ERR_NODE])})")
-    out = Certificate(space, float(ci))
-    out.stats = {"labels": int(n_lab), "expansions": int(st[S_EXPANSIONS]), "pruned": int(st[S_PRUNED]),
-                 "finals": int(n_fin), "excluded_manoeuvres": int(st[S_SPILL_EXCLUDED]), "states": int(states.shape[0])}
-    out.reasons = dp.uncertified_because(st)
+    stats = {"labels": int(n_lab), "expansions": int(st[S_EXPANSIONS]), "pruned": int(st[S_PRUNED]),
+             "finals": int(n_fin), "excluded_manoeuvres": int(st[S_SPILL_EXCLUDED]), "states": int(arrays[1].shape[0]),
+             "marked_fails": int(st[S_MARKED_FAILS])}
+    reasons = dp.uncertified_because(st)
     if st[S_ABORTED]:
-        out.reasons.append(f"more than {max_labels:,} labels: the search stopped (a smaller space would finish)")
-    if n_fin == 0 or st[S_ABORTED]:
-        if n_fin == 0 and not st[S_ABORTED]:
+        reasons.append(f"more than {max_labels:,} labels: the search stopped (a smaller space would finish)")
+    return _Front(ctx, cf, arrays, lab, fin, int(n_fin), fpath, sec_end, K, stats, reasons, bool(st[S_ABORTED]))
+
+
+def solve(ctx: SimContext, ci: float, space: Space, max_labels: int = MAX_LABELS) -> Certificate:
+    """The optimum over ``space`` at cost index ``ci`` (see the module doc);
+    the best plan re-simulated and checked against the search's numbers."""
+    t0 = time.perf_counter()
+    f = _search(ctx, ci, space, max_labels)
+    out = Certificate(space, float(ci))
+    out.stats, out.reasons = f.stats, f.reasons
+    if f.n_fin == 0 or f.aborted:
+        if f.n_fin == 0 and not f.aborted:
             out.reasons.append("no valid plan in the space")
         out.wall_s = time.perf_counter() - t0
         return out
-    fuel = cf[LY.M0] - fin[:n_fin, G_M]
-    cost = total_cost(fuel, fin[:n_fin, G_T] - cf[LY.T0], float(ci))
+    cost = total_cost(f.fuel_kg, f.time_s, float(ci))
     gbest = int(np.argmin(cost))
-    lat_row, vert_row = _plan_of(lab, fin, fpath, gbest, g.side, K, sec_end, climbs, states, finals, descents)
-    r = simulate.simulate_many(lat_row[None, :], vert_row[None, :], ctx, ci=float(ci))
-    dev = abs(float(r["total_cost_kg"][0]) - float(cost[gbest]))
-    out.stats["resimulation_diff_kg"] = dev
-    if not r["valid"][0] or dev > 1e-6:
-        raise FlightoptError(f"certify: internal error: the simulator disagrees with the search on its best plan "
-                             f"({dev:.3g} kg); please report it")
-    out.lat, out.vert, out.best_kg = lat_row, vert_row, float(r["total_cost_kg"][0])
+    out.lat, out.vert, r = f.plan(gbest, ci)
+    out.best_kg = float(r["total_cost_kg"][0])
     out.certified = not out.reasons
     out.wall_s = time.perf_counter() - t0
     return out
+
+
+@dataclass
+class WindowBound:
+    """One arrival window's certificate over a space: ``lower_bound_kg`` =
+    the least fuel of any plan of the space arriving by the window's end (so
+    no plan of the space inside the window burns less), ``best_kg`` the
+    least fuel of the plans the search kept inside the window (lat, vert, its
+    flight time time_s [s]; None when it kept none there). The window's
+    optimum over the space lies in [lower_bound_kg, best_kg]; equal (gap 0)
+    when the least-fuel plan arriving by the window's end arrives inside it."""
+
+    lo_s: float
+    hi_s: float
+    lower_bound_kg: float | None
+    best_kg: float | None
+    lat: np.ndarray | None
+    vert: np.ndarray | None
+    certified: bool
+    time_s: float | None = None
+
+    @property
+    def gap_pct(self) -> float | None:
+        if self.lower_bound_kg is None or self.best_kg is None:
+            return None
+        return max(0.0, (self.best_kg - self.lower_bound_kg) / self.best_kg * 100.0)
+
+    def summary(self) -> dict:
+        return {"lower_bound_kg": None if self.lower_bound_kg is None else round(self.lower_bound_kg, 3),
+                "best_kg": None if self.best_kg is None else round(self.best_kg, 3),
+                "gap_pct": None if self.gap_pct is None else round(self.gap_pct, 5), "certified": self.certified}
+
+
+def solve_windows(ctx: SimContext, space: Space, windows, max_labels: int = MAX_LABELS) -> tuple[list, dict, list]:
+    """Minimum fuel per arrival window (``windows``: a Windows) over
+    ``space`` from one label search: per window a :class:`WindowBound`, the
+    search's statistics and the reasons nothing is certified (empty when
+    the bounds are proofs). Bounds: the finals hold, for every plan of the
+    space, one no later and burning no more fuel, so the least fuel arriving
+    by the window's end bounds every plan inside the window; a plan inside
+    the window can be pruned by one arriving before it, so the best kept
+    inside is an upper bound only."""
+    f = _search(ctx, 0.0, space, max_labels)
+    out = []
+    ok = not f.reasons
+    t, fuel = f.time_s, f.fuel_kg
+    inside = windows.index(t) if f.n_fin else np.zeros(0, dtype=int)
+    for k in range(windows.n):
+        hi = windows.hi[k]
+        by = (t <= hi) if windows.hi_closed[k] else (t < hi)
+        lb = float(fuel[by].min()) if ok and by.any() else None
+        inw = np.nonzero(inside == k)[0]
+        if inw.size == 0:
+            out.append(WindowBound(float(windows.lo[k]), float(hi), lb, None, None, None, ok))
+            continue
+        g = int(inw[np.argmin(fuel[inw])])
+        lat, vert, r = f.plan(g, 0.0)
+        out.append(WindowBound(float(windows.lo[k]), float(hi), lb, float(r["fuel_kg"][0]), lat, vert, ok,
+                               float(r["time_s"][0])))
+    return out, f.stats, f.reasons
 
 
 def _plan_of(lab, fin, fpath, gi, side, K, sec_end, climbs, states, finals, descents):

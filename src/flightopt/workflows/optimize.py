@@ -8,7 +8,6 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from flightopt.optimize import ga, polish
-from flightopt.optimize import operators as op
 from flightopt.plan import FlightPlan
 from flightopt.workflows.common import ProgressFactory, no_progress
 
@@ -109,9 +108,7 @@ def optimize(scenario: Scenario, settings: OptimizeSettings = OptimizeSettings()
         from flightopt.optimize import certify
 
         incumbent, row = res.best_cost, res.best_vert.copy()
-        lo_ft, hi_ft = sc.vertical.cruise_alt_ft
-        bounds = op.bounds_for(ctx)
-        space = certify.around(row, alt_range=(int(lo_ft // 1000), int(hi_ft // 1000)), mach_range=bounds.cruise_mach)
+        space = certify.default_space(ctx, row)
         with progress("certify", 1, best=incumbent, valid=1.0) as update:
             c = certify.solve(ctx, ci, space)
             update(completed=1, best=c.best_kg, valid=1.0)
