@@ -380,3 +380,21 @@ def test_dp_full_certifies_route_and_profile(small, tmp_path):
     w = json.loads((out2 / "summary.json").read_text())["windows"]
     assert len(w) == 5 and any(x["gap_pct"] == 0.0 for x in w)
     assert all(x["lower_bound_kg"] <= x["best_kg"] + 1e-9 for x in w if x["best_kg"] is not None)
+
+
+def test_gap_experiment_against_the_certified_optimum(small, tmp_path):
+    p, _, _ = small
+    r = _cli("experiment", "gap", "--scenario", p, "--runs", 2, "--generations", 15, "--no-rta", "--certified",
+             "--out", tmp_path / "g")
+    assert r.exit_code == 0, r.output
+    import csv
+
+    rows = list(csv.DictReader((tmp_path / "g" / "gap_runs.csv").read_text().splitlines()))
+    assert len(rows) == 2
+    for x in rows:
+        lb = float(x["lower_bound_kg"])
+        # the bound covers the default's own plan, so neither answer is below it; the default is never worse
+        assert float(x["default_tc_kg"]) >= lb - 1e-6 and float(x["ga_tc_kg"]) >= float(x["default_tc_kg"]) - 1e-6
+        assert float(x["default_vs_bound_pct"]) >= -1e-9
+    md = (tmp_path / "g" / "gap_experiment.md").read_text()
+    assert "certified optimum (route AND profile)" in md and "Certified in 2 of 2 runs" in md

@@ -140,7 +140,11 @@ def _add_options(f, default_out):
 
 @experiment.command("gap")
 @_experiment_options("gap-out")
-def experiment_gap(scenario_name, runs, ci, generations, no_rta, out_dir):
+@click.option("--certified", is_flag=True,
+              help="Also the default answer (GA + local search) and the certified optimum (route AND profile) of "
+                   "the space around it, as `optimize --certify`; the GA's and the default's gap [%] to that lower "
+                   "bound (about 20-40 s per run on demo).")
+def experiment_gap(scenario_name, runs, ci, generations, no_rta, certified, out_dir):
     """The optimisers' lateral optimality gap: for each GA run (total cost at
     CI) fix its vertical plan and compute the DP-certified optimal route: gap
     = GA total cost - DP total cost [kg, %]; for each RTA run (variant 1, the
@@ -151,11 +155,13 @@ def experiment_gap(scenario_name, runs, ci, generations, no_rta, out_dir):
     command again.
 
     Example: flightopt experiment gap --scenario demo --runs 10
+
+    Example: flightopt experiment gap --scenario demo --runs 5 --no-rta --certified
     """
     from flightopt.workflows.dp_experiments import gap_experiment
 
     sc = load(scenario_name)
-    res = gap_experiment(sc, runs, ci, generations, no_rta, out_dir=out_dir, progress=rich_progress())
+    res = gap_experiment(sc, runs, ci, generations, no_rta, certified, out_dir=out_dir, progress=rich_progress())
     s, w = res.ga_stats(), res.window_stats()
     t = Table(title=f"lateral optimality gap, {sc.name}, CI {res.ci:g}")
     for col in ("optimiser", "runs", "max gap kg", "max gap %", "mean gap kg", "mean gap %", "certified"):
@@ -166,6 +172,13 @@ def experiment_gap(scenario_name, runs, ci, generations, no_rta, out_dir):
         t.add_row("RTA (per window, fuel)", str(w["n"]), f"{w['max_kg']:,.1f}", f"{w['max_pct']:.3f}",
                   f"{w['mean_kg']:,.1f}", f"{w['mean_pct']:.3f}", f"{w['certified']}/{w['total']}")
     console.print(t)
+    c = res.certified_stats()
+    if c is not None:
+        console.print(f"against the certified optimum of the space around the default answer ({c['n']}/{c['total']} "
+                      f"runs certified): GA gap max {c['ga_max_pct']:.3f} %, default gap max "
+                      f"{c['default_max_pct']:.3f} %")
+    elif certified:
+        console.print("no run certified (see gap_experiment.md)")
     console.print(f"wrote {out_dir}/gap_experiment.md, gap_runs.csv" + (", gap_windows.csv" if w is not None else ""))
 
 

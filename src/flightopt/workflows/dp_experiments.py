@@ -17,7 +17,7 @@ if TYPE_CHECKING:
     from flightopt.scenario import Scenario
 
 
-def _setup(kind, scenario, ci, generations, no_rta, out_dir):
+def _setup(kind, scenario, ci, generations, no_rta, out_dir, **extra):
     """(CI, context, journal) of an experiment; the journal is keyed by its inputs."""
     from flightopt import checkpoint as ckpt
     from flightopt import simulate as sim
@@ -26,7 +26,7 @@ def _setup(kind, scenario, ci, generations, no_rta, out_dir):
     ci = sc.cost.ci if ci is None else ci
     os.makedirs(out_dir, exist_ok=True)
     journal = ckpt.Journal(out_dir, ckpt.fingerprint(kind=f"experiment {kind}", scenario=sc.model_dump(mode="json"),
-                                                     ci=float(ci), generations=generations, rta=not no_rta))
+                                                     ci=float(ci), generations=generations, rta=not no_rta, **extra))
     return ci, sim.context(sc), journal
 
 
@@ -44,6 +44,17 @@ class GapResult:
         return {"n": len(self.ga_rows), "max_kg": gaps.max(), "max_pct": pct.max(), "mean_kg": gaps.mean(),
                 "mean_pct": pct.mean(), "min_kg": gaps.min(), "certified": sum(r["certified"] for r in self.ga_rows)}
 
+    def certified_stats(self) -> dict | None:
+        """GA alone and the default (GA + local search) against the certified optimum of the space around the
+        default's plan (``--certified``): gaps in % of the lower bound."""
+        rows = [r for r in self.ga_rows if r.get("lower_bound_kg") is not None]
+        if not rows:
+            return None
+        ga = np.array([r["ga_vs_bound_pct"] for r in rows])
+        de = np.array([r["default_vs_bound_pct"] for r in rows])
+        return {"n": len(rows), "total": len(self.ga_rows), "ga_max_pct": ga.max(), "ga_mean_pct": ga.mean(),
+                "default_max_pct": de.max(), "default_mean_pct": de.mean()}
+
     def window_stats(self) -> dict | None:
         if not self.win_rows:
             return None
@@ -56,18 +67,23 @@ class GapResult:
 
 
 def gap_experiment(scenario: Scenario, runs: int = 10, ci: float | None = None, generations: int | None = None,
-                   no_rta: bool = False, *, out_dir: str, progress: ProgressFactory = no_progress) -> GapResult:
+                   no_rta: bool = False, certified: bool = False, *, out_dir: str,
+                   progress: ProgressFactory = no_progress) -> GapResult:
     """For each GA run (total cost at CI) the DP-certified optimal route for
-    its vertical plan: gap = GA total cost - DP total cost [kg, %]; for each
-    RTA run (variant 1, the scenario's windows around the GA optimum's
-    arrival) the same per window in fuel. Writes gap_runs.csv,
-    gap_windows.csv and gap_experiment.md."""
+    its vertical plan: gap = GA total cost - DP total cost [kg, %]; with
+    ``certified`` also the default answer (GA + local search) and the
+    certified optimum (route AND profile) of the space around it, and both
+    the GA's and the default's gap to that lower bound; for each RTA run
+    (variant 1, the scenario's windows around the GA optimum's arrival) the
+    same per window in fuel. Writes gap_runs.csv, gap_windows.csv and
+    gap_experiment.md."""
     from flightopt import simulate as sim
     from flightopt.optimize import dp, ga, rta
     from flightopt.optimize import hybrid_rta as hy
 
     sc = scenario
-    ci, ctx, journal = _setup("gap", sc, ci, generations, no_rta, out_dir)
+    ci, ctx, journal = _setup("gap", sc, ci, generations, no_rta, out_dir,
+                              **({"certified": True} if certified else {}))
     ga_rows, win_rows = [], []
     with progress("count", runs * (1 if no_rta else 2), description="gap experiment") as update:
         for seed in range(1, runs + 1):
@@ -80,6 +96,8 @@ def gap_experiment(scenario: Scenario, runs: int = 10, ci: float | None = None, 
                 ft = sim.simulate(plan, ctx, ci=ci).time_s
                 rec = {"seed": seed, "ga_tc_kg": g.best_cost, "dp_tc_kg": r.total_cost_kg, "certified": r.certified,
                        "ga_time_s": ft, "ga_wall_s": g.wall_s, "dp_wall_s": r.wall_s}
+                if certified:
+                    rec.update(_certified_run(ctx, ci, g))
                 journal.add(f"ga|{seed}", rec)
             gap = rec["ga_tc_kg"] - rec["dp_tc_kg"]
             ga_rows.append(dict(rec, gap_kg=gap, gap_pct=gap / rec["dp_tc_kg"] * 100.0))
@@ -108,6 +126,23 @@ def gap_experiment(scenario: Scenario, runs: int = 10, ci: float | None = None, 
     return out
 
 
+def _certified_run(ctx, ci: float, g) -> dict:
+    """The default answer from GA run ``g`` (its local search) and the
+    certificate of the space around it (optimize.certify.default_space)."""
+    from flightopt.optimize import certify, polish
+
+    pol = polish.polish(ctx, ci, g.best_lat, g.best_vert, g.best_cost)
+    c = certify.solve(ctx, ci, certify.default_space(ctx, pol.vert))
+    lb = c.best_kg if c.certified else None
+    out = {"default_tc_kg": pol.cost, "polish_wall_s": pol.wall_s, "lower_bound_kg": lb,
+           "not_certified_because": "; ".join(c.reasons), "certify_wall_s": c.wall_s, "certify_labels":
+           c.stats.get("labels", 0), "ga_vs_bound_pct": None, "default_vs_bound_pct": None}
+    if lb is not None:
+        out["ga_vs_bound_pct"] = (g.best_cost - lb) / lb * 100.0
+        out["default_vs_bound_pct"] = (pol.cost - lb) / lb * 100.0
+    return out
+
+
 def _write_gap(out_dir, name, res: GapResult) -> None:
     ga_rows, ci = res.ga_rows, res.ci
     write_csv(os.path.join(out_dir, "gap_runs.csv"), ga_rows)
@@ -120,6 +155,23 @@ def _write_gap(out_dir, name, res: GapResult) -> None:
            f"{'yes' if r['certified'] else 'no'} | {r['dp_wall_s']:.2f} |" for r in ga_rows]
     md += ["", f"GA gap: max {s['max_kg']:,.1f} kg ({s['max_pct']:.3f} %), mean {s['mean_kg']:,.1f} kg "
                f"({s['mean_pct']:.3f} %), min {s['min_kg']:,.1f} kg over {len(ga_rows)} runs."]
+    c = res.certified_stats()
+    if any("default_tc_kg" in r for r in ga_rows):
+        md += ["", "Against the certified optimum (route AND profile) of the space around the default answer "
+                   "(every route x each section's altitude +-1,000 ft and Mach +-0.002 x the final Mach +-0.002): "
+                   "gap = (plan - lower bound) / lower bound.", "",
+               "| seed | GA TC (kg) | default TC (kg) | lower bound (kg) | GA gap % | default gap % | certify s |",
+               "| ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+        for r in ga_rows:
+            lb = r["lower_bound_kg"]
+            md.append(f"| {r['seed']} | {r['ga_tc_kg']:,.1f} | {r['default_tc_kg']:,.1f} | "
+                      + (f"{lb:,.1f} | {r['ga_vs_bound_pct']:.3f} | {r['default_vs_bound_pct']:.3f}" if lb is not None
+                         else f"not certified ({r['not_certified_because']}) | - | -")
+                      + f" | {r['certify_wall_s']:.1f} |")
+        if c is not None:
+            md += ["", f"Certified in {c['n']} of {c['total']} runs: GA gap max {c['ga_max_pct']:.3f} % (mean "
+                       f"{c['ga_mean_pct']:.3f} %); default gap max {c['default_max_pct']:.3f} % (mean "
+                       f"{c['default_mean_pct']:.3f} %)."]
     w = res.window_stats()
     if w is not None:
         write_csv(os.path.join(out_dir, "gap_windows.csv"), res.win_rows)
