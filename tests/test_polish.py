@@ -85,3 +85,4 @@ def test_default_optimize_polishes_and_no_polish_is_the_ga():
     assert on.summary["polish"]["start_total_cost_kg"] == pytest.approx(off.summary["total_cost_kg"], abs=1e-3)
     assert on.summary["total_cost_kg"] < off.summary["total_cost_kg"]
     assert on.summary["evaluations"] > off.summary["evaluations"]
+

@@ -148,6 +148,9 @@ def _columns(kind: str) -> tuple:
     if kind == "certify":
         return (TextColumn("[bold]certify[/bold] (exact search of the space around the plan)"), BarColumn(),
                 TextColumn("best TC {task.fields[best]:,.0f} kg"), TimeElapsedColumn())
+    if kind == "polish-rta":
+        return (TextColumn("[bold]local search[/bold] windows {task.completed}/{task.total}"), BarColumn(),
+                TimeElapsedColumn())
     if kind == "certify-rta":
         return (TextColumn("[bold]certify[/bold] windows {task.completed}/{task.total} (exact search of the space "
                            "around each window's plan)"), BarColumn(), TimeElapsedColumn())

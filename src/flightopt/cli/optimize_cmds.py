@@ -132,6 +132,10 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybri
 @click.option("--hybrid", is_flag=True, default=None,
               help="GA + DP: each filled window's vertical plan then gets the DP's minimum-fuel route for that "
                    "window; the window keeps the better plan.")
+@click.option("--polish", is_flag=True, default=None,
+              help="Then a local search per window: steepest descent on the window's fuel [kg] (single speed and "
+                   "level moves, arrivals kept inside the window) alternating with the DP's route for the window; "
+                   "never worse; about 0.4 s per window on demo.")
 @click.option("--certify", is_flag=True, default=None,
               help="Then prove each window's plan: the label-search DP over every route x the window's plan with "
                    "each section's altitude +-1,000 ft and Mach +-0.002 x the final Mach +-0.002 gives a lower "
@@ -141,7 +145,7 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybri
 @flight_options
 @resumable
 def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, population, generations, hybrid,
-            certify, origin, destination, aircraft_type, departure, mass_kg, fuel_kg, weather_files, out_dir, checkpoint_every,
+            polish, certify, origin, destination, aircraft_type, departure, mass_kg, fuel_kg, weather_files, out_dir, checkpoint_every,
             resume, max_wall_s, force):
     """One minimum-fuel plan per Required-Time-of-Arrival window at WPT_final
     (the thesis' NSGA-II variant): a dispatcher can pick the next window's plan
@@ -169,13 +173,15 @@ def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, 
     o = run_options(out_dir, resume, {"scenario_name": scenario_name, "windows": windows, "window_s": window_s,
                                        "rta0": rta0, "window_list": window_list, "variant": variant, "seed": seed,
                                        "population": population, "generations": generations, "hybrid": hybrid,
-                                       "certify": certify, "out_dir": out_dir, **_flight(locals())},
-                     {"variant": 1, "seed": 1, "population": 62, "hybrid": False, "certify": False}, "rta",
+                                       "polish": polish, "certify": certify, "out_dir": out_dir, **_flight(locals())},
+                     {"variant": 1, "seed": 1, "population": 62, "hybrid": False, "polish": False, "certify": False},
+                     "rta",
                      force=force)
     st = RTARunSettings(windows=o["windows"], window_s=o["window_s"], rta0=o["rta0"], window_list=o["window_list"],
                         variant=o["variant"], seed=o["seed"], population=o["population"],
                         generations=o["generations"], hybrid=o.get("hybrid", False),
-                        certify=bool(o.get("certify", False)), checkpoint_every=checkpoint_every,
+                        polish=bool(o.get("polish", False)), certify=bool(o.get("certify", False)),
+                        checkpoint_every=checkpoint_every,
                         resume=resume is not None, max_wall_s=max_wall_s)
     rr = rta_options(scenario_of(o), st, out_dir=o["out_dir"], progress=rich_progress())
     summary, rows = rr.summary, rr.rows
@@ -208,6 +214,10 @@ def _print_rta(summary, rows, variant, seed, out_dir):
         h = summary["hybrid"]
         console.print(f"GA + DP: {h['windows_improved']} window(s) improved by the DP routes, "
                       f"{h['fuel_saved_kg']:,.0f} kg in all ({h['dp_wall_s']:.1f} s)")
+    if summary.get("polish"):
+        p = summary["polish"]
+        console.print(f"local search: {p['windows_improved']} window(s) improved, {p['fuel_saved_kg']:,.1f} kg in all "
+                      f"({p['wall_s']:.1f} s)")
     if summary.get("certificate"):
         c = summary["certificate"]
         gap = "" if c["max_gap_pct"] is None else f", largest gap {c['max_gap_pct']:.3f} %"

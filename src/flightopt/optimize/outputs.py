@@ -31,6 +31,7 @@ def cruise_wind(ctx: SimContext, alt_ft: float) -> tuple[np.ndarray, np.ndarray,
 def write_optimum(out_dir: str, ctx: SimContext, result: object, summary: dict, history: list, baseline_plan: object = None) -> dict:
     """Simulate the optimum with its trajectory and write every output file."""
     from flightopt.report import convergence_plot, profile_plot, route_map
+    from flightopt.report.parallel import both
 
     os.makedirs(out_dir, exist_ok=True)
     plan = result.plan()
@@ -53,15 +54,24 @@ def write_optimum(out_dir: str, ctx: SimContext, result: object, summary: dict, 
         w.writerow(["generation", "best_total_cost_kg", "median_total_cost_kg", "valid_share"])
         for row in history:
             w.writerow([int(row[0]), f"{row[1]:.3f}", f"{row[2]:.3f}", f"{row[3]:.3f}"])
-    if sim.trajectory is not None and len(sim.trajectory["time_s"]):
+    has_track = sim.trajectory is not None and len(sim.trajectory["time_s"])
+    if has_track:
         sim.write_csv(os.path.join(out_dir, "trajectory.csv"), ctx.start_time_s)
-        profile_plot(sim, os.path.join(out_dir, "profile.png"),
-                     f"{ctx.scenario.name}: optimum at CI {summary['ci']:g}")
     la, lo = plan.lateral.latlon(g)
     alts = plan.vertical.cruise_alt_ft
     main_alt = max(set(alts), key=alts.count)
     routes = [("optimum", la, lo, {"color": "tab:red", "lw": 2.2})]
-    route_map(g, routes, os.path.join(out_dir, "map.png"), wind=cruise_wind(ctx, main_alt),
-              title=f"{ctx.scenario.name}: optimum route (CI {summary['ci']:g}), wind at FL{main_alt // 100}")
-    convergence_plot(history, os.path.join(out_dir, "convergence.png"), "GA convergence")
+    wind = cruise_wind(ctx, main_alt)
+
+    def the_map():
+        route_map(g, routes, os.path.join(out_dir, "map.png"), wind=wind,
+                  title=f"{ctx.scenario.name}: optimum route (CI {summary['ci']:g}), wind at FL{main_alt // 100}")
+
+    def the_rest():
+        if has_track:
+            profile_plot(sim, os.path.join(out_dir, "profile.png"),
+                         f"{ctx.scenario.name}: optimum at CI {summary['ci']:g}")
+        convergence_plot(history, os.path.join(out_dir, "convergence.png"), "GA convergence")
+
+    both(the_map, the_rest)                 # the map in a child process: both cores draw
     return summary

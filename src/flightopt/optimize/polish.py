@@ -35,6 +35,7 @@ from flightopt.plan import V_CLIMB_CAS, V_CLIMB_MACH, v_alt, v_descent_cas, v_de
 
 if TYPE_CHECKING:
     from flightopt.optimize.operators import Bounds
+    from flightopt.optimize.windows import Windows
     from flightopt.simulate.context import SimContext
 
 STEPS = (1, 2, 5, 10, 20, 50)  # speed moves [kt or Mach / 1000]
@@ -143,12 +144,44 @@ def neighbours(row: np.ndarray, K: int, bounds: Bounds, alt_lo: int, alt_hi: int
     return arr[np.sort(first)]
 
 
+def _score(r: dict, window: Windows | None) -> np.ndarray:
+    """The objective of simulated plans: total cost, or with ``window`` (one
+    arrival window) the fuel of plans arriving inside it (inf otherwise)."""
+    if window is None:
+        return np.where(r["valid"], r["total_cost_kg"], np.inf)
+    return np.where(r["valid"] & (window.index(r["time_s"]) == 0), r["fuel_kg"], np.inf)
+
+
+def _route(nctx, vert: np.ndarray, ci: float, window: Windows | None) -> tuple[np.ndarray | None, float]:
+    """The DP's route for an encoded vertical row and its objective value."""
+    if window is None:
+        row, tc, _ = hybrid.dp_route(nctx, vert, ci)
+        return row, tc
+    from flightopt.errors import PlanError
+    from flightopt.optimize import dp
+    from flightopt.plan import decode, encode
+
+    v = decode(np.zeros((1, nctx.grid.n_seg + 1), dtype=np.int16), np.asarray(vert)[None, :].astype(np.int32))
+    try:
+        w = dp.solve(nctx, v[0].vertical, windows=window,
+                     bucket_s=float(window.hi[0] - window.lo[0]) / 10.0).windows[0]
+    except PlanError:
+        return None, np.inf
+    if w.plan is None:
+        return None, np.inf
+    return encode([w.plan])[0][0].astype(np.int64), float(w.fuel_kg)
+
+
 def descend(ctx: SimContext, ci: float, lat: np.ndarray, vert: np.ndarray, cost: float, *,
-            deadline: float | None = None, res: PolishResult | None = None) -> PolishResult:
+            deadline: float | None = None, res: PolishResult | None = None, window: Windows | None = None,
+            wide_tier: bool = True) -> PolishResult:
     """Steepest descent from the plan (lat row, vert row) of total cost
     ``cost`` [kg] at ``ci``: the best vertical neighbour while one improves,
     then the DP route for the vertical plan, until neither improves (without
-    the context's ADM: vertical moves only). Counts into ``res`` if given."""
+    the context's ADM: vertical moves only). With ``window`` (a Windows of
+    one window) the objective is the fuel of plans arriving inside it
+    (``cost``: the start plan's fuel). ``wide_tier=False``: the cheap
+    neighbours only. Counts into ``res`` if given."""
     from flightopt.optimize import operators as op
 
     t0 = time.perf_counter()
@@ -171,14 +204,14 @@ def descend(ctx: SimContext, ci: float, lat: np.ndarray, vert: np.ndarray, cost:
             if nb.shape[0]:
                 r = simulate.simulate_many(np.repeat(out.lat[None, :], nb.shape[0], axis=0), nb, nctx, ci=ci)
                 out.evaluations += nb.shape[0]
-                c = np.where(r["valid"], r["total_cost_kg"], np.inf)
+                c = _score(r, window)
                 k = int(np.argmin(c))
                 if c[k] < out.cost - MIN_GAIN_KG:
                     out.vert, out.cost = nb[k].copy(), float(c[k])
                     out.rounds += 1
                     wide = False
                     continue
-            if not wide:                # the cheap tier is stuck: the wide one
+            if not wide and wide_tier:  # the cheap tier is stuck: the wide one
                 wide = True
                 continue
             wide = False
@@ -186,7 +219,7 @@ def descend(ctx: SimContext, ci: float, lat: np.ndarray, vert: np.ndarray, cost:
             if not use_dp or key in routed:
                 break
             routed.add(key)
-            row, tc, _ = hybrid.dp_route(nctx, out.vert, ci)
+            row, tc = _route(nctx, out.vert, ci, window)
             out.dp_routes += 1
             if row is None or not tc < out.cost - MIN_GAIN_KG:
                 break
@@ -285,4 +318,40 @@ def _best_distinct(pool: list, rows: np.ndarray, n: int) -> list:
         out.append((c, k))
         if len(out) == n:
             break
+    return out
+
+
+def polish_windows(ctx: SimContext, res, *, deadline: float | None = None, on_window=None) -> dict:
+    """``rta --polish``: every filled window of an RTA result (in place) gets
+    the steepest descent of :func:`descend` on its fuel, arrivals kept inside
+    the window (the cheap neighbour tier, then the DP's route for the
+    window). Returns {windows_improved, fuel_saved_kg, evaluations,
+    interrupted}."""
+    from flightopt.optimize.windows import Windows
+
+    W = res.windows
+    out = {"windows_improved": 0, "fuel_saved_kg": 0.0, "evaluations": 0, "interrupted": False}
+    t0 = time.perf_counter()
+    for k in np.flatnonzero(res.filled):
+        if deadline is not None and time.perf_counter() > deadline:
+            out["interrupted"] = True
+            break
+        one = Windows(W.lo[k:k + 1], W.hi[k:k + 1], W.lo_closed[k:k + 1], W.hi_closed[k:k + 1])
+        p = descend(ctx, 0.0, res.ts_lat[k], res.ts_vert[k], float(res.ts_fuel[k]), deadline=deadline,
+                    window=one, wide_tier=False)
+        out["evaluations"] += p.evaluations
+        if p.cost < res.ts_fuel[k] - MIN_GAIN_KG:
+            r = simulate.simulate_many(p.lat[None, :], p.vert[None, :], ctx.with_policy("ncfp"), ci=0.0)
+            out["windows_improved"] += 1
+            out["fuel_saved_kg"] += float(res.ts_fuel[k]) - p.cost
+            res.ts_fuel[k], res.ts_time[k] = p.cost, float(r["time_s"][0])
+            res.ts_lat[k] = p.lat.astype(res.ts_lat.dtype)
+            res.ts_vert[k] = p.vert.astype(res.ts_vert.dtype)
+        if p.interrupted:
+            out["interrupted"] = True
+            break
+        if on_window is not None:
+            on_window(int(k))
+    out["fuel_saved_kg"] = round(out["fuel_saved_kg"], 1)
+    out["wall_s"] = round(time.perf_counter() - t0, 3)
     return out

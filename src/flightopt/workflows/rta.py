@@ -26,7 +26,8 @@ if TYPE_CHECKING:
 class RTARunSettings:
     """Windows and search of an RTA run. windows/window_s/rta0 (UTC or
     'auto')/window_list: None = the scenario's; generations None = the
-    variant's; certify: a certificate per window over the space around its
+    variant's; polish: a local search per window after the search
+    (optimize.polish.polish_windows); certify: a certificate per window over the space around its
     plan (optimize.certify_rta); ft0: ft_RTA0 [s] when already known (skips rta0 = auto's GA
     run); checkpoint_every/resume/max_wall_s as for the optimisation."""
 
@@ -39,6 +40,7 @@ class RTARunSettings:
     population: int = 62
     generations: int | None = None
     hybrid: bool = False
+    polish: bool = False
     certify: bool = False
     ft0: float | None = None
     checkpoint_every: int | None = None
@@ -117,6 +119,15 @@ def rta_options(scenario: Scenario, settings: RTARunSettings = RTARunSettings(),
         n_better, saved = hy.refine_windows(ctx, res)
         dp_gain = {"windows_improved": n_better, "fuel_saved_kg": round(saved, 1),
                    "dp_wall_s": round(time.perf_counter() - t_dp, 3)}
+    pol = None
+    if s.polish and not res.interrupted:
+        from flightopt.optimize.polish import polish_windows
+
+        with progress("polish-rta", int(res.filled.sum())) as update:
+            done = []
+            pol = polish_windows(ctx, res, on_window=lambda k: (done.append(k), update(completed=len(done))),
+                                 deadline=None if s.max_wall_s is None else t_wall + s.max_wall_s)
+        res.interrupted = pol["interrupted"]
     cert = None
     if s.certify and not res.interrupted:
         from flightopt.optimize.certify_rta import certify_windows
@@ -138,7 +149,8 @@ def rta_options(scenario: Scenario, settings: RTARunSettings = RTARunSettings(),
                "variant": s.variant, "interrupted": res.interrupted, "aircraft": ctx.aircraft.type,
                "backend": ctx.aircraft.backend, "backend_version": ctx.aircraft.backend_version,
                "reachable_utc": [utc_iso(t0 + res.reach_range[0]), utc_iso(t0 + res.reach_range[1])],
-               "hybrid": dp_gain, **({"certificate": cert} if s.certify else {})}
+               "hybrid": dp_gain, **({"polish": pol} if s.polish else {}),
+               **({"certificate": cert} if s.certify else {})}
     with open(os.path.join(out_dir, "summary.json"), "w") as fh:
         json.dump(summary, fh, indent=2)
     if s.checkpoint_every and not res.interrupted:
