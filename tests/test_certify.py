@@ -151,3 +151,17 @@ def test_rta_polish_keeps_arrivals_inside_and_never_loses_fuel(tmp_path, jet_gri
         assert r["valid"][0] and float(r["fuel_kg"][0]) == pytest.approx(res.ts_fuel[k], abs=1e-9)
         assert res.windows.index(r["time_s"])[0] == k
     assert (tmp_path / "b" / "rta_options.csv").read_bytes() == (tmp_path / "c" / "rta_options.csv").read_bytes()
+
+
+def test_the_ladder_falls_back_to_fixed_levels_at_the_label_limit(tmp_path, jet_grib):  # noqa: F811
+    ctx = simulate.context(_scenario(tmp_path, str(jet_grib), 2, cn="4", eoc=5))
+    row = np.array([310, 840, 33, 35, 840, 850, 840, 840, 290])
+    big = certify.solve(ctx, 30.0, certify.default_space(ctx, row))
+    small = certify.solve(ctx, 30.0, certify.default_space(ctx, row, alt_levels=0))
+    assert big.certified and small.certified and big.best_kg <= small.best_kg + 1e-9
+    limit = (small.stats["labels"] + big.stats["labels"]) // 2          # between the two searches' sizes
+    c, space, stopped = certify.solve_ladder(ctx, 30.0, row, max_labels=limit)
+    assert len(stopped) == 1 and "labels" in stopped[0]["not_certified_because"][0]
+    assert c.certified and c.best_kg == small.best_kg and len(space.sections[0]) == 3
+    c, space, stopped = certify.solve_ladder(ctx, 30.0, row)
+    assert not stopped and c.best_kg == big.best_kg

@@ -159,6 +159,7 @@ class Certificate:
     reasons: list = field(default_factory=list)
     stats: dict = field(default_factory=dict)
     wall_s: float = 0.0
+    aborted: bool = False              # the label limit stopped the search
 
     def summary(self, grid, incumbent_kg: float | None = None, incumbent_in_space: bool | None = None) -> dict:
         lb = self.best_kg if self.certified else None
@@ -257,7 +258,7 @@ def solve(ctx: SimContext, ci: float, space: Space, max_labels: int = MAX_LABELS
     t0 = time.perf_counter()
     f = _search(ctx, ci, space, max_labels)
     out = Certificate(space, float(ci))
-    out.stats, out.reasons = f.stats, f.reasons
+    out.stats, out.reasons, out.aborted = f.stats, f.reasons, f.aborted
     if f.n_fin == 0 or f.aborted:
         if f.n_fin == 0 and not f.aborted:
             out.reasons.append("no valid plan in the space")
@@ -356,6 +357,25 @@ def _plan_of(lab, fin, fpath, gi, side, K, sec_end, climbs, states, finals, desc
     vert[v_final_mach(K)] = finals[int(fin[gi, G_FM])]
     vert[v_descent_mach(K)], vert[v_descent_cas(K)] = descents[int(fin[gi, G_DESC])]
     return offsets, vert
+
+
+LADDER = ({"alt_levels": 1}, {"alt_levels": 0})   # optimize --certify: the default space, then levels fixed
+
+
+def solve_ladder(ctx: SimContext, ci: float, row: np.ndarray, max_labels: int = MAX_LABELS) -> tuple:
+    """``optimize --certify``: the certificate of the largest space of
+    :data:`LADDER` around the encoded vertical row whose search finishes
+    within the label limit: (Certificate, its space, the attempts that
+    stopped at the limit as summary dicts)."""
+    stopped = []
+    for kw in LADDER:
+        space = default_space(ctx, row, **kw)
+        c = solve(ctx, ci, space, max_labels=max_labels)
+        if not c.aborted or kw is LADDER[-1]:
+            return c, space, stopped
+        stopped.append({"space": space.describe(ctx.grid), "not_certified_because": c.reasons,
+                        "labels": c.stats.get("labels", 0), "wall_s": round(c.wall_s, 3)})
+    raise AssertionError("unreachable")
 
 
 def plan_rows(cert: Certificate):

@@ -108,14 +108,14 @@ def optimize(scenario: Scenario, settings: OptimizeSettings = OptimizeSettings()
         from flightopt.optimize import certify
 
         incumbent, row = res.best_cost, res.best_vert.copy()
-        space = certify.default_space(ctx, row)
         with progress("certify", 1, best=incumbent, valid=1.0) as update:
-            c = certify.solve(ctx, ci, space)
+            c, space, stopped = certify.solve_ladder(ctx, ci, row)
             update(completed=1, best=c.best_kg, valid=1.0)
         cert = c.summary(ctx.grid, incumbent_kg=incumbent, incumbent_in_space=space.contains(row))
+        cert["larger_spaces_stopped"] = stopped
         if c.lat is not None and c.best_kg < res.best_cost:
             res.best_lat, res.best_vert, res.best_cost = c.lat, c.vert, c.best_kg
-        res.wall_s += c.wall_s
+        res.wall_s += c.wall_s + sum(a["wall_s"] for a in stopped)
     base = ga.baseline(ctx, ci)
     summary = {"scenario": sc.name, "aircraft": ctx.aircraft.type, "backend": ctx.aircraft.backend,
                "backend_version": ctx.aircraft.backend_version, "ci": ci, "seed": s.seed, "policy": s.policy,
