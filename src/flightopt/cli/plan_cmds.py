@@ -54,12 +54,14 @@ def simulate_cmd(scenario_name, plan_path, policy, ci, out_dir):
     Example: flightopt simulate --scenario demo --plan plan.json --out sim/
     """
     from flightopt.plan import FlightPlan
+    from flightopt.report.parallel import Painter
     from flightopt.workflows.simulate import fly
 
-    sc = load(scenario_name)
-    p = FlightPlan.load(plan_path)
-    s = fly(sc, p, policy=policy, ci=ci)
-    s.write(out_dir)
+    with Painter(workers=1, maps=(False,)) as painter:    # matplotlib imported while the plan is flown
+        sc = load(scenario_name)
+        p = FlightPlan.load(plan_path)
+        s = fly(sc, p, policy=policy, ci=ci)
+        s.write(out_dir, painter)
     r, ctx = s.result, s.ctx
     table = Table(title=f"{sc.name}: {p.route_string(ctx.grid)[:60]}...", show_header=False)
     table.add_row("valid", "yes" if r.valid else f"no: {r.reason}")

@@ -28,50 +28,49 @@ def cruise_wind(ctx: SimContext, alt_ft: float) -> tuple[np.ndarray, np.ndarray,
     return lat2, lon2, u, v
 
 
-def write_optimum(out_dir: str, ctx: SimContext, result: object, summary: dict, history: list, baseline_plan: object = None) -> dict:
-    """Simulate the optimum with its trajectory and write every output file."""
+def write_optimum(out_dir: str, ctx: SimContext, result: object, summary: dict, history: list,
+                  baseline_plan: object = None, painter=None) -> dict:
+    """Simulate the optimum with its trajectory and write every output file.
+    ``painter``: a report.parallel.Painter made before the search (its
+    workers then have their imports done); None: one made here."""
     from flightopt.report import convergence_plot, profile_plot, route_map
-    from flightopt.report.parallel import both
+    from flightopt.report.parallel import Painter
 
     os.makedirs(out_dir, exist_ok=True)
     plan = result.plan()
     sim = simulate.simulate(plan, ctx, trajectory=True, ci=summary["ci"])
     g = ctx.grid
     summary = dict(summary, route=plan.route_string(g), toc=sim.toc, eoc=sim.eoc, tod=sim.tod)
-    with open(os.path.join(out_dir, "summary.json"), "w") as fh:
-        json.dump(summary, fh, indent=2, default=float)
-    with open(os.path.join(out_dir, "plan.json"), "w") as fh:
-        fh.write(plan.to_json())
-    with open(os.path.join(out_dir, "route.geojson"), "w") as fh:
-        json.dump({"type": "FeatureCollection", "features": [
-            plan.to_geojson(g, {"name": "optimum", "total_cost_kg": summary["total_cost_kg"]}),
-            {"type": "Feature", "properties": {"name": "orthodrome"},
-             "geometry": {"type": "LineString",
-                          "coordinates": [[float(x), float(y)] for x, y in zip(g.lon[:, g.side], g.lat[:, g.side])]}},
-        ]}, fh)
-    with open(os.path.join(out_dir, "convergence.csv"), "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["generation", "best_total_cost_kg", "median_total_cost_kg", "valid_share"])
-        for row in history:
-            w.writerow([int(row[0]), f"{row[1]:.3f}", f"{row[2]:.3f}", f"{row[3]:.3f}"])
-    has_track = sim.trajectory is not None and len(sim.trajectory["time_s"])
-    if has_track:
-        sim.write_csv(os.path.join(out_dir, "trajectory.csv"), ctx.start_time_s)
     la, lo = plan.lateral.latlon(g)
     alts = plan.vertical.cruise_alt_ft
     main_alt = max(set(alts), key=alts.count)
-    routes = [("optimum", la, lo, {"color": "tab:red", "lw": 2.2})]
-    wind = cruise_wind(ctx, main_alt)
-
-    def the_map():
-        route_map(g, routes, os.path.join(out_dir, "map.png"), wind=wind,
+    with painter or Painter() as pt:
+        # the plots first, so the workers draw while the files below are written
+        pt.submit(0, route_map, g, [("optimum", la, lo, {"color": "tab:red", "lw": 2.2})],
+                  os.path.join(out_dir, "map.png"), wind=cruise_wind(ctx, main_alt),
                   title=f"{ctx.scenario.name}: optimum route (CI {summary['ci']:g}), wind at FL{main_alt // 100}")
-
-    def the_rest():
+        has_track = sim.trajectory is not None and len(sim.trajectory["time_s"])
         if has_track:
-            profile_plot(sim, os.path.join(out_dir, "profile.png"),
-                         f"{ctx.scenario.name}: optimum at CI {summary['ci']:g}")
-        convergence_plot(history, os.path.join(out_dir, "convergence.png"), "GA convergence")
-
-    both(the_map, the_rest)                 # the map in a child process: both cores draw
+            pt.submit(1, profile_plot, sim, os.path.join(out_dir, "profile.png"),
+                      f"{ctx.scenario.name}: optimum at CI {summary['ci']:g}")
+        pt.submit(1, convergence_plot, history, os.path.join(out_dir, "convergence.png"), "GA convergence")
+        with open(os.path.join(out_dir, "summary.json"), "w") as fh:
+            json.dump(summary, fh, indent=2, default=float)
+        with open(os.path.join(out_dir, "plan.json"), "w") as fh:
+            fh.write(plan.to_json())
+        with open(os.path.join(out_dir, "route.geojson"), "w") as fh:
+            json.dump({"type": "FeatureCollection", "features": [
+                plan.to_geojson(g, {"name": "optimum", "total_cost_kg": summary["total_cost_kg"]}),
+                {"type": "Feature", "properties": {"name": "orthodrome"},
+                 "geometry": {"type": "LineString",
+                              "coordinates": [[float(x), float(y)] for x, y in zip(g.lon[:, g.side],
+                                                                                   g.lat[:, g.side])]}},
+            ]}, fh)
+        with open(os.path.join(out_dir, "convergence.csv"), "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(["generation", "best_total_cost_kg", "median_total_cost_kg", "valid_share"])
+            for row in history:
+                w.writerow([int(row[0]), f"{row[1]:.3f}", f"{row[2]:.3f}", f"{row[3]:.3f}"])
+        if has_track:
+            sim.write_csv(os.path.join(out_dir, "trajectory.csv"), ctx.start_time_s)
     return summary

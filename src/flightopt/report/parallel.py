@@ -1,59 +1,159 @@
-"""Two drawing jobs at once: one in a forked child process, one here.
+"""Plots drawn by forked worker processes that get ready while the search runs.
 
-Matplotlib and cartopy hold the GIL while they draw, so the second core is
-used by a child process (fork: it inherits the loaded modules and data, and
-writes its own file). An exception in the child is sent back and raised
-here, so a failed plot is an error of the command, never a missing file.
-Without fork (or with ``FLIGHTOPT_SERIAL_PLOTS=1``) the jobs run one after
-the other; the files are the same either way.
+Matplotlib and cartopy hold the GIL while they import and draw, and their
+import alone costs about 0.3-0.5 s. A :class:`Painter` forks its workers
+when it is made (before the search): each imports matplotlib (and cartopy
+and the shipped coastlines, when asked) while the parent searches, then
+draws the jobs it is sent (a module-level function and picklable arguments,
+sent through a pipe) and writes its own files. An exception in a worker is
+sent back and raised by :meth:`Painter.close`, so a failed plot is an error
+of the command, never a missing file. Workers ignore Ctrl-C (the parent
+decides: an interrupted search still writes its best plan) and leave when
+the parent closes their pipe.
+
+Without fork (or with ``FLIGHTOPT_SERIAL_PLOTS=1``) the jobs run in the
+parent, one after the other; the files are the same either way.
 """
 
 from __future__ import annotations
 
 import os
 import pickle
+import signal
 import sys
 from typing import Callable
 
 from flightopt.errors import FlightoptError
 
 
-def _serial() -> bool:
+def serial() -> bool:
+    """True when plots are drawn in this process (no fork, or asked)."""
     return not hasattr(os, "fork") or os.environ.get("FLIGHTOPT_SERIAL_PLOTS", "") not in ("", "0")
 
 
-def both(first: Callable[[], None], second: Callable[[], None]) -> None:
-    """Run ``first()`` in a child process while ``second()`` runs here;
-    wait for both; the child's exception (if any) is raised here."""
-    if _serial():
-        first()
-        second()
-        return
-    sys.stdout.flush()
-    sys.stderr.flush()
-    r, w = os.pipe()
-    pid = os.fork()
-    if pid == 0:                                    # the child: draw, report, leave without any cleanup
-        os.close(r)
-        status = 0
-        try:
-            first()
-            msg = b""
-        except BaseException as e:                  # noqa: BLE001 - everything goes back to the parent
-            status = 1
-            try:
-                msg = pickle.dumps(e)
-            except Exception:                       # noqa: BLE001 - an exception that cannot be pickled
-                msg = pickle.dumps(FlightoptError(f"{type(e).__name__}: {e}"))
-        with os.fdopen(w, "wb") as fh:
-            fh.write(msg)
-        os._exit(status)
-    os.close(w)
+def _warm(maps: bool) -> None:
+    """The imports (and, for maps, the coastlines) a worker needs, done early."""
+    from flightopt import report
+
+    report._plt()
+    if maps:
+        report._cartopy()
+        report._natural_earth("physical", "coastline")
+        report._natural_earth("cultural", "admin_0_boundary_lines_land")
+
+
+def _worker(jobs_fd: int, result_fd: int, maps: bool) -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
-        second()
-    finally:
-        with os.fdopen(r, "rb") as fh:
-            data = fh.read()
-        os.waitpid(pid, 0)
-    if data:
-        raise pickle.loads(data)
+        os.nice(19)                 # get ready on the cycles the search leaves idle, not on the search's
+    except OSError:
+        pass
+    error = None
+    try:
+        _warm(maps)
+    except Exception:               # noqa: BLE001 - an import problem shows when the job runs
+        pass
+    with os.fdopen(jobs_fd, "rb") as fh:
+        while True:
+            try:
+                job = pickle.load(fh)
+            except EOFError:        # the parent went away (or gave up): nothing more to draw
+                break
+            if job is None:
+                break
+            fn, args, kwargs = job
+            if error is not None:
+                continue
+            try:
+                fn(*args, **kwargs)
+            except BaseException as e:  # noqa: BLE001 - everything goes back to the parent
+                error = e
+    try:
+        msg = pickle.dumps(error)
+    except Exception:               # noqa: BLE001 - an exception that cannot be pickled
+        msg = pickle.dumps(FlightoptError(f"{type(error).__name__}: {error}"))
+    with os.fdopen(result_fd, "wb") as fh:
+        fh.write(msg)
+
+
+class Painter:
+    """``workers`` forked plotting processes (``maps``: which of them also
+    load cartopy and the coastlines). Use as a context manager; ``submit``
+    jobs, ``close`` waits for them and raises the first worker error."""
+
+    def __init__(self, workers: int = 2, maps: tuple[bool, ...] = (True, False)):
+        self._procs = []                            # (pid, jobs file, result fd)
+        if serial():
+            return
+        sys.stdout.flush()
+        sys.stderr.flush()
+        for q in range(workers):
+            jr, jw = os.pipe()
+            rr, rw = os.pipe()
+            pid = os.fork()
+            if pid == 0:                            # the worker: draw, report, leave without any cleanup
+                os.close(jw)
+                os.close(rr)
+                for _, fh, fd in self._procs:       # the earlier workers' pipe ends are not ours
+                    fh.close()
+                    os.close(fd)
+                status = 0
+                try:
+                    _worker(jr, rw, maps[q] if q < len(maps) else False)
+                except BaseException:               # noqa: BLE001
+                    status = 1
+                os._exit(status)
+            os.close(jr)
+            os.close(rw)
+            self._procs.append((pid, os.fdopen(jw, "wb"), rr))
+
+    def submit(self, worker: int, fn: Callable, *args, **kwargs) -> None:
+        """Draw ``fn(*args, **kwargs)`` in worker ``worker`` (here when serial)."""
+        if not self._procs:
+            fn(*args, **kwargs)
+            return
+        _, fh, _ = self._procs[worker % len(self._procs)]
+        pickle.dump((fn, args, kwargs), fh)
+        fh.flush()
+
+    def close(self) -> None:
+        """Wait for every job; raise the first error a worker met."""
+        errors = []
+        procs, self._procs = self._procs, []
+        for pid, fh, fd in procs:
+            try:
+                pickle.dump(None, fh)
+                fh.close()
+            except OSError:                         # a worker that died: its result says so below
+                pass
+            with os.fdopen(fd, "rb") as rf:
+                data = rf.read()
+            os.waitpid(pid, 0)
+            if not data:
+                errors.append(FlightoptError("a plotting process ended without drawing its plots"))
+            else:
+                e = pickle.loads(data)
+                if e is not None:
+                    errors.append(e)
+        if errors:
+            raise errors[0]
+
+    def abandon(self) -> None:
+        """Stop the workers without waiting for their jobs (on an error)."""
+        procs, self._procs = self._procs, []
+        for pid, fh, fd in procs:
+            try:
+                fh.close()
+            except OSError:
+                pass
+            os.close(fd)
+            os.waitpid(pid, 0)
+
+    def __enter__(self) -> "Painter":
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if exc_type is None:
+            self.close()
+        else:
+            self.abandon()

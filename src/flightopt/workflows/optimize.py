@@ -62,13 +62,14 @@ class OptimizeResult:
     ctx: object
     ga: ga.GAResult
 
-    def write(self, out_dir: str) -> dict:
+    def write(self, out_dir: str, painter=None) -> dict:
         """summary.json, plan.json, route.geojson, convergence.csv/png,
         trajectory.csv, profile.png and map.png; returns the summary with the
-        route and the TOC/EOC/TOD points."""
+        route and the TOC/EOC/TOD points. ``painter``: see
+        optimize.outputs.write_optimum."""
         from flightopt.optimize.outputs import write_optimum
 
-        return write_optimum(out_dir, self.ctx, self.ga, self.summary, self.ga.history)
+        return write_optimum(out_dir, self.ctx, self.ga, self.summary, self.ga.history, painter=painter)
 
 
 def optimize(scenario: Scenario, settings: OptimizeSettings = OptimizeSettings(), *, out_dir: str | None = None,
@@ -79,15 +80,31 @@ def optimize(scenario: Scenario, settings: OptimizeSettings = OptimizeSettings()
     written there (and checkpoints, if asked); the returned summary then also
     holds the route and the TOC/EOC/TOD points. ``weather``: an already
     loaded forecast (a WeatherGrid) instead of the scenario's files."""
-    from flightopt import checkpoint as ckpt
     from flightopt import simulate as sim
 
     sc = scenario
     s = settings
-    ci = sc.cost.ci if s.ci is None else s.ci
-    gs = ga_settings(s.population, s.generations, s.policy, s.hybrid)
     ctx = sim.context(sc, policy=s.policy, weather=weather)
     deadline = None if s.max_wall_s is None else time.perf_counter() + s.max_wall_s
+    painter = None
+    if out_dir is not None:             # plotting workers import matplotlib/cartopy while the search runs
+        from flightopt.report.parallel import Painter
+
+        painter = Painter()
+    try:
+        return _optimize(sc, s, ctx, deadline, out_dir, progress, painter)
+    except BaseException:
+        if painter is not None:
+            painter.abandon()
+        raise
+
+
+def _optimize(sc, s: OptimizeSettings, ctx, deadline, out_dir, progress, painter) -> OptimizeResult:
+    from flightopt import checkpoint as ckpt
+    from flightopt import simulate as sim
+
+    ci = sc.cost.ci if s.ci is None else s.ci
+    gs = ga_settings(s.population, s.generations, s.policy, s.hybrid)
     with progress("ga", s.generations, best=float("nan"), valid=0.0) as update:
         res = ga.run(ctx, ci, gs, seed=s.seed,
                      progress=lambda g, b, v: update(completed=g, best=b, valid=v),
@@ -135,7 +152,7 @@ def optimize(scenario: Scenario, settings: OptimizeSettings = OptimizeSettings()
         summary["improvement_pct"] = None
     out = OptimizeResult(summary, plan, ctx, res)
     if out_dir is not None:
-        out = OptimizeResult(out.write(out_dir), plan, ctx, res)
+        out = OptimizeResult(out.write(out_dir, painter), plan, ctx, res)
         if s.checkpoint_every and not res.interrupted:
             ckpt.remove(out_dir)           # finished: nothing to resume
     return out

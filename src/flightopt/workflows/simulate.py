@@ -39,20 +39,25 @@ class SimulateResult:
     ctx: object
     policy: str
 
-    def write(self, out_dir: str) -> None:
-        """summary.json, trajectory.csv, profile.png (and the corrected plan.json under CFP)."""
+    def write(self, out_dir: str, painter=None) -> None:
+        """summary.json, trajectory.csv, profile.png (and the corrected plan.json
+        under CFP). ``painter``: a report.parallel.Painter to draw with (None:
+        drawn here)."""
         from flightopt.report import profile_plot
 
         r, ctx = self.result, self.ctx
         os.makedirs(out_dir, exist_ok=True)
+        if r.trajectory is not None and len(r.trajectory["time_s"]):
+            title = f"{ctx.scenario.name}: {'valid' if r.valid else 'INVALID: ' + r.reason}"
+            if painter is None:
+                profile_plot(r, os.path.join(out_dir, "profile.png"), title)
+            else:
+                painter.submit(0, profile_plot, r, os.path.join(out_dir, "profile.png"), title)
+            r.write_csv(os.path.join(out_dir, "trajectory.csv"), ctx.start_time_s)
         write_json(os.path.join(out_dir, "summary.json"), self.summary)
         if self.policy == "cfp":
             with open(os.path.join(out_dir, "plan.json"), "w") as fh:
                 fh.write(r.plan.to_json())
-        if r.trajectory is not None and len(r.trajectory["time_s"]):
-            r.write_csv(os.path.join(out_dir, "trajectory.csv"), ctx.start_time_s)
-            profile_plot(r, os.path.join(out_dir, "profile.png"),
-                         f"{ctx.scenario.name}: {'valid' if r.valid else 'INVALID: ' + r.reason}")
 
 
 def fly(scenario: Scenario, plan: FlightPlan, *, policy: str = "ncfp", ci: float | None = None) -> SimulateResult:
