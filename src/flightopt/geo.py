@@ -6,6 +6,7 @@ Angles in degrees (azimuths clockwise from true north), distances in metres.
 
 from __future__ import annotations
 
+import math
 from functools import lru_cache
 
 import numpy as np
@@ -62,3 +63,43 @@ def waypoint_code(lat: float, lon: float) -> str:
     lo = round(abs(((lon + 180.0) % 360.0) - 180.0) * 60.0)
     return (f"{la // 60:02d}{la % 60:02d}{'N' if lat >= 0 else 'S'}"
             f"{lo // 60:03d}{lo % 60:02d}{'E' if ((lon + 180.0) % 360.0) - 180.0 >= 0 else 'W'}")
+
+
+# ---------------------------------------------------------------- GeoJSON geometry (RFC 7946)
+def _split_antimeridian(coords: list[list[float]]) -> list[list[list[float]]]:
+    """Continuous-longitude points as parts with longitudes in [-180, 180],
+    split where the line crosses the antimeridian (the crossing point
+    interpolated and put at the end of one part and the start of the next)."""
+    parts = [[]]
+    for k, c in enumerate(coords):
+        if k:
+            a, b = coords[k - 1], c
+            wa, wb = math.floor((a[0] + 180.0) / 360.0), math.floor((b[0] + 180.0) / 360.0)
+            if wa != wb:
+                edge = 360.0 * max(wa, wb) - 180.0           # the crossed meridian, continuous
+                f = (edge - a[0]) / (b[0] - a[0])
+                mid = [a[q] + f * (b[q] - a[q]) for q in range(len(a))]
+                s = 1.0 if b[0] > a[0] else -1.0
+                parts[-1].append(_norm([edge] + mid[1:], 180.0 * s))
+                parts.append([_norm([edge] + mid[1:], -180.0 * s)])
+        parts[-1].append(_norm(c))
+    return [p for p in parts if len(p) >= 2]
+
+
+def _norm(c: list[float], lon: float | None = None) -> list[float]:
+    x = ((c[0] + 180.0) % 360.0) - 180.0 if lon is None else lon
+    if lon is None and x == -180.0 and c[0] > 0:
+        x = 180.0
+    return [round(x, 6)] + [round(float(q), 6) if k == 0 else round(float(q), 1) for k, q in enumerate(c[1:])]
+
+
+def line_geometry(lat, lon, alt_m=None) -> dict:
+    """An RFC 7946 LineString (or MultiLineString across the antimeridian) of
+    points (deg; altitude [m] as the third coordinate when given)."""
+    lon_c = np.unwrap(np.asarray(lon, dtype=float), period=360.0)
+    pts = [[float(x), float(y)] + ([float(z)] if alt_m is not None else [])
+           for x, y, z in zip(lon_c, lat, alt_m if alt_m is not None else np.zeros(len(lon_c)))]
+    parts = _split_antimeridian(pts)
+    if len(parts) == 1:
+        return {"type": "LineString", "coordinates": parts[0]}
+    return {"type": "MultiLineString", "coordinates": parts}

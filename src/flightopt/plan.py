@@ -196,11 +196,12 @@ class FlightPlan:
         return " ".join(geo.waypoint_code(a, b) for a, b in zip(lat, lon))
 
     def to_geojson(self, grid, properties: dict | None = None) -> dict:
-        """GeoJSON Feature: the route through every along-track node as a LineString."""
+        """GeoJSON Feature (RFC 7946): the route through every along-track node
+        as a LineString, longitudes in [-180, 180], split into a
+        MultiLineString where it crosses the antimeridian."""
         lat, lon = self.lateral.latlon(grid)
         return {"type": "Feature", "properties": dict(properties or {}, route=self.route_string(grid)),
-                "geometry": {"type": "LineString",
-                             "coordinates": [[float(x), float(y)] for x, y in zip(lon, lat)]}}
+                "geometry": geo.line_geometry(lat, lon)}
 
 
 # ---------------------------------------------------------------- batch encoding

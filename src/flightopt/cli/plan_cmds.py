@@ -72,4 +72,4 @@ def simulate_cmd(scenario_name, plan_path, policy, ci, out_dir):
         for k in ("toc", "eoc", "tod"):
             table.add_row(k.upper(), f"{r.__dict__[k]['dist_nm']:,.1f} NM at {r.__dict__[k]['time_utc']}")
     console.print(table)
-    console.print(f"wrote {out_dir}/summary.json, trajectory.csv, profile.png")
+    console.print(f"wrote {out_dir}/summary.json, trajectory.csv, navlog.csv, profile.png")

@@ -1,5 +1,5 @@
 """Write an optimisation's results: summary.json, plan.json, trajectory.csv,
-route.geojson, convergence.csv, map.png, profile.png."""
+navlog.csv, route.geojson, convergence.csv, map.png, profile.png."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from flightopt import atmosphere as isa
-from flightopt import simulate
+from flightopt import geo, navlog, simulate
 from flightopt.units import FT
 
 if TYPE_CHECKING:
@@ -40,7 +40,9 @@ def write_optimum(out_dir: str, ctx: SimContext, result: object, summary: dict, 
     plan = result.plan()
     sim = simulate.simulate(plan, ctx, trajectory=True, ci=summary["ci"])
     g = ctx.grid
-    summary = dict(summary, route=plan.route_string(g), toc=sim.toc, eoc=sim.eoc, tod=sim.tod)
+    summary = dict(summary, route=plan.route_string(g), atc_route=navlog.atc_route(plan, g, ctx.scenario),
+                   toc=sim.toc, eoc=sim.eoc, tod=sim.tod)
+    rows = navlog.navlog(sim, plan, ctx) if sim.valid else []
     la, lo = plan.lateral.latlon(g)
     alts = plan.vertical.cruise_alt_ft
     main_alt = max(set(alts), key=alts.count)
@@ -58,14 +60,14 @@ def write_optimum(out_dir: str, ctx: SimContext, result: object, summary: dict, 
             json.dump(summary, fh, indent=2, default=float)
         with open(os.path.join(out_dir, "plan.json"), "w") as fh:
             fh.write(plan.to_json())
+        props = {"name": "optimum", "total_cost_kg": summary["total_cost_kg"]}
+        route = (navlog.route_features(sim, plan, ctx, rows, props) if rows else [plan.to_geojson(g, props)])
         with open(os.path.join(out_dir, "route.geojson"), "w") as fh:
-            json.dump({"type": "FeatureCollection", "features": [
-                plan.to_geojson(g, {"name": "optimum", "total_cost_kg": summary["total_cost_kg"]}),
+            json.dump({"type": "FeatureCollection", "features": route + [
                 {"type": "Feature", "properties": {"name": "orthodrome"},
-                 "geometry": {"type": "LineString",
-                              "coordinates": [[float(x), float(y)] for x, y in zip(g.lon[:, g.side],
-                                                                                   g.lat[:, g.side])]}},
-            ]}, fh)
+                 "geometry": geo.line_geometry(g.lat[:, g.side], g.lon[:, g.side])}]}, fh)
+        if rows:
+            navlog.write_csv(os.path.join(out_dir, "navlog.csv"), rows)
         with open(os.path.join(out_dir, "convergence.csv"), "w", newline="") as fh:
             w = csv.writer(fh)
             w.writerow(["generation", "best_total_cost_kg", "median_total_cost_kg", "valid_share"])

@@ -89,8 +89,11 @@ def write_json(path: str, data: Any) -> None:
 
 def write_windows(out_dir: str, ctx: SimContext, W: Windows, plans: list, fuel: npt.ArrayLike, time_s: npt.ArrayLike,
                   status: list[str]) -> list[dict]:
-    """rta_options.csv and plans/ (plan JSON and route GeoJSON per filled
-    window) for windows ``W`` (flight-time bounds [s]); returns the rows."""
+    """rta_options.csv (with each plan's ATC route) and plans/ (plan JSON,
+    route GeoJSON with the navlog's waypoints, navlog.csv per filled window)
+    for windows ``W`` (flight-time bounds [s]); returns the rows."""
+    from flightopt import navlog, simulate
+
     os.makedirs(os.path.join(out_dir, "plans"), exist_ok=True)
     t0 = ctx.scenario.start.time_s
     ci = ctx.scenario.cost.ci
@@ -101,15 +104,22 @@ def write_windows(out_dir: str, ctx: SimContext, W: Windows, plans: list, fuel: 
             name = f"plans/window_{k:03d}"
             with open(os.path.join(out_dir, name + ".plan.json"), "w") as fh:
                 fh.write(plans[k].to_json())
+            props = {"window": k, "fuel_kg": float(fuel[k])}
+            sim = simulate.simulate(plans[k], ctx, trajectory=True)
+            nav = navlog.navlog(sim, plans[k], ctx) if sim.valid else []
+            feats = navlog.route_features(sim, plans[k], ctx, nav, props) if nav else [plans[k].to_geojson(ctx.grid,
+                                                                                                           props)]
             with open(os.path.join(out_dir, name + ".route.geojson"), "w") as fh:
-                json.dump(plans[k].to_geojson(ctx.grid, {"window": k, "fuel_kg": float(fuel[k])}), fh)
+                json.dump({"type": "FeatureCollection", "features": feats}, fh)
+            if nav:
+                navlog.write_csv(os.path.join(out_dir, name + ".navlog.csv"), nav)
             row.update(status=status[k], fuel_kg=round(float(fuel[k]), 1),
                        flight_time_s=round(float(time_s[k]), 1), arrival_utc=utc_iso(t0 + time_s[k]),
                        total_cost_kg=round(float(total_cost(fuel[k], time_s[k], ci)), 1),
-                       plan_file=name + ".plan.json")
+                       plan_file=name + ".plan.json", atc_route=navlog.atc_route(plans[k], ctx.grid, ctx.scenario))
         else:
             row.update(status=status[k], fuel_kg="", flight_time_s="", arrival_utc="", total_cost_kg="",
-                       plan_file="")
+                       plan_file="", atc_route="")
         rows.append(row)
     write_csv(os.path.join(out_dir, "rta_options.csv"), rows)
     return rows
@@ -117,7 +127,7 @@ def write_windows(out_dir: str, ctx: SimContext, W: Windows, plans: list, fuel: 
 
 #: what optimize, rta and dp write into their output folder (``--force`` replaces these, and only these)
 OUTPUT_NAMES = frozenset({"run.json", "checkpoint.npz", "summary.json", "plan.json", "trajectory.csv", "route.geojson",
-                          "convergence.csv", "convergence.png", "map.png", "profile.png", "rta_options.csv",
+                          "convergence.csv", "convergence.png", "map.png", "profile.png", "rta_options.csv", "navlog.csv",
                           "objective_space.png", "evolution.png", "dp.json", "plans"})
 
 

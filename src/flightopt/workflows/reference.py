@@ -43,8 +43,9 @@ class ReferenceSettings:
 def compare(track_file: str, settings: ReferenceSettings = ReferenceSettings(), *, out_dir: str,
             progress: ProgressFactory = no_progress) -> dict:
     """Reference plan of a recorded track vs the optimum; writes
-    reference_plan.json, optimized_plan.json, comparison.json/.md, map.png
-    and profile.png into ``out_dir`` and returns the comparison."""
+    reference_plan.json, optimized_plan.json, optimized_navlog.csv,
+    comparison.json/.md, map.png and profile.png into ``out_dir`` and
+    returns the comparison."""
     from flightopt import geo, tracks
     from flightopt.optimize import reference as R
     from flightopt.optimize.outputs import cruise_wind
@@ -89,6 +90,12 @@ def compare(track_file: str, settings: ReferenceSettings = ReferenceSettings(), 
     write_json(os.path.join(out_dir, "reference_plan.json"), R.route_json(route, ref.plan, sc, ref.result, ci))
     with open(os.path.join(out_dir, "optimized_plan.json"), "w") as fh:
         fh.write(res.plan().to_json())
+    from flightopt import navlog, simulate
+
+    flown = simulate.simulate(res.plan(), ctx, trajectory=True, ci=ci)
+    comp["optimized"]["atc_route"] = navlog.atc_route(res.plan(), ctx.grid, sc)
+    if flown.valid:
+        navlog.write_csv(os.path.join(out_dir, "optimized_navlog.csv"), navlog.navlog(flown, res.plan(), ctx))
     write_json(os.path.join(out_dir, "comparison.json"), comp)
     fmt_t = hours_minutes
     md = [f"# {comp['track']}: reference plan vs optimum (CI {ci:g})", "",

@@ -40,8 +40,8 @@ class SimulateResult:
     policy: str
 
     def write(self, out_dir: str, painter=None) -> None:
-        """summary.json, trajectory.csv, profile.png (and the corrected plan.json
-        under CFP). ``painter``: a report.parallel.Painter to draw with (None:
+        """summary.json, trajectory.csv, navlog.csv (a valid plan), profile.png
+        (and the corrected plan.json under CFP). ``painter``: a report.parallel.Painter to draw with (None:
         drawn here)."""
         from flightopt.report import profile_plot
 
@@ -54,6 +54,10 @@ class SimulateResult:
             else:
                 painter.submit(0, profile_plot, r, os.path.join(out_dir, "profile.png"), title)
             r.write_csv(os.path.join(out_dir, "trajectory.csv"), ctx.start_time_s)
+        if r.valid and r.trajectory is not None:
+            from flightopt import navlog
+
+            navlog.write_csv(os.path.join(out_dir, "navlog.csv"), navlog.navlog(r, r.plan, ctx))
         write_json(os.path.join(out_dir, "summary.json"), self.summary)
         if self.policy == "cfp":
             with open(os.path.join(out_dir, "plan.json"), "w") as fh:
@@ -69,7 +73,10 @@ def fly(scenario: Scenario, plan: FlightPlan, *, policy: str = "ncfp", ci: float
     ctx = sim.context(sc, policy=policy, ci=ci)
     r = sim.simulate(plan, ctx, trajectory=True)
     summary = r.summary()
+    from flightopt.navlog import atc_route
+
     summary.update({"scenario": sc.name, "policy": policy, "route": r.plan.route_string(ctx.grid),
+                    "atc_route": atc_route(r.plan, ctx.grid, sc),
                     "aircraft": ctx.aircraft.type, "backend": ctx.aircraft.backend,
                     "backend_version": ctx.aircraft.backend_version, "start_mass_kg": ctx.mass_kg,
                     "fuel_on_board_kg": ctx.fuel_kg})
