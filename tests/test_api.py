@@ -32,6 +32,9 @@ def test_plan_flight_returns_plan_summary_and_trajectory(result, tmp_path):
     assert (np.diff(tr["mass"]) <= 0).all() and 200 < tr["air_temperature"].min() < tr["air_temperature"].max() < 300
     gj = result.to_geojson()
     assert gj["geometry"]["type"] == "LineString" and gj["properties"]["total_cost_kg"] == s["total_cost_kg"]
+    nav = result.navlog
+    assert list(nav.columns)[:4] == ["waypoint", "lat", "lon", "fl"] and nav["fuel_used_kg"].iloc[-1] > 0
+    assert s["atc_route"].split()[1] == nav["waypoint"].iloc[0]
     result.write(str(tmp_path))
     assert json.loads((tmp_path / "summary.json").read_text())["total_cost_kg"] == pytest.approx(s["total_cost_kg"])
 

@@ -142,3 +142,12 @@ def test_commands_write_navlog_and_atc_route(tmp_path):
     assert len(points) == len(rows) and points[0]["properties"]["waypoint"] == rows[0]["waypoint"]
     line = fc["features"][0]["geometry"]
     assert line["type"] == "LineString" and len(line["coordinates"][0]) == 3
+
+
+def test_text_table_and_the_api_frame(tmp_path, flown):
+    ctx, plan, sim, rows = flown
+    text = navlog.text_table(rows).splitlines()
+    assert len(text) == len(rows) + 1 and text[0].split()[:3] == ["WAYPOINT", "FL", "WIND"]
+    assert text[1].split()[0] == rows[0]["waypoint"] and text[-1].split()[-1] == f"{rows[-1]['mass_kg']:.0f}"
+    navlog.write_csv(str(tmp_path / "navlog.csv"), rows)
+    assert (tmp_path / "navlog.txt").read_text().splitlines() == text

@@ -95,13 +95,16 @@ def trajectory_frame(result: SimResult, ctx: SimContext) -> pd.DataFrame:
 
 @dataclass(frozen=True)
 class FlightResult:
-    """The optimum of one flight: ``plan``, ``summary`` (dict, as summary.json),
-    ``trajectory`` (DataFrame, see :func:`trajectory_frame`)."""
+    """The optimum of one flight: ``plan``, ``summary`` (dict, as summary.json,
+    with ``atc_route``), ``trajectory`` (DataFrame, see
+    :func:`trajectory_frame`) and ``navlog`` (DataFrame, one row per
+    waypoint, the columns of navlog.csv)."""
 
     plan: FlightPlan
     summary: dict
     trajectory: object
     _opt: object
+    navlog: object = None
 
     def to_geojson(self) -> dict:
         """The route as an RFC 7946 Feature (LineString, lon/lat) with the totals."""
@@ -123,9 +126,16 @@ def plan_flight(aircraft: str, origin: str, destination: str, departure: str, ma
 
     sc, wx = flight_scenario(aircraft, origin, destination, departure, mass_kg, fuel_kg, ci, weather, template)
     opt = optimize(sc, OptimizeSettings(ci=ci, seed=seed, **options), weather=wx)
+    import pandas as pd
+
+    from flightopt import navlog
+
     r = sim.simulate(opt.plan, opt.ctx, trajectory=True, ci=ci)
-    summary = dict(opt.summary, route=opt.plan.route_string(opt.ctx.grid), toc=r.toc, eoc=r.eoc, tod=r.tod)
-    return FlightResult(opt.plan, summary, trajectory_frame(r, opt.ctx), opt)
+    summary = dict(opt.summary, route=opt.plan.route_string(opt.ctx.grid),
+                   atc_route=navlog.atc_route(opt.plan, opt.ctx.grid, opt.ctx.scenario), toc=r.toc, eoc=r.eoc,
+                   tod=r.tod)
+    nav = pd.DataFrame(navlog.navlog(r, opt.plan, opt.ctx) if r.valid else [], columns=navlog.COLUMNS)
+    return FlightResult(opt.plan, summary, trajectory_frame(r, opt.ctx), opt, nav)
 
 
 @dataclass(frozen=True)

@@ -115,11 +115,33 @@ def navlog(sim: SimResult, plan: FlightPlan, ctx: SimContext) -> list[dict]:
 
 
 def write_csv(path: str, rows: list[dict]) -> None:
-    """navlog.csv with the :data:`COLUMNS`."""
+    """navlog.csv with the :data:`COLUMNS`, and beside it navlog.txt, the
+    same as a fixed-width table (:func:`text_table`)."""
     with open(path, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=COLUMNS)
         w.writeheader()
         w.writerows(rows)
+    with open(path[:-4] + ".txt" if path.endswith(".csv") else path + ".txt", "w") as fh:
+        fh.write(text_table(rows))
+
+
+_TEXT = [("WAYPOINT", "waypoint", "{:<11}"), ("FL", "fl", "{:>3}"), ("WIND", "wind", "{:>7}"),
+         ("OAT", "oat_c", "{:>5.0f}"), ("ISA", "isa_dev_c", "{:>4.0f}"), ("TAS", "tas_kt", "{:>4.0f}"),
+         ("GS", "gs_kt", "{:>4.0f}"), ("MACH", "mach", "{:>5.3f}"), ("LEG", "leg_nm", "{:>6.1f}"),
+         ("TIME", "leg_min", "{:>5.1f}"), ("ETO", "eto", "{:>5}"), ("USED", "fuel_used_kg", "{:>7.0f}"),
+         ("REM", "fuel_rem_kg", "{:>7.0f}"), ("MASS", "mass_kg", "{:>7.0f}")]
+
+
+def text_table(rows: list[dict]) -> str:
+    """The navigation log as a fixed-width text table (wind ddd/sss: from
+    direction deg true / kt; OAT, ISA deviation deg C; TAS, GS kt; leg NM and
+    min; ETO hh:mm UTC; fuel used, remaining and mass kg)."""
+    lines = [" ".join(f"{h:>{len(f.format(0) if k not in ('waypoint', 'wind', 'eto') else f.format('x'))}}"
+                      if k != "waypoint" else f"{h:<11}" for h, k, f in _TEXT)]
+    for r in rows:
+        vals = dict(r, wind=f"{r['wind_dir_deg']:03d}/{int(round(r['wind_kt'])):03d}", eto=r["eto_utc"][11:16])
+        lines.append(" ".join(f.format(vals[k]) for _, k, f in _TEXT))
+    return "\n".join(lines) + "\n"
 
 
 # ---------------------------------------------------------------- ATC route (ICAO FPL item 15)
