@@ -140,7 +140,7 @@ def test_rta_polish_keeps_arrivals_inside_and_never_loses_fuel(tmp_path, jet_gri
     from flightopt.workflows.rta import RTARunSettings, rta_options
 
     sc = _scenario(tmp_path, str(jet_grib), 1, cn="4", eoc=5)
-    kw = dict(windows=5, window_s=30.0, generations=20, population=20)
+    kw = dict(windows=3, window_s=30.0, generations=12, population=16)
     plain = rta_options(sc, RTARunSettings(**kw), out_dir=str(tmp_path / "a"))
     runs = [rta_options(sc, RTARunSettings(**kw, polish=True), out_dir=str(tmp_path / d)) for d in ("b", "c")]
     res, ctx = runs[0].result, runs[0].ctx

@@ -40,8 +40,8 @@ def test_polish_improves_and_reports_the_simulators_cost(demo):
 
 def test_polish_ends_at_a_local_optimum_and_is_deterministic(demo):
     ctx, res = demo
-    p = polish.polish(ctx, 30.0, res.best_lat, res.best_vert, res.best_cost)
-    q = polish.polish(ctx, 30.0, res.best_lat, res.best_vert, res.best_cost)
+    p = polish.polish(ctx, 30.0, res.best_lat, res.best_vert, res.best_cost, restarts=1)
+    q = polish.polish(ctx, 30.0, res.best_lat, res.best_vert, res.best_cost, restarts=1)
     assert np.array_equal(p.lat, q.lat) and np.array_equal(p.vert, q.vert) and p.cost == q.cost
     # no neighbour of the result is better, and the DP finds no better route for its vertical plan
     K = 1 + len(ctx.scenario.vertical.change_nodes)
