@@ -370,3 +370,54 @@ def test_an_output_folder_never_mixes_two_runs(tmp_path):
     r = run("optimize", "--scenario", "demo", "--generations", 5, "--out", out, "--force")
     assert r.exit_code == 2 and "also holds notes.txt" in r.stderr
     assert (out / "notes.txt").read_text() == "mine" and (out / "rta_options.csv").exists()
+
+
+def test_killed_before_the_first_checkpoint_resumes_from_the_start(tmp_path):
+    """A run killed before it wrote any checkpoint is resumed from run.json's options to the same result; a
+    finished run has nothing to resume."""
+    args = ["optimize", "--scenario", "demo", "--generations", 20, "--seed", 4, "--checkpoint-every", 10]
+    full, cut = tmp_path / "full", tmp_path / "cut"
+    assert run(*args, "--out", full).exit_code == 0
+    assert run(*args, "--out", cut).exit_code == 0
+    for f in ("checkpoint.npz", "summary.json", "plan.json"):   # as if killed right after run.json was written
+        (cut / f).unlink(missing_ok=True)
+    r = run("optimize", "--resume", cut)
+    assert r.exit_code == 0, r.output
+    _same_files(full, cut, ["plan.json", "convergence.csv", "trajectory.csv", "navlog.csv"])
+    r = run("optimize", "--resume", full)
+    assert r.exit_code == 2 and "that run finished" in r.output
+
+
+def test_max_wall_s_zero_keeps_a_checkpoint_that_resumes_byte_identical(tmp_path):
+    full, cut = tmp_path / "full", tmp_path / "cut"
+    args = ["optimize", "--scenario", "demo", "--generations", 30, "--seed", 5, "--checkpoint-every", 1000]
+    assert run(*args, "--out", full).exit_code == 0
+    r = run(*args, "--max-wall-s", 0, "--out", cut)
+    assert r.exit_code == 0 and "interrupted" in r.output and (cut / "checkpoint.npz").exists()
+    assert _next_gen(cut) >= 1
+    r = run("optimize", "--resume", cut)
+    assert r.exit_code == 0, r.output
+    _same_files(full, cut, ["plan.json", "convergence.csv", "trajectory.csv"])
+    for d in (full, cut):
+        assert not (d / "checkpoint.npz").exists()
+
+
+def test_ctrl_c_in_the_rta0_phase_stops_the_run(tmp_path, monkeypatch):
+    """Ctrl-C while `rta` finds RTA0 (rta0 = auto) or the reachable range stops the command; it does not go on
+    with a cut-short answer."""
+    from flightopt.optimize import ga
+
+    real = ga.run
+    calls = []
+
+    def interrupted_first(*a, **k):
+        r = real(*a, **k)
+        calls.append(1)
+        if len(calls) == 1:
+            r.interrupted = True          # as if Ctrl-C hit the first GA run
+        return r
+
+    monkeypatch.setattr(ga, "run", interrupted_first)
+    r = run("rta", "--scenario", "demo", "--windows", 3, "--generations", 5, "--rta0", "auto", "--out", tmp_path / "r")
+    assert r.exit_code == 130 and "interrupted" in r.output
+    assert not (tmp_path / "r" / "rta_options.csv").exists() and len(calls) == 1

@@ -74,6 +74,11 @@ def load(directory: str, kind: str, fp: str | None = None) -> tuple[dict, dict]:
     return arrays, meta
 
 
+def exists(directory: str | None) -> bool:
+    """True when DIR holds a checkpoint (readable or not)."""
+    return bool(directory) and os.path.exists(os.path.join(directory, NAME))
+
+
 def remove(directory: str) -> None:
     path = os.path.join(directory, NAME)
     if os.path.exists(path):

@@ -176,7 +176,7 @@ def run(ctx: SimContext, ci: float, settings: GASettings = GASettings(), seed: i
     fixed = settings.fixed_alts
     fp = fingerprint(ctx, ci, settings, seed) if checkpoint_dir else None
     start = 0
-    if resume:
+    if resume and ckpt.exists(checkpoint_dir):   # without one (killed before the first): from the start, same result
         arr, meta = ckpt.load(checkpoint_dir, "ga", fp)
         lat, vert, cost, valid = arr["lat"], arr["vert"], arr["cost"], arr["valid"]
         res = GAResult(best_lat=arr["best_lat"], best_vert=arr["best_vert"], best_cost=float(meta["best_cost"]),
@@ -192,10 +192,21 @@ def run(ctx: SimContext, ci: float, settings: GASettings = GASettings(), seed: i
         res = GAResult(best_lat=lat[0], best_vert=vert[0], best_cost=np.inf, best_valid=False)
     interrupted = False
     gen = start
+
+    def save(next_gen: int) -> None:
+        ckpt.save(checkpoint_dir, "ga", fp,
+                  {"lat": lat, "vert": vert, "cost": cost, "valid": valid, "best_lat": res.best_lat,
+                   "best_vert": res.best_vert, "history": np.array(res.history, dtype=np.float64)},
+                  {"next_gen": next_gen, "best_cost": res.best_cost, "best_valid": res.best_valid,
+                   "rng": rng.bit_generator.state, "evaluations": prob.evaluations,
+                   "wall_s": time.perf_counter() - t0})
+
     try:
         for gen in range(start, settings.generations + 1):
             if deadline is not None and time.perf_counter() > deadline and gen > start:
                 interrupted = True
+                if checkpoint_dir:      # between generations the state is whole: --resume goes on from here
+                    save(gen)
                 break
             order = np.argsort(cost, kind="stable")
             lat, vert, cost, valid = lat[order], vert[order], cost[order], valid[order]
@@ -245,12 +256,7 @@ def run(ctx: SimContext, ci: float, settings: GASettings = GASettings(), seed: i
             cost = np.concatenate([cost[:e], c_new])
             valid = np.concatenate([valid[:e], v_new])
             if checkpoint_dir and (gen + 1) % checkpoint_every == 0 and gen + 1 <= settings.generations:
-                ckpt.save(checkpoint_dir, "ga", fp,
-                          {"lat": lat, "vert": vert, "cost": cost, "valid": valid, "best_lat": res.best_lat,
-                           "best_vert": res.best_vert, "history": np.array(res.history, dtype=np.float64)},
-                          {"next_gen": gen + 1, "best_cost": res.best_cost, "best_valid": res.best_valid,
-                           "rng": rng.bit_generator.state, "evaluations": prob.evaluations,
-                           "wall_s": time.perf_counter() - t0})
+                save(gen + 1)
         if settings.hybrid:
             row, v_row, tc = hybrid.refine_population(prob.ctx, ci, lat, vert, cost)
             if tc < res.best_cost:

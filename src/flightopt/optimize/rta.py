@@ -95,6 +95,8 @@ def reachable_range(ctx: SimContext, seed: int = 1, generations: int = 100) -> t
     out = []
     for ci in (999.0, -999.0):
         r = ga.run(ctx, ci, ga.GASettings(generations=generations), seed=seed)
+        if r.interrupted:               # Ctrl-C: a cut-short search is no range; the command stops
+            raise KeyboardInterrupt
         if not r.best_valid:
             raise FlightoptError("no valid plan found for the reachability search")
         out.append(simulate.simulate(r.plan(), ctx, ci=0.0).time_s)
@@ -229,7 +231,7 @@ def run(ctx: SimContext, windows: Windows, ft0: float, settings: RTASettings = R
         return win
 
     start = 1
-    if resume:
+    if resume and ckpt.exists(checkpoint_dir):   # without one (killed before the first): from the start, same result
         arr, meta = ckpt.load(checkpoint_dir, "rta", fp)
         lat, vert, fuel, ft, valid, win = (arr[k] for k in ("lat", "vert", "fuel", "ft", "valid", "win"))
         ts_fuel[:], ts_time[:], ts_lat[:], ts_vert[:], first[:] = (arr[k] for k in ("ts_fuel", "ts_time", "ts_lat",
@@ -245,10 +247,24 @@ def run(ctx: SimContext, windows: Windows, ft0: float, settings: RTASettings = R
         fuel, ft, valid, vert = ev(lat, vert, cfp=settings.correct_initial)
         win = update_ts(lat, vert, fuel, ft, valid, 0)
     gen = start - 1
+
+    def save(next_gen: int) -> None:
+        ckpt.save(checkpoint_dir, "rta", fp,
+                  {"lat": lat, "vert": vert, "fuel": fuel, "ft": ft, "valid": valid, "win": win,
+                   "ts_fuel": ts_fuel, "ts_time": ts_time, "ts_lat": ts_lat, "ts_vert": ts_vert,
+                   "first": first, "history": np.array(res.history)},
+                  {"next_gen": next_gen, "rng": rng.bit_generator.state, "evaluations": ev.evaluations,
+                   "wall_s": time.perf_counter() - t0, "ft0": float(ft0),
+                   "reach": [float(reach[0]), float(reach[1])], "windows_lo": windows.lo.tolist(),
+                   "windows_hi": windows.hi.tolist(), "lo_closed": windows.lo_closed.tolist(),
+                   "hi_closed": windows.hi_closed.tolist()})
+
     try:
         for gen in range(start, settings.generations + 1):
             if deadline is not None and time.perf_counter() > deadline and gen > start:
                 res.interrupted = True
+                if checkpoint_dir:      # between generations the state is whole: --resume goes on from here
+                    save(gen)
                 break
             rank = _rank(win, fuel, valid, nw)
             keys = _keys(rank, win, fuel, ft, windows, ft0, settings.time_fitness)
@@ -296,15 +312,7 @@ def run(ctx: SimContext, windows: Windows, ft0: float, settings: RTASettings = R
             lat, vert, fuel, ft, valid, win = lat[keep], vert[keep], fuel[keep], ft[keep], valid[keep], win[keep]
             res.history.append(ts_fuel.copy())
             if checkpoint_dir and gen % checkpoint_every == 0 and gen < settings.generations:
-                ckpt.save(checkpoint_dir, "rta", fp,
-                          {"lat": lat, "vert": vert, "fuel": fuel, "ft": ft, "valid": valid, "win": win,
-                           "ts_fuel": ts_fuel, "ts_time": ts_time, "ts_lat": ts_lat, "ts_vert": ts_vert,
-                           "first": first, "history": np.array(res.history)},
-                          {"next_gen": gen + 1, "rng": rng.bit_generator.state, "evaluations": ev.evaluations,
-                           "wall_s": time.perf_counter() - t0, "ft0": float(ft0),
-                           "reach": [float(reach[0]), float(reach[1])], "windows_lo": windows.lo.tolist(),
-                           "windows_hi": windows.hi.tolist(), "lo_closed": windows.lo_closed.tolist(),
-                           "hi_closed": windows.hi_closed.tolist()})
+                save(gen + 1)
             if progress is not None:
                 progress(gen, int(np.isfinite(ts_fuel).sum()),
                          float(np.mean(ts_fuel[np.isfinite(ts_fuel)])) if np.isfinite(ts_fuel).any() else float("nan"))

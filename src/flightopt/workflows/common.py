@@ -185,6 +185,18 @@ def run_options(out_dir: str | None, resume: str | None, given: dict, defaults: 
         if v is not None and k != "out_dir" and stored.get(k) != v:
             raise CheckpointError(f"--resume {resume}: --{k.replace('_name', '').replace('_', '-')} {v} differs from "
                                   f"the interrupted run's {stored.get(k)}")
+    from flightopt import checkpoint as ckpt
+
+    if not ckpt.exists(resume):
+        # no checkpoint: a run killed before its first one starts again from run.json's options (the same result);
+        # a finished run has nothing to resume
+        try:
+            with open(os.path.join(resume, "summary.json")) as fh:
+                done = json.load(fh).get("interrupted") is False
+        except (OSError, ValueError, AttributeError):
+            done = False
+        if done:
+            raise CheckpointError(f"--resume {resume}: that run finished (summary.json); nothing to resume")
     stored.pop("command")
     stored["out_dir"] = resume
     return stored

@@ -88,11 +88,13 @@ def rta_options(scenario: Scenario, settings: RTARunSettings = RTARunSettings(),
     rta0_s = rta0_setting(s.rta0, sc)
     ft0 = s.ft0
     stored = None
-    if s.resume:                     # RTA0, windows and reachability as the interrupted run computed them
+    if s.resume and ckpt.exists(out_dir):   # RTA0, windows and reachability as the interrupted run computed them
         _, stored = ckpt.load(out_dir, "rta")
         ft0 = stored["ft0"]
     if ft0 is None and rta0_s == "auto":
         opt = ga.run(ctx, sc.cost.ci, seed=s.seed)
+        if opt.interrupted:             # Ctrl-C in the RTA0 phase: stop (a resume redoes this phase), never go on
+            raise KeyboardInterrupt
         ft0 = sim.simulate(opt.plan(), ctx).time_s
     elif ft0 is None:
         ft0 = (utc_arg(rta0_s, "--rta0") if isinstance(rta0_s, str) else float(rta0_s)) - t0
