@@ -12,6 +12,9 @@ Variables are named ``T`` (air temperature, K), ``U`` (eastward wind, m/s),
 from __future__ import annotations
 
 import os
+import sys
+import tempfile
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -105,21 +108,97 @@ def _grib_geometry(ec, h, path) -> Geometry:
                     lon_flip=bool(ec.codes_get(h, "iScansNegatively")))
 
 
-def _messages(ec, path):
-    """Yield the file's GRIB message handles (released after use); a message
-    ecCodes cannot split off becomes a one-line WeatherError."""
+@contextmanager
+def _eccodes_messages():
+    """Multi-field support on, and ecCodes' own error lines (written to file
+    descriptor 2 by the C library) held back: a read that fails raises one
+    WeatherError carrying ecCodes' words; one that succeeds passes them on."""
+    import eccodes as ec
+
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile() as tmp:
+        os.dup2(tmp.fileno(), 2)
+        ec.codes_grib_multi_support_on()
+        failed = None
+        try:
+            yield
+        except WeatherError as e:
+            failed = e
+        finally:
+            ec.codes_grib_multi_support_off()
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            said = " ".join(line.split(":", 1)[-1].strip() for line in tmp.read().decode("utf-8", "replace").splitlines()
+                            if line.strip())
+        if failed is not None:
+            raise WeatherError(f"{failed}" + (f" [ecCodes: {said[:300]}]" if said else "")) from None
+        if said:
+            print(f"ecCodes: {said[:500]}", file=sys.stderr)
+
+
+def _indicators(path) -> list[int]:
+    """Byte offsets of every GRIB indicator ('GRIB' followed, 3 bytes on, by
+    edition 1 or 2) in the file: where messages start."""
+    import mmap
+
+    out = []
     with open(path, "rb") as fh:
-        while True:
-            try:
-                h = ec.codes_grib_new_from_file(fh)
-            except ec.CodesInternalError as e:
-                raise WeatherError(f"{path}: truncated or corrupt GRIB message ({e})") from None
-            if h is None:
-                return
-            try:
-                yield h
-            finally:
-                ec.codes_release(h)
+        if os.fstat(fh.fileno()).st_size == 0:
+            return out
+        with mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as mm:
+            i = mm.find(b"GRIB")
+            while i >= 0:
+                if i + 8 <= len(mm) and mm[i + 7] in (1, 2):
+                    out.append(i)
+                i = mm.find(b"GRIB", i + 4)
+    return out
+
+
+def _messages(ec, path):
+    """Yield the file's GRIB message handles (released after use). A message
+    ecCodes cannot split off or decode -- where ecCodes would stop or skip it
+    silently -- becomes a one-line WeatherError naming the message number and
+    byte offset: a file is read completely or refused."""
+    read = []                                   # (offset, length) of the messages read
+    with open(path, "rb") as fh:
+        try:
+            while True:
+                try:
+                    h = ec.codes_grib_new_from_file(fh)
+                except ec.CodesInternalError as e:
+                    n, off = _first_unread(path, read)
+                    raise WeatherError(f"{path}: GRIB message {n} at byte {off} cannot be decoded ({e}); the file "
+                                       f"is refused rather than read in part") from None
+                if h is None:
+                    break
+                try:
+                    try:
+                        read.append((int(ec.codes_get(h, "offset")), int(ec.codes_get(h, "totalLength"))))
+                    except ec.CodesInternalError as e:
+                        raise WeatherError(f"{path}: unreadable GRIB message {len(read) + 1} ({e})") from None
+                    yield h
+                finally:
+                    ec.codes_release(h)
+        finally:
+            # ecCodes keeps multi-field state per file: a read stopped part-way would spoil the next file's first
+            # message
+            ec.codes_grib_multi_support_reset_file(fh)
+    n, off = _first_unread(path, read)
+    if n:
+        raise WeatherError(f"{path}: GRIB message {n} at byte {off} cannot be decoded (corrupt header or "
+                           f"truncated); the file is refused rather than read in part")
+
+
+def _first_unread(path, read) -> tuple[int, int]:
+    """(number, byte offset) of the first message indicator in the file no
+    message read so far covers; (0, -1) when every one is covered."""
+    starts = sorted(set(read))
+    for n, off in enumerate(_indicators(path), start=1):
+        if not any(a <= off < a + ln for a, ln in starts):
+            return n, off
+    return 0, -1
 
 
 def _grib_times(ec, path) -> list:
@@ -139,11 +218,8 @@ def valid_times(path: str) -> list:
     if kind == "grib":
         import eccodes as ec
 
-        ec.codes_grib_multi_support_on()
-        try:
+        with _eccodes_messages():
             return _grib_times(ec, path)
-        finally:
-            ec.codes_grib_multi_support_off()
     import xarray as xr
 
     try:
@@ -169,16 +245,13 @@ def read_grib(path: str, bbox=None, levels_pa=None, time_window=None) -> RawFiel
     seen_grid_types = set()
     seen_other = set()
     want_levels = None if levels_pa is None else {float(p) for p in levels_pa}
-    ec.codes_grib_multi_support_on()
-    try:
+    with _eccodes_messages():
         want_times = None if time_window is None else bracket(_grib_times(ec, path), time_window)
         for h in _messages(ec, path):
             try:
                 out = _grib_message(ec, h, path, bbox, want_levels, out, seen_grid_types, seen_other, want_times)
             except ec.CodesInternalError as e:
                 raise WeatherError(f"{path}: unreadable GRIB message ({e})") from None
-    finally:
-        ec.codes_grib_multi_support_off()
     if out is None or not out.fields:
         bad = sorted(g for g in seen_grid_types if g != "regular_ll")
         if bad:
