@@ -277,3 +277,65 @@ def test_cli_experiment_reference_small(tmp_path):
     assert r.exit_code == 0, r.output
     md = (out / "reference_experiment.md").read_text()
     assert "| 30 |" in md and (out / "runs.jsonl").read_text().count("\n") == 2
+
+
+def _synthetic_track(length_nm, cruise_ft=28000):
+    """A straight recorded-like track east along 50 N: climb through 10,000 ft, cruise, descent."""
+    from flightopt.tracks.model import Track
+    from flightopt import geo
+    from flightopt.units import NM
+
+    n = 400
+    d = np.linspace(-40.0, length_nm + 40.0, n) * NM
+    lat, lon, _ = geo.direct(50.0, 8.0, 90.0, np.maximum(d, 0.0))
+    lat = np.where(d < 0, 50.0, lat)
+    lon = np.where(d < 0, 8.0 + d / NM / 38.6, lon)
+    x = d / NM
+    alt = np.minimum.reduce([3000.0 + 10000.0 * (x + 40.0) / 40.0 * 0.7 + 100.0 * np.maximum(x, 0),
+                             np.full(n, float(cruise_ft)),
+                             3000.0 + 10000.0 * (length_nm + 40.0 - x) / 40.0 * 0.7
+                             + 100.0 * np.maximum(length_nm - x, 0)])
+    t = 1_700_000_000.0 + np.arange(n) * (x[1] - x[0]) / 420.0 * 3600.0
+    return Track(time_s=t, lat=lat, lon=lon, alt_ft=alt, gs_kt=np.full(n, np.nan), heading=np.full(n, np.nan),
+                 estimated=np.zeros(n, dtype=bool))
+
+
+def test_short_segments_get_waypoints_at_a_third_and_very_short_ones_are_refused():
+    from flightopt import geo
+    from flightopt.units import NM
+
+    tr = _synthetic_track(400.0)
+    i0, i1 = tracks.cut_points(tr)
+    r = tracks.reference_route(tr, i0, i1)
+    d, _, _ = geo.inverse(r.lat[:-1], r.lon[:-1], r.lat[1:], r.lon[1:])
+    cum = np.concatenate([[0.0], np.cumsum(d)]) / NM
+    total = cum[-1]
+    assert 380 < total < 480
+    assert cum[r.initial_cruise_node] == pytest.approx(total / 3, abs=2.5)
+    assert total - cum[r.eoc_node] == pytest.approx(total / 3, abs=2.5)
+    assert r.cruise_alt_ft == (28000,)
+    long = tracks.reference_route(_synthetic_track(1200.0))
+    d, _, _ = geo.inverse(long.lat[:-1], long.lon[:-1], long.lat[1:], long.lon[1:])
+    assert np.concatenate([[0.0], np.cumsum(d)])[long.initial_cruise_node] / NM == pytest.approx(300.0, abs=2.5)
+    with pytest.raises(TrackError, match="too short"):
+        tracks.reference_route(_synthetic_track(40.0, cruise_ft=12000))
+
+
+def test_a_400_nm_domestic_track_gives_a_reference_and_a_comparison(tmp_path):
+    import json as _json
+
+    from click.testing import CliRunner
+
+    from flightopt.cli import cli
+
+    tr = _synthetic_track(400.0)
+    p = tmp_path / "short.csv"
+    rows = ["time,lat,lon,alt_ft"] + [f"{utc_iso(tr.time_s[k] - 1_700_000_000 + 1294999200)},{tr.lat[k]:.5f},"
+                                      f"{tr.lon[k]:.5f},{tr.alt_ft[k]:.0f}" for k in range(tr.n)]
+    p.write_text("\n".join(rows) + "\n")
+    r = CliRunner().invoke(cli, ["reference", "--track", str(p), "--aircraft", "A320", "--generations", 15,
+                                 "--out", str(tmp_path / "ref")])
+    assert r.exit_code == 0, r.output
+    comp = _json.loads((tmp_path / "ref" / "comparison.json").read_text())
+    assert comp["reference"]["valid"] and comp["optimized"]["total_cost_kg"] > 0
+    assert comp["reference_route"]["max_track_deviation_nm"] <= 5.0

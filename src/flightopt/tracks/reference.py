@@ -13,6 +13,9 @@ from flightopt.tracks.analysis import altitude_steps, cut_points
 from flightopt.units import NM
 
 
+MIN_SEGMENT_NM = 90.0         # shortest 10,000 ft segment with climb, cruise and descent waypoints 30 NM apart
+
+
 def _cross_track_m(lat1, lon1, lat2, lon2, plat, plon) -> np.ndarray:
     """Distance [m] of points from the great-circle segment 1 -> 2 (the
     cross-track distance, or the distance to the nearer end beyond them), on
@@ -76,8 +79,8 @@ class ReferenceRoute:
 
     lat: np.ndarray                  # waypoints, deg
     lon: np.ndarray
-    initial_cruise_node: int         # the waypoint 300 NM from the start
-    eoc_node: int                    # the waypoint 300 NM before the end
+    initial_cruise_node: int         # the waypoint 300 NM (short segments: a third of it) from the start
+    eoc_node: int                    # the waypoint as far before the end
     change_nodes: tuple              # waypoints where a recorded step climb starts
     cruise_alt_ft: tuple             # altitude of each cruise section (1,000 ft multiples)
     steps: tuple                     # the recorded steps (altitude_steps)
@@ -86,10 +89,12 @@ class ReferenceRoute:
 
 def reference_route(tr: Track, i0: int | None = None, i1: int | None = None, tol_nm: float = 5.0,
                     extra_nm: float = 300.0) -> ReferenceRoute:
-    """The lateral reference plan (5 NM rule, waypoints at 300 NM from both
-    ends, and at the start of every recorded step climb) and the cruise
-    sections' altitudes (recorded levels rounded to 1,000 ft, never
-    decreasing)."""
+    """The lateral reference plan (5 NM rule, waypoints at ``extra_nm``
+    (300 NM) from both ends -- on a segment shorter than three times that,
+    at a third of its length, so a 400 NM domestic flight gets them 133 NM
+    from each end -- and at the start of every recorded step climb) and the
+    cruise sections' altitudes (recorded levels rounded to 1,000 ft, never
+    decreasing). A segment under MIN_SEGMENT_NM is refused."""
     if i0 is None or i1 is None:
         i0, i1 = cut_points(tr)
     idx = five_nm_waypoints(tr, i0, i1, tol_nm)
@@ -104,12 +109,13 @@ def reference_route(tr: Track, i0: int | None = None, i1: int | None = None, tol
     # positions to hold a waypoint: 300 NM from both ends, and the steps (by the
     # track's distance, scaled onto the waypoint path)
     scale = total / max(dist_tr[i1] - dist_tr[i0], 1.0)
-    marks = [("init", extra_nm * NM), ("eoc", total - extra_nm * NM)]
+    if total < MIN_SEGMENT_NM * NM:
+        raise TrackError(f"the track's 10,000 ft segment is {total / NM:.0f} NM long: too short for a climb, a "
+                         f"cruise and a descent (need at least {MIN_SEGMENT_NM:.0f} NM)")
+    extra = min(extra_nm * NM, total / 3.0)
+    marks = [("init", extra), ("eoc", total - extra)]
     for s in steps[1:]:
         marks.append(("step", (dist_tr[s["i"]] - dist_tr[i0]) * scale))
-    if total < 2.0 * extra_nm * NM + 50.0 * NM:
-        raise TrackError(f"the track's 10,000 ft segment is {total / NM:.0f} NM long: too short for the "
-                         f"{extra_nm:.0f} NM climb and descent waypoints")
     nodes = {}
     for kind, dm in sorted(marks, key=lambda x: x[1]):
         lat_a, lon_a = np.array(lat), np.array(lon)
