@@ -165,3 +165,20 @@ def test_a_changed_flight_is_planned_again_never_reused(tmp_path):
     reseeded = batch.run(src, out, workers=1, generations=5, seed=2)
     assert reseeded["planned"] == 3 and reseeded["changed"] == 3     # another seed: every flight again
     assert all(r["seed"] == 2 for r in batch.load_results(out))
+
+
+def test_short_routes_get_levels_their_climb_can_reach():
+    """EGLL -> LFPG (188 NM) and EDDF -> LFPG (260 NM) on the A320: the template's lowest level follows the
+    route length, so they plan (they ended in 'no valid plan found' with the long-haul FL280 floor)."""
+    import flightopt
+    from flightopt.scenario import route_template, load_scenario
+
+    for orig, dest, top in (("EGLL", "LFPG", 22000), ("EDDF", "LFPG", 27000)):
+        r = flightopt.plan_flight("A320", orig, dest, "2011-01-15T12:00:00Z", 66000, 5000, ci=30.0, generations=40,
+                                  polish=False)
+        assert r.summary["valid"], (orig, dest)
+        assert max(r.plan.vertical.cruise_alt_ft) <= top and r.summary["fuel_kg"] < 2500
+    v = load_scenario("demo").vertical
+    assert route_template(v, 60, 50.0)["cruise_alt_ft"] == v.cruise_alt_ft        # long routes: unchanged
+    short = route_template(v, 4, 47.0)
+    assert short["cruise_alt_ft"][0] == 17000 and short["initial_cruise_node"] == 1

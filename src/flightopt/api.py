@@ -8,7 +8,7 @@
 The flight is placed on the ``template`` scenario (grid, backend, levels and
 speed ranges of the bundled ``demo`` scenario by default), its 10,000 ft
 points at the airports, and the vertical template's change points by the
-same distance rule batch planning uses (:func:`flightopt.scenario.template_nodes`).
+same distance rule batch planning uses (:func:`flightopt.scenario.route_template`).
 """
 
 from __future__ import annotations

@@ -477,6 +477,24 @@ def template_nodes(n_seg: int, step_nm: float, initial_nm: float = 400.0, every_
     return {"initial_cruise_node": init, "change_nodes": tuple(range(init, eoc, every)), "eoc_node": eoc}
 
 
+CLIMB_FT_PER_NM = 150.0   # short routes: the climb a jet makes per NM flown (about 1,000-2,000 ft/min at 400 kt)
+
+
+def route_template(vertical, n_seg: int, step_nm: float, **places) -> dict:
+    """The vertical template's updates for a route of ``n_seg`` segments of
+    ``step_nm`` [NM]: the nodes of :func:`template_nodes`, and a cruise level
+    range whose lowest level the climb can reach before the initial-cruise
+    node: min(the template's lowest, 10,000 ft + CLIMB_FT_PER_NM x the
+    distance to that node, to 1,000 ft below, at least 11,000 ft). So short
+    routes get lower levels (EGLL -> LFPG, 188 NM: from FL190); long ones
+    keep the template's range."""
+    nodes = template_nodes(n_seg, step_nm, **places)
+    lo, hi = vertical.cruise_alt_ft
+    reach = 10000.0 + CLIMB_FT_PER_NM * nodes["initial_cruise_node"] * step_nm
+    lo = max(min(lo, float(int(reach // 1000.0) * 1000)), 11000.0)
+    return dict(nodes, cruise_alt_ft=(min(lo, hi), hi))
+
+
 MAX_FLIGHT_H = 20.0       # forecast times read: the start time to this many hours later
 
 

@@ -24,7 +24,7 @@ from flightopt import grid as gridmod
 from flightopt import simulate, tracks
 from flightopt.errors import FlightoptError
 from flightopt.optimize import ga
-from flightopt.scenario import template_nodes
+from flightopt.scenario import route_template
 from flightopt.units import FT, NM, utc_iso
 
 REFERENCE_GA = dict(population=30, generations=300, elites=2, children=16, mutants=6, randoms=6)
@@ -94,7 +94,7 @@ files = ["embedded"]
 '''
         sc = parse_scenario(text, None)
         g = sc.grid_model()
-        sc = sc.derive(vertical=sc.vertical.model_copy(update=template_nodes(g.n_seg, g.step_m / NM)))
+        sc = sc.derive(vertical=sc.vertical.model_copy(update=route_template(sc.vertical, g.n_seg, g.step_m / NM)))
         return sc, mass
     import datetime as dt
 

@@ -6,7 +6,7 @@ failure-isolated, resumable.
 (forecast path(s), ";"-separated; default the embedded forecast), rta0_utc,
 windows, window_s (mode rta). The grid, aircraft backend and vertical
 template come from a template scenario; the template's special places are
-given in distance and mapped onto each route's nodes (:func:`flightopt.scenario.template_nodes`),
+given in distance and mapped onto each route's nodes (:func:`flightopt.scenario.route_template`),
 so short routes get fewer or no change points.
 
 Each worker process loads a forecast once (a per-process cache keyed by the
@@ -111,11 +111,11 @@ def flight_scenario(row: dict, template: Scenario, **places) -> tuple[Scenario, 
            "cost": template.cost.model_copy(update={"ci": ci})}
     if row.get("weather"):
         upd["weather"] = template.weather.model_copy(update={"files": [w for w in row["weather"].split(";") if w]})
-    from flightopt.scenario import template_nodes
+    from flightopt.scenario import route_template
 
     sc = template.derive(f"flight {row['id']}", **upd)
     g = sc.grid_model()
-    v = sc.vertical.model_copy(update=template_nodes(g.n_seg, g.step_m / NM, **places))
+    v = sc.vertical.model_copy(update=route_template(sc.vertical, g.n_seg, g.step_m / NM, **places))
     return sc.derive(f"flight {row['id']}", vertical=v), g
 
 
