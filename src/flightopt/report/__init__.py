@@ -115,12 +115,25 @@ def _simplified(cfeature, ccrs, category: str, name: str, extent: tuple):
     deg) and simplified to MAP_TOLERANCE_DEG: projecting the full-resolution
     lines was most of the time a route map took (1.3 s of 1.6 s)."""
     from shapely.geometry import box
+    from shapely.ops import unary_union
 
     lon0, lon1, lat0, lat1 = extent
-    window = box(max(lon0, -180.0), max(lat0, -90.0), min(lon1, 180.0), min(lat1, 90.0))
+    a, b = max(lat0, -90.0), min(lat1, 90.0)
+    window = unary_union([box(max(x0, -180.0), a, min(x1, 180.0), b) for x0, x1 in _lon_windows(lon0, lon1)])
     geoms = [geom.intersection(window).simplify(MAP_TOLERANCE_DEG, preserve_topology=False)
              for geom in _natural_earth(category, name) if geom.intersects(window)]
     return cfeature.ShapelyFeature([geom for geom in geoms if not geom.is_empty], ccrs.PlateCarree())
+
+
+def _lon_windows(lon0: float, lon1: float) -> list[tuple[float, float]]:
+    """A continuous longitude range [deg] (a route's lons may run past +-180)
+    as ranges inside [-180, 180]: the whole circle, or the range split at the
+    antimeridian (so a trans-Pacific or polar map keeps both sides' coasts)."""
+    if lon1 - lon0 >= 360.0:
+        return [(-180.0, 180.0)]
+    shift = 360.0 * np.floor((lon0 + 180.0) / 360.0)
+    x0, x1 = lon0 - shift, lon1 - shift                 # x0 in [-180, 180)
+    return [(x0, min(x1, 180.0))] + ([(-180.0, x1 - 360.0)] if x1 > 180.0 else [])
 
 
 def route_map(grid, routes, path: str, *, wind=None, title: str = "") -> None:
