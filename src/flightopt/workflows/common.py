@@ -128,7 +128,7 @@ def write_windows(out_dir: str, ctx: SimContext, W: Windows, plans: list, fuel: 
 #: what optimize, rta and dp write into their output folder (``--force`` replaces these, and only these)
 OUTPUT_NAMES = frozenset({"run.json", "checkpoint.npz", "summary.json", "plan.json", "trajectory.csv", "route.geojson",
                           "convergence.csv", "convergence.png", "map.png", "profile.png", "rta_options.csv",
-                          "navlog.csv", "navlog.txt", "objective_space.png", "evolution.png", "dp.json", "plans"})
+                          "navlog.csv", "navlog.txt", "report.html", "objective_space.png", "evolution.png", "dp.json", "plans"})
 
 
 def prepare_out_dir(out_dir: str, force: bool = False) -> None:

@@ -71,8 +71,9 @@ def _status(res) -> list[str]:
 def rta_options(scenario: Scenario, settings: RTARunSettings = RTARunSettings(), *, out_dir: str,
                 progress: ProgressFactory = no_progress, weather: WeatherGrid | None = None) -> RTARunResult:
     """Fill the windows of ``scenario`` with minimum-fuel plans and write
-    rta_options.csv, plans/, objective_space.png, evolution.png and
-    summary.json into ``out_dir``."""
+    rta_options.csv, plans/, objective_space.png, evolution.png, report.html
+    (the interactive page, report.rta_page) and summary.json into
+    ``out_dir``."""
     from flightopt import checkpoint as ckpt
     from flightopt import simulate as sim
     from flightopt.optimize import ga
@@ -142,6 +143,10 @@ def rta_options(scenario: Scenario, settings: RTARunSettings = RTARunSettings(),
     rows = write_windows(out_dir, ctx, W, [res.plan(k) if res.filled[k] else None for k in range(W.n)],
                          res.ts_fuel, res.ts_time, _status(res))
     rta_plots(res, ft0, os.path.join(out_dir, "objective_space.png"), os.path.join(out_dir, "evolution.png"))
+    from flightopt.report.rta_page import rta_page
+
+    rta_page(os.path.join(out_dir, "report.html"), out_dir, ctx.grid,
+             f"{sc.name}: RTA options (RTA0 {utc_iso(t0 + ft0)}, {W.n} windows)")
     summary = {"scenario": sc.name, "windows": W.n, "filled": int(res.filled.sum()),
                "unreachable": int((~res.reachable).sum()), "not_found": int((res.reachable & ~res.filled).sum()),
                "reachable_flight_time_s": [round(res.reach_range[0], 1), round(res.reach_range[1], 1)],

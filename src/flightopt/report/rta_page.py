@@ -1,0 +1,229 @@
+"""The interactive RTA page (``report.html`` of ``flightopt rta``): one
+self-contained HTML file (no network, no CDN; data, SVG and script inline).
+
+A map in SVG (coastlines from the shipped Natural Earth lines, the routing
+grid's outline, the orthodrome, every window's route), the options table
+(window, arrival, fuel, total cost, fuel above the best window), and for the
+selected window its profile and navigation log. Clicking a row, the arrow
+keys or the "refused: next window" button select a window; the selected row
+has ``aria-selected="true"`` and its route the class ``sel``. Every row and
+route carries ``data-window="K"``; a route's ``data-coords`` holds its
+[lon, lat] points as in ``plans/window_K.route.geojson``.
+
+Projection: equirectangular around the route's middle (x = longitude x
+cos(middle latitude), y = latitude), longitudes continuous across +-180.
+"""
+
+from __future__ import annotations
+
+import csv
+import html
+import json
+import os
+
+import numpy as np
+
+W_PX, H_PX = 900, 520
+
+
+def _frame(lon, lat):
+    lon = np.asarray(lon, dtype=float)
+    lat = np.asarray(lat, dtype=float)
+    lat0 = float(np.radians(0.5 * (lat.min() + lat.max())))
+    x = lon * np.cos(lat0)
+    pad = 0.08 * max(x.max() - x.min(), lat.max() - lat.min(), 1.0)
+    x0, x1, y0, y1 = x.min() - pad, x.max() + pad, lat.min() - pad, lat.max() + pad
+    s = min(W_PX / (x1 - x0), H_PX / (y1 - y0))
+    return {"lat0": lat0, "x0": x0, "y1": y1, "s": s, "lon_mid": float(0.5 * (lon.min() + lon.max()))}
+
+
+def _xy(f, lon, lat):
+    return ((np.asarray(lon) * np.cos(f["lat0"]) - f["x0"]) * f["s"], (f["y1"] - np.asarray(lat)) * f["s"])
+
+
+def _points(f, lon, lat) -> str:
+    x, y = _xy(f, lon, lat)
+    return " ".join(f"{a:.1f},{b:.1f}" for a, b in zip(x, y))
+
+
+def _coast_paths(f, extent) -> list[str]:
+    """SVG path data of the shipped coastlines inside ``extent`` (continuous
+    longitudes), moved into the route's longitude frame and split at jumps."""
+    from flightopt import report
+
+    ccrs, cfeature = report._cartopy()
+    feat = report._simplified(cfeature, ccrs, "physical", "coastline", extent)
+    out = []
+    for geom in feat.geometries():
+        lines = getattr(geom, "geoms", [geom])
+        for ln in lines:
+            if not hasattr(ln, "coords"):
+                continue
+            c = np.asarray(ln.coords)
+            if c.shape[0] < 2:
+                continue
+            lon = f["lon_mid"] + (c[:, 0] - f["lon_mid"] + 180.0) % 360.0 - 180.0
+            x, y = _xy(f, lon, c[:, 1])
+            cuts = np.flatnonzero(np.abs(np.diff(lon)) > 180.0) + 1
+            for part in np.split(np.arange(lon.size), cuts):
+                if part.size >= 2:
+                    out.append("M" + " L".join(f"{x[k]:.1f},{y[k]:.1f}" for k in part))
+    return out
+
+
+def _read_csv(path):
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def rta_page(path: str, out_dir: str, grid, title: str) -> str:
+    """Write the page from an RTA output folder (rta_options.csv, plans/):
+    ``grid`` the routing grid, ``title`` the heading. Returns ``path``."""
+    rows = _read_csv(os.path.join(out_dir, "rta_options.csv"))
+    fuels = [float(r["fuel_kg"]) for r in rows if r["fuel_kg"] != ""]
+    best = min(fuels) if fuels else float("nan")
+    i = np.arange(grid.n_seg + 1)
+    jm = grid.max_offset(i)
+    out_lat = np.concatenate([grid.lat[i, grid.side + jm], grid.lat[i[::-1], grid.side - jm[::-1]]])
+    out_lon = np.concatenate([grid.lon[i, grid.side + jm], grid.lon[i[::-1], grid.side - jm[::-1]]])
+    f = _frame(out_lon, out_lat)
+    windows, routes = [], []
+    for r in rows:
+        k = int(r["k"])
+        w = {"k": k, "window": f"{r['window_start_utc'][11:19]}-{r['window_end_utc'][11:19]}",
+             "status": r["status"], "arrival": r["arrival_utc"][11:19], "fuel": r["fuel_kg"],
+             "tc": r["total_cost_kg"], "delta": "" if r["fuel_kg"] == "" else f"{float(r['fuel_kg']) - best:+,.1f}",
+             "atc": r.get("atc_route", ""), "navlog": [], "profile": []}
+        base = os.path.join(out_dir, "plans", f"window_{k:03d}")
+        if r["fuel_kg"] != "" and os.path.exists(base + ".route.geojson"):
+            with open(base + ".route.geojson") as fh:
+                fc = json.load(fh)
+            geom = fc["features"][0]["geometry"]
+            parts = geom["coordinates"] if geom["type"] == "MultiLineString" else [geom["coordinates"]]
+            coords = [[c[0], c[1]] for part in parts for c in part]
+            lon = np.unwrap(np.array([c[0] for c in coords]), period=360.0)
+            lon = lon + 360.0 * np.round((f["lon_mid"] - lon.mean()) / 360.0)
+            routes.append(f'<polyline class="route" data-window="{k}" data-coords="{html.escape(json.dumps(coords))}" '
+                          f'points="{_points(f, lon, [c[1] for c in coords])}"/>')
+            if os.path.exists(base + ".navlog.csv"):
+                nav = _read_csv(base + ".navlog.csv")
+                w["navlog"] = nav
+                dist = np.cumsum([float(n["leg_nm"]) for n in nav])
+                w["profile"] = [[round(float(d), 1), int(n["fl"])] for d, n in zip(dist, nav)]
+        windows.append(w)
+    ext = (float(out_lon.min()) - 10.0, float(out_lon.max()) + 10.0, float(out_lat.min()) - 8.0,
+           float(out_lat.max()) + 8.0)
+    coast = "".join(f'<path class="coast" d="{d}"/>' for d in _coast_paths(f, ext))
+    ortho = f'<polyline class="ortho" points="{_points(f, grid.lon[:, grid.side], grid.lat[:, grid.side])}"/>'
+    outline = f'<polygon class="grid" points="{_points(f, out_lon, out_lat)}"/>'
+    body_rows = "".join(
+        f'<tr data-window="{w["k"]}" tabindex="0" aria-selected="false"><td>{w["k"]}</td><td>{_e(w["window"])}</td>'
+        f'<td>{_e(w["status"])}</td><td>{_e(w["arrival"])}</td><td>{_e(w["fuel"])}</td><td>{_e(w["tc"])}</td>'
+        f'<td>{_e(w["delta"])}</td></tr>' for w in windows)
+    doc = PAGE.format(title=_e(title), w=W_PX, h=H_PX, coast=coast, outline=outline, ortho=ortho,
+                      routes="".join(routes), rows=body_rows,
+                      data=json.dumps(windows).replace("</", "<\\/"), css=CSS, js=JS)
+    with open(path, "w", encoding="utf-8") as fh:
+        fh.write(doc)
+    return path
+
+
+def _e(x) -> str:
+    return html.escape(str(x))
+
+
+CSS = """
+body { font-family: -apple-system, Segoe UI, Helvetica, Arial, sans-serif; margin: 1.5em auto; max-width: 1200px;
+       color: #222; padding: 0 1em; }
+svg { border: 1px solid #ccc; background: #f7fbff; }
+.coast { fill: none; stroke: #555; stroke-width: .6; } .grid { fill: none; stroke: #888; stroke-dasharray: 4 3; }
+.ortho { fill: none; stroke: #000; stroke-width: 1; }
+.route { fill: none; stroke: #e8a33c; stroke-width: 1; opacity: .6; cursor: pointer; }
+.route.sel { stroke: #c00; stroke-width: 3; opacity: 1; }
+table { border-collapse: collapse; font-size: .85em; margin: .6em 0; }
+th, td { border: 1px solid #ccc; padding: .2em .5em; text-align: right; } th { background: #f2f2f2; }
+#options tr { cursor: pointer; } #options tr[aria-selected="true"] { background: #ffe2e2; font-weight: bold; }
+.wrap { display: flex; gap: 1em; flex-wrap: wrap; } #atc { font-family: monospace; font-size: .8em; word-break: break-all; }
+button { font-size: 1em; padding: .3em .8em; margin: .4em 0; }
+"""
+
+JS = r"""
+(function () {
+  const W = JSON.parse(document.getElementById('data').textContent);
+  const byK = new Map(W.map(w => [w.k, w]));
+  const filled = W.filter(w => w.navlog.length).map(w => w.k);
+  let sel = null;
+  function esc(s) { return String(s).replace(/[&<>"]/g, c => ({'&': '&amp;', '<': '&lt;', '>': '&gt;', '"': '&quot;'}[c])); }
+  function profile(w) {
+    const svg = document.getElementById('profile');
+    const p = w.profile;
+    if (!p.length) { svg.innerHTML = ''; return; }
+    const dmax = p[p.length - 1][0] || 1, fmax = 450;
+    const pts = p.map(q => (40 + q[0] / dmax * 520).toFixed(1) + ',' + (190 - q[1] / fmax * 170).toFixed(1)).join(' ');
+    svg.innerHTML = '<polyline fill="none" stroke="#c00" stroke-width="2" points="' + pts + '"/>' +
+      '<text x="4" y="20" font-size="11">FL' + fmax + '</text><text x="4" y="190" font-size="11">0</text>' +
+      '<text x="470" y="205" font-size="11">' + dmax.toFixed(0) + ' NM</text>';
+  }
+  function navlog(w) {
+    const cols = ['waypoint', 'fl', 'wind_dir_deg', 'wind_kt', 'oat_c', 'tas_kt', 'gs_kt', 'mach', 'leg_nm', 'eto_utc',
+                  'fuel_used_kg', 'fuel_rem_kg'];
+    const head = '<tr>' + cols.map(c => '<th>' + esc(c) + '</th>').join('') + '</tr>';
+    document.getElementById('navlog').innerHTML = head + w.navlog.map(r =>
+      '<tr>' + cols.map(c => '<td>' + esc(r[c]) + '</td>').join('') + '</tr>').join('');
+  }
+  function select(k) {
+    const w = byK.get(k);
+    if (!w) return;
+    sel = k;
+    document.querySelectorAll('#options tbody tr').forEach(tr =>
+      tr.setAttribute('aria-selected', String(Number(tr.dataset.window) === k)));
+    document.querySelectorAll('polyline.route').forEach(pl => {
+      const on = Number(pl.dataset.window) === k;
+      pl.classList.toggle('sel', on);
+      if (on) pl.parentNode.appendChild(pl);
+    });
+    document.getElementById('which').textContent = 'window ' + k + ' (' + w.window + ' UTC): ' +
+      (w.fuel ? w.fuel + ' kg fuel, arrival ' + w.arrival : w.status);
+    document.getElementById('atc').textContent = w.atc || '';
+    profile(w);
+    navlog(w);
+  }
+  function step(d) {
+    const i = filled.indexOf(sel);
+    const j = i < 0 ? 0 : Math.min(Math.max(i + d, 0), filled.length - 1);
+    if (filled.length) select(filled[j]);
+  }
+  document.querySelectorAll('#options tbody tr').forEach(tr =>
+    tr.addEventListener('click', () => select(Number(tr.dataset.window))));
+  document.querySelectorAll('polyline.route').forEach(pl =>
+    pl.addEventListener('click', () => select(Number(pl.dataset.window))));
+  document.getElementById('next').addEventListener('click', () => step(1));
+  document.addEventListener('keydown', e => {
+    if (e.key === 'ArrowDown') { step(1); e.preventDefault(); }
+    if (e.key === 'ArrowUp') { step(-1); e.preventDefault(); }
+  });
+  if (filled.length) select(filled[Math.floor(filled.length / 2)]);
+})();
+"""
+
+PAGE = """<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>{title}</title><style>{css}</style></head>
+<body>
+<h1>{title}</h1>
+<p>Click a window (or use the arrow keys); "refused: next window" takes the next window's plan.</p>
+<div class="wrap">
+<svg id="map" width="{w}" height="{h}" viewBox="0 0 {w} {h}" role="img" aria-label="map of the routes">
+{coast}{outline}{ortho}{routes}</svg>
+<div><button id="next" type="button">refused: next window</button>
+<p id="which"></p>
+<svg id="profile" width="580" height="210" role="img" aria-label="altitude profile"></svg></div>
+</div>
+<p id="atc"></p>
+<table id="options"><thead><tr><th>k</th><th>window (UTC)</th><th>status</th><th>arrival</th><th>fuel kg</th>
+<th>total cost kg</th><th>fuel vs best kg</th></tr></thead><tbody>{rows}</tbody></table>
+<h2>Navigation log of the selected window</h2>
+<table id="navlog"></table>
+<script type="application/json" id="data">{data}</script>
+<script>{js}</script>
+</body></html>
+"""
