@@ -421,3 +421,23 @@ def test_ctrl_c_in_the_rta0_phase_stops_the_run(tmp_path, monkeypatch):
     r = run("rta", "--scenario", "demo", "--windows", 3, "--generations", 5, "--rta0", "auto", "--out", tmp_path / "r")
     assert r.exit_code == 130 and "interrupted" in r.output
     assert not (tmp_path / "r" / "rta_options.csv").exists() and len(calls) == 1
+
+
+def test_simulate_dp_and_reference_never_mix_two_runs_in_one_folder(tmp_path):
+    out = tmp_path / "o"
+    assert run("optimize", "--scenario", "demo", "--generations", 5, "--no-polish", "--out", out).exit_code == 0
+    plan = tmp_path / "plan.json"
+    plan.write_text((out / "plan.json").read_text())
+    for args in (["simulate", "--scenario", "demo", "--plan", plan], ["dp", "--scenario", "demo", "--plan", plan],
+                 ["reference", "--track", "src/flightopt/data/fr24_wk24_lszh_mmun_20240406.json", "--aircraft",
+                  "A343", "--scenario", "wk24", "--generations", 2]):
+        before = sorted(p.name for p in out.iterdir())
+        r = run(*args, "--out", out)
+        assert r.exit_code == 2 and "holds files of another run" in r.output, (args[0], r.output)
+        assert sorted(p.name for p in out.iterdir()) == before           # nothing touched
+    r = run("simulate", "--scenario", "demo", "--plan", plan, "--out", out, "--force")
+    assert r.exit_code == 0, r.output
+    assert not (out / "convergence.csv").exists() and (out / "navlog.csv").exists()   # the old run's files gone
+    (out / "mine.txt").write_text("a user's file")
+    r = run("dp", "--scenario", "demo", "--plan", plan, "--out", out, "--force")
+    assert r.exit_code == 2 and "mine.txt" in r.output and (out / "mine.txt").exists()

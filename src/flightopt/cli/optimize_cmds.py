@@ -265,8 +265,10 @@ def _print_rta(summary, rows, variant, seed, out_dir):
 @click.option("--mach-steps", type=click.IntRange(0, 3), default=1, show_default=True,
               help="With --full: Machs +- this many steps per section and for the final Mach.")
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Output folder.")
+@click.option("--force", is_flag=True, help="Replace the flightopt outputs of an earlier run in OUT (a folder "
+              "holding files is refused otherwise).")
 def dp_cmd(scenario_name, plan_path, ci, rta_mode, windows, window_s, rta0, window_list, bucket_s, label_cap, full,
-           alt_levels, mach_step, mach_steps, out_dir):
+           alt_levels, mach_step, mach_steps, out_dir, force):
     """The optimal route through the routing grid for a fixed vertical plan
     (altitudes and Machs of PLAN), by dynamic programming over every lateral
     plan with the simulator's physics: certified minimum total cost = fuel
@@ -284,7 +286,10 @@ def dp_cmd(scenario_name, plan_path, ci, rta_mode, windows, window_s, rta0, wind
     """
     from flightopt.workflows.dp import DPSettings, route_for_vertical
 
+    from flightopt.workflows.common import prepare_out_dir
+
     sc = load(scenario_name)
+    prepare_out_dir(out_dir, force)
     st = DPSettings(ci=ci, rta=rta_mode, windows=windows, window_s=window_s, rta0=rta0, window_list=window_list,
                     bucket_s=bucket_s, label_cap=label_cap, full=full, alt_levels=alt_levels, mach_step=mach_step,
                     mach_steps=mach_steps)

@@ -45,7 +45,9 @@ def plan_ort(scenario_name, alt_ft, mach, climb_cas_kt, descent_cas_kt, out):
               help="Envelope violations: ncfp = invalid plan; cfp = corrected plan.")
 @click.option("--ci", type=FiniteFloatRange(0, 999), default=None, help="Cost index [kg/min] (default: the scenario's).")
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Output folder.")
-def simulate_cmd(scenario_name, plan_path, policy, ci, out_dir):
+@click.option("--force", is_flag=True, help="Replace the flightopt outputs of an earlier run in OUT (a folder "
+              "holding files is refused otherwise).")
+def simulate_cmd(scenario_name, plan_path, policy, ci, out_dir, force):
     """Fly one plan in the scenario's weather and write summary.json (fuel kg,
     time s, total cost kg, validity, TOC/EOC/TOD), trajectory.csv (one row per
     integration point: time, distance NM, lat, lon, ft, kt, Mach, kg, kg/h,
@@ -57,9 +59,12 @@ def simulate_cmd(scenario_name, plan_path, policy, ci, out_dir):
     from flightopt.report.parallel import Painter
     from flightopt.workflows.simulate import fly
 
+    from flightopt.workflows.common import prepare_out_dir
+
     with Painter(workers=1, maps=(False,)) as painter:    # matplotlib imported while the plan is flown
         sc = load(scenario_name)
         p = FlightPlan.load(plan_path)
+        prepare_out_dir(out_dir, force)
         s = fly(sc, p, policy=policy, ci=ci)
         s.write(out_dir, painter)
     r, ctx = s.result, s.ctx

@@ -73,7 +73,9 @@ def track_info(file, as_json):
 @click.option("--generations", type=click.IntRange(1, 100_000), default=None,
               help="GA generations for both searches (default: 300 for the reference, 500 for the optimum).")
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Output folder.")
-def reference_cmd(track_file, aircraft, scenario_name, ci, seed, generations, out_dir):
+@click.option("--force", is_flag=True, help="Replace the flightopt outputs of an earlier run in OUT (a folder "
+              "holding files is refused otherwise).")
+def reference_cmd(track_file, aircraft, scenario_name, ci, seed, generations, out_dir, force):
     """How much would the optimum have saved? Builds the reference plan of a
     recorded flight (cut at its 10,000 ft points; route within 5 NM of the
     track; the recorded cruise levels; speeds optimised: population 30, 300
@@ -89,6 +91,9 @@ def reference_cmd(track_file, aircraft, scenario_name, ci, seed, generations, ou
 
     st = ReferenceSettings(aircraft=aircraft, scenario=load(scenario_name) if scenario_name else None, ci=ci,
                            seed=seed, generations=generations)
+    from flightopt.workflows.common import prepare_out_dir
+
+    prepare_out_dir(out_dir, force)
     c = compare(track_file, st, out_dir=out_dir, progress=rich_progress())
     t = Table(title=f"{c['track']}: CI {c['ci']:g}, seed {c['seed']}")
     for col in ("plan", "fuel kg", "time s", "total cost kg"):

@@ -125,10 +125,13 @@ def write_windows(out_dir: str, ctx: SimContext, W: Windows, plans: list, fuel: 
     return rows
 
 
-#: what optimize, rta and dp write into their output folder (``--force`` replaces these, and only these)
+#: what optimize, rta, dp, simulate and reference write into their output folder (``--force`` replaces these,
+#: and only these)
 OUTPUT_NAMES = frozenset({"run.json", "checkpoint.npz", "summary.json", "plan.json", "trajectory.csv", "route.geojson",
                           "convergence.csv", "convergence.png", "map.png", "profile.png", "rta_options.csv",
-                          "navlog.csv", "navlog.txt", "report.html", "objective_space.png", "evolution.png", "dp.json", "plans"})
+                          "navlog.csv", "navlog.txt", "report.html", "objective_space.png", "evolution.png", "dp.json",
+                          "plans", "reference_plan.json", "optimized_plan.json", "optimized_navlog.csv",
+                          "optimized_navlog.txt", "comparison.json", "comparison.md"})
 
 
 def prepare_out_dir(out_dir: str, force: bool = False) -> None:
