@@ -169,6 +169,9 @@ class Weather(_Model):
     files: list[str] = Field(default_factory=lambda: [EMBEDDED_WEATHER], min_length=1,
                              description="forecast files (GRIB2/NetCDF/zarr), relative to the scenario file; "
                                          "'embedded' = the bundled GFS forecast")
+    member: int | None = Field(None, ge=0, le=10000,
+                               description="ensemble member to read (ECMWF ENS / GEFS 'number'); needed for a file "
+                                           "of several members")
 
 
 class Grid(_Model):
@@ -353,7 +356,7 @@ class Scenario(_Model):
         t0 = self.start.time_s
         paths = self.weather_paths()
         return _load_weather(None if paths is None else tuple(paths), _file_stamps(paths), bbox,
-                             (t0, t0 + MAX_FLIGHT_H * 3600.0))
+                             (t0, t0 + MAX_FLIGHT_H * 3600.0), self.weather.member)
 
     def pressure_range_pa(self) -> tuple[float, float]:
         """(lowest, highest) pressure [Pa] the flight can reach: top of the cruise range, lowest end point."""
@@ -420,13 +423,14 @@ def _file_stamps(paths: list[str] | None) -> tuple:
 
 
 @lru_cache(maxsize=4)
-def _load_weather(paths: tuple | None, stamps: tuple, bbox: tuple, time_window: tuple) -> WeatherGrid:
+def _load_weather(paths: tuple | None, stamps: tuple, bbox: tuple, time_window: tuple,
+                  member: int | None = None) -> WeatherGrid:
     """The forecast of a scenario, read once per process for the same files,
     area and times (the scenario check and the simulation context both need
     it; WeatherGrid is not modified after loading)."""
     from flightopt import weather
 
-    return weather.load(None if paths is None else list(paths), bbox=bbox, time_window=time_window)
+    return weather.load(None if paths is None else list(paths), bbox=bbox, time_window=time_window, member=member)
 
 
 def _loc(loc) -> str:

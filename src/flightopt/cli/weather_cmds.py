@@ -19,7 +19,10 @@ def weather():
 @click.argument("files", nargs=-1, type=click.Path(dir_okay=True))
 @click.option("--json", "as_json", is_flag=True, help="Print JSON (keys: variables, levels_hpa, "
               "lat [min, max, step], lon [min, max, step], times).")
-def weather_info(files, as_json):
+@click.option("--member", type=click.IntRange(0, 10000), default=None,
+              help="Ensemble member to read (GRIB perturbationNumber / NetCDF 'number'); needed for a file of "
+                   "several members.")
+def weather_info(files, as_json, member):
     """Show variables, levels (hPa), lat/lon range and step (deg) and valid times (UTC).
 
     Several FILES stack into one forecast (different valid times form its time
@@ -29,7 +32,7 @@ def weather_info(files, as_json):
     """
     from flightopt import weather as wxmod
 
-    info = wxmod.load(list(files) or None).info()
+    info = wxmod.load(list(files) or None, member=member).info()
     if as_json:
         click.echo(json.dumps(info, indent=2))
         return

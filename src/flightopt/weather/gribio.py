@@ -56,15 +56,15 @@ def sniff(path: str) -> str:
     raise WeatherError(f"{path}: not a GRIB, NetCDF or zarr file (no GRIB/CDF/HDF5 signature)")
 
 
-def read(path: str, bbox=None, levels_pa=None, time_window=None) -> RawFields:
+def read(path: str, bbox=None, levels_pa=None, time_window=None, member: int | None = None) -> RawFields:
     """Read the T, U, V fields of one file (see module docstring).
     ``time_window`` = (first, last) datetime64[s]: keep only the valid times
     that bracket it (the last one at or before ``first``, the first one at or
     after ``last``, and those between); values of other times are never decoded."""
     kind = sniff(path)
     if kind == "grib":
-        return read_grib(path, bbox=bbox, levels_pa=levels_pa, time_window=time_window)
-    return read_xarray(path, kind, bbox=bbox, levels_pa=levels_pa, time_window=time_window)
+        return read_grib(path, bbox=bbox, levels_pa=levels_pa, time_window=time_window, member=member)
+    return read_xarray(path, kind, bbox=bbox, levels_pa=levels_pa, time_window=time_window, member=member)
 
 
 def bracket(times, window) -> set:
@@ -233,7 +233,7 @@ def valid_times(path: str) -> list:
         return list(np.atleast_1d(np.asarray(ds[timen].values).astype("datetime64[s]")))
 
 
-def read_grib(path: str, bbox=None, levels_pa=None, time_window=None) -> RawFields:
+def read_grib(path: str, bbox=None, levels_pa=None, time_window=None, member: int | None = None) -> RawFields:
     """Read T/U/V on isobaric levels from a GRIB (edition 1 or 2) file with ecCodes.
 
     NCEP packs u and v in one multi-field message: multi-field support is
@@ -244,14 +244,27 @@ def read_grib(path: str, bbox=None, levels_pa=None, time_window=None) -> RawFiel
     out = None
     seen_grid_types = set()
     seen_other = set()
+    seen_members = set()
     want_levels = None if levels_pa is None else {float(p) for p in levels_pa}
     with _eccodes_messages():
         want_times = None if time_window is None else bracket(_grib_times(ec, path), time_window)
         for h in _messages(ec, path):
             try:
+                if not _wanted_member(ec, h, member, seen_members):
+                    continue
+                if member is None and len(seen_members) > 1:
+                    break                   # an ensemble read without a member: refused below
                 out = _grib_message(ec, h, path, bbox, want_levels, out, seen_grid_types, seen_other, want_times)
             except ec.CodesInternalError as e:
                 raise WeatherError(f"{path}: unreadable GRIB message ({e})") from None
+    if member is None and len(seen_members) > 1:
+        ms = sorted(seen_members)
+        raise WeatherError(f"{path}: an ensemble of {len(ms)} members (number {ms[0]} .. {ms[-1]}); choose one with "
+                           "--member N (weather.member in a scenario)")
+    if member is not None and member not in seen_members:
+        raise WeatherError(f"{path}: no ensemble member {member}"
+                           + (f"; the file holds number {min(seen_members)} .. {max(seen_members)}" if seen_members
+                              else ": the file is not an ensemble"))
     if out is None or not out.fields:
         bad = sorted(g for g in seen_grid_types if g != "regular_ll")
         if bad:
@@ -264,6 +277,16 @@ def read_grib(path: str, bbox=None, levels_pa=None, time_window=None) -> RawFiel
             f"components on pressure levels"
         )
     return out
+
+
+def _wanted_member(ec, h, member, seen) -> bool:
+    """Whether message ``h`` belongs to the ensemble member asked for (every
+    message when none is asked; ``seen`` collects the members met)."""
+    if not ec.codes_is_defined(h, "perturbationNumber"):
+        return member is None
+    n = int(ec.codes_get(h, "perturbationNumber"))
+    seen.add(n)
+    return member is None or n == member
 
 
 def _grib_message(ec, h, path, bbox, want_levels, out, seen_grid_types, seen_other, want_times=None):
@@ -325,7 +348,8 @@ def _pick(names, candidates, what, path):
                        f"file has {', '.join(sorted(map(str, names))) or 'nothing'})")
 
 
-def read_xarray(path: str, kind: str, bbox=None, levels_pa=None, time_window=None) -> RawFields:
+def read_xarray(path: str, kind: str, bbox=None, levels_pa=None, time_window=None,
+                member: int | None = None) -> RawFields:
     """Read T/U/V on pressure levels from a NetCDF file or zarr store with xarray."""
     import xarray as xr
 
@@ -338,11 +362,69 @@ def read_xarray(path: str, kind: str, bbox=None, levels_pa=None, time_window=Non
         first = str(e).strip().splitlines()[0] if str(e).strip() else ""
         raise WeatherError(f"{path}: cannot open as {kind} ({type(e).__name__}: {first})") from None
     with ds:
-        return read_dataset(ds, path, bbox, levels_pa, time_window)
+        return read_dataset(ds, path, bbox, levels_pa, time_window, member)
 
 
-def read_dataset(ds, path: str, bbox=None, levels_pa=None, time_window=None) -> RawFields:
-    """T/U/V on pressure levels from an open xarray Dataset (``path`` names it in errors)."""
+ENSEMBLE_DIMS = ("number", "realization", "member")
+
+
+def normalise(ds, path: str, member: int | None = None):
+    """The layouts users hold, as one: (valid time, level, lat, lon).
+
+    * cfgrib's output (``step`` dimension, ``valid_time`` along it, the
+      reference ``time`` a scalar): ``step`` becomes ``valid_time``;
+    * ERA5 from the legacy CDS (``grib_to_netcdf``): an ``expver`` dimension
+      (1 = ERA5, 5 = ERA5T in recent months) is folded, per time the first
+      expver with data; level units ``millibars`` are read as hPa;
+    * ERA5 from the new CDS (``valid_time``, ``pressure_level``, ``number``
+      and ``expver`` as non-dimension coordinates) needs nothing;
+    * ensembles (a ``number``/``realization``/``member`` dimension): member
+      ``member`` is selected; without one, a file of several members is
+      refused naming them.
+    """
+    if "step" in ds.dims:
+        vt = ds.coords.get("valid_time")
+        if vt is not None and vt.dims == ("step",):
+            ds = ds.swap_dims({"step": "valid_time"})
+        elif ds.sizes["step"] == 1:
+            ds = ds.isel(step=0)
+        else:
+            raise WeatherError(f"{path}: forecast steps of several reference times (valid_time over "
+                               f"{list(vt.dims) if vt is not None else 'nothing'}); keep one reference time")
+    if "expver" in ds.dims:
+        parts = [ds.isel(expver=i, drop=True) for i in range(ds.sizes["expver"])]
+        out = parts[0]
+        for part in parts[1:]:
+            out = out.combine_first(part)
+        ds = out
+    found = False
+    for dim in ENSEMBLE_DIMS:
+        if dim not in ds.dims:
+            continue
+        found = True
+        members = [int(x) for x in np.asarray(ds[dim].values)] if dim in ds.coords else list(range(ds.sizes[dim]))
+        if member is None:
+            if len(members) == 1:
+                ds = ds.isel({dim: 0}, drop=True)
+                continue
+            raise WeatherError(f"{path}: an ensemble of {len(members)} members ({dim} {members[0]} .. "
+                               f"{members[-1]}); choose one with --member N (weather.member in a scenario)")
+        if member not in members:
+            raise WeatherError(f"{path}: no ensemble member {member}; the file holds {dim} {members[0]} .. "
+                               f"{members[-1]}")
+        ds = ds.isel({dim: members.index(member)}, drop=True)
+    if member is not None and not found:
+        scalar = next((ds[d] for d in ENSEMBLE_DIMS if d in ds.coords), None)
+        if scalar is None or int(np.asarray(scalar.values).ravel()[0]) != member:
+            raise WeatherError(f"{path}: --member {member} given, but the file is not an ensemble")
+    return ds
+
+
+def read_dataset(ds, path: str, bbox=None, levels_pa=None, time_window=None, member: int | None = None) -> RawFields:
+    """T/U/V on pressure levels from an open xarray Dataset (``path`` names it
+    in errors) in any layout :func:`normalise` knows; ``member``: the
+    ensemble member to read."""
+    ds = normalise(ds, path, member)
     names = set(ds.variables)
     vnames = {v: _pick(names, _NC_VARS[v], f"variable {v}", path) for v in VARIABLES}
     latn = _pick(names, _NC_LAT, "latitude coordinate", path)
@@ -352,7 +434,7 @@ def read_dataset(ds, path: str, bbox=None, levels_pa=None, time_window=None) -> 
     lev_units = str(ds[levn].attrs.get("units", "hPa"))
     if lev_units in ("Pa", "pascal", "Pascal"):
         lev_pa = lev
-    elif lev_units in ("hPa", "millibar", "mbar", "mb", "hectopascal"):
+    elif lev_units in ("hPa", "millibar", "millibars", "mbar", "mb", "hectopascal"):
         lev_pa = lev * 100.0
     else:
         raise WeatherError(f"{path}: pressure levels in unit {lev_units!r}; need hPa or Pa")

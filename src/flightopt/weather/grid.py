@@ -186,7 +186,8 @@ def _step(x):
 
 
 def load(paths: str | os.PathLike | list | None = None, *, bbox: tuple[float, float, float, float] | None = None,
-         levels_hpa: list[float] | None = None, time_window: tuple | None = None) -> WeatherGrid:
+         levels_hpa: list[float] | None = None, time_window: tuple | None = None,
+         member: int | None = None) -> WeatherGrid:
     """Read one or several forecast files into one :class:`WeatherGrid`.
 
     Parameters
@@ -199,6 +200,13 @@ def load(paths: str | os.PathLike | list | None = None, *, bbox: tuple[float, fl
     time_window : (first, last) times (anything :func:`to_epoch_s` takes) the
         forecast must cover: only the valid times bracketing it are read
         (files entirely outside are skipped; others' values are not decoded).
+    member : the ensemble member to read (GRIB ``perturbationNumber``, a
+        NetCDF/zarr ``number``/``realization``/``member`` dimension); a file
+        of several members without one is refused.
+
+    Layouts: GRIB (one or many parameters, levels and steps per file), cfgrib
+    output, ERA5 from the new and the legacy CDS, flightopt's own NetCDF/zarr
+    (see :func:`flightopt.weather.gribio.normalise`).
 
     Raises :class:`~flightopt.errors.WeatherError` with a one-line message on
     any unusable input.
@@ -218,7 +226,7 @@ def load(paths: str | os.PathLike | list | None = None, *, bbox: tuple[float, fl
             per = [gribio.valid_times(p) for p in paths]
             keep = gribio.bracket([t for ts in per for t in ts], win)
             paths = [p for p, ts in zip(paths, per) if any(t in keep for t in ts)] or paths[:1]
-    raws = [gribio.read(p, bbox=bbox, levels_pa=levels_pa, time_window=win) for p in paths]
+    raws = [gribio.read(p, bbox=bbox, levels_pa=levels_pa, time_window=win, member=member) for p in paths]
     return _stack(raws, levels_pa)
 
 

@@ -1,0 +1,103 @@
+"""Weather as users hold it (#23): the same field written in the layouts of cfgrib's output, ERA5 from the new
+and the legacy CDS and an ensemble gives the same interpolated values (1e-6) as flightopt's own layout; ensemble
+members are chosen with `member` (refused, naming the members, without one). The datasets are generated here
+with the products' dimension, coordinate and attribute names."""
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from flightopt import weather
+from flightopt.errors import WeatherError
+
+
+@pytest.fixture(scope="module")
+def base():
+    wx = weather.load(None, bbox=(35.0, -80.0, 65.0, 10.0))
+    return wx
+
+
+def _vars(wx, dims, extra=None):
+    T, U, V = (wx.data[k] for k in range(3))                  # (time, level, lat, lon)
+    def arr(a):
+        return a if extra is None else extra(a)
+    return {"t": (dims, arr(T), {"units": "K", "standardName": "air_temperature"}),
+            "u": (dims, arr(U), {"units": "m s**-1"}), "v": (dims, arr(V), {"units": "m s**-1"})}
+
+
+def _same(wx, other):
+    lat = np.array([40.0, 51.3, 58.7, 62.0])
+    lon = np.array([-70.0, -30.5, -5.2, 5.0])
+    p = np.array([25000.0, 30000.0, 21000.0, 45000.0])
+    t = float(wx.times[0].astype("datetime64[s]").astype(np.int64))
+    a, b = wx.interp(lat, lon, p, t), other.interp(lat, lon, p, t)
+    for x, y in zip(a, b):
+        np.testing.assert_allclose(x, y, atol=1e-6, rtol=0)
+
+
+def test_cfgrib_output_with_a_step_dimension(base, tmp_path):
+    ref = base.times[0].astype("datetime64[ns]")
+    ds = xr.Dataset(
+        {k: (("step",) + v[0][1:], v[1], v[2]) for k, v in _vars(base, ("time", "isobaricInhPa", "latitude",
+                                                                             "longitude")).items()},
+        coords={"time": ref, "step": ("step", [np.timedelta64(0, "ns")]),
+                "valid_time": ("step", [ref]), "isobaricInhPa": ("isobaricInhPa", base.levels_pa / 100.0,
+                                                                 {"units": "hPa"}),
+                "latitude": base.lat, "longitude": base.lon_axis})
+    p = tmp_path / "cfgrib.nc"
+    ds.to_netcdf(p)
+    _same(base, weather.load(str(p)))
+
+
+def test_era5_new_cds_netcdf(base, tmp_path):
+    vt = base.times.astype("datetime64[ns]")
+    ds = xr.Dataset(_vars(base, ("valid_time", "pressure_level", "latitude", "longitude")),
+                    coords={"valid_time": vt, "pressure_level": ("pressure_level", base.levels_pa / 100.0,
+                                                                 {"units": "hPa"}),
+                            "latitude": base.lat, "longitude": base.lon_axis, "number": 0,
+                            "expver": ("valid_time", np.array(["0001"] * vt.size))})
+    p = tmp_path / "era5_new.nc"
+    ds.to_netcdf(p)
+    _same(base, weather.load(str(p)))
+
+
+def test_era5_legacy_netcdf_with_expver_and_millibars(base, tmp_path):
+    t0 = base.times[0].astype("datetime64[ns]")
+    times = np.array([t0, t0 + np.timedelta64(6, "h")])
+
+    def two_expvers(a):
+        full = np.stack([a, a])                                # (time, level, lat, lon)
+        out = np.full((2, 2) + a.shape[1:], np.nan)
+        out[0, 0] = full[0]                                    # ERA5 (expver 1): the first time
+        out[1, 1] = full[1]                                    # ERA5T (expver 5): the recent one
+        return out
+
+    ds = xr.Dataset(_vars(base, ("time", "expver", "level", "latitude", "longitude"), two_expvers),
+                    coords={"time": times, "expver": [1, 5],
+                            "level": ("level", (base.levels_pa / 100.0).astype(np.int32), {"units": "millibars"}),
+                            "latitude": base.lat, "longitude": base.lon_axis})
+    p = tmp_path / "era5_legacy.nc"
+    ds.to_netcdf(p)
+    wx = weather.load(str(p))
+    assert wx.times.size == 2 and np.isfinite(wx.data).all()
+    _same(base, wx)
+
+
+def test_ensembles_need_a_member(base, tmp_path):
+    def members(a):
+        return np.stack([a + 0.0, a + 1.0, a + 2.0])            # member k: every value + k
+    ds = xr.Dataset(_vars(base, ("number", "time", "level", "latitude", "longitude"), members),
+                    coords={"number": [0, 1, 2], "time": base.times.astype("datetime64[ns]"),
+                            "level": ("level", base.levels_pa / 100.0, {"units": "hPa"}),
+                            "latitude": base.lat, "longitude": base.lon_axis})
+    p = tmp_path / "ens.nc"
+    ds.to_netcdf(p)
+    with pytest.raises(WeatherError, match="ensemble of 3 members .*--member"):
+        weather.load(str(p))
+    m0, m2 = weather.load(str(p), member=0), weather.load(str(p), member=2)
+    _same(base, m0)
+    np.testing.assert_allclose(m2.data - m0.data, 2.0, atol=1e-9)
+    with pytest.raises(WeatherError, match="no ensemble member 7"):
+        weather.load(str(p), member=7)
+    with pytest.raises(WeatherError, match="not an ensemble"):
+        weather.load(None, member=1)
