@@ -101,3 +101,35 @@ def test_ensembles_need_a_member(base, tmp_path):
         weather.load(str(p), member=7)
     with pytest.raises(WeatherError, match="not an ensemble"):
         weather.load(None, member=1)
+
+
+def test_grib_ensembles_by_perturbation_number(tmp_path):
+    """ECMWF ENS / GEFS style GRIB2 (product definition template 1, perturbationNumber): one member is read."""
+    import eccodes as ec
+
+    from flightopt.weather.grid import embedded_forecast_path
+
+    p = tmp_path / "ens.grib2"
+    ec.codes_grib_multi_support_on()
+    try:
+        with open(embedded_forecast_path(), "rb") as fh, open(p, "wb") as out:
+            while True:
+                h = ec.codes_grib_new_from_file(fh)
+                if h is None:
+                    break
+                for m in (0, 1, 2):
+                    c = ec.codes_clone(h)
+                    ec.codes_set(c, "productDefinitionTemplateNumber", 1)
+                    ec.codes_set(c, "perturbationNumber", m)
+                    ec.codes_set(c, "numberOfForecastsInEnsemble", 3)
+                    ec.codes_write(c, out)
+                    ec.codes_release(c)
+                ec.codes_release(h)
+    finally:
+        ec.codes_grib_multi_support_off()
+    with pytest.raises(WeatherError, match=r"ensemble of 3 members \(number 0 \.\. 2\)"):
+        weather.load(str(p))
+    one = weather.load(str(p), member=1)
+    np.testing.assert_array_equal(one.data, weather.load(None).data)
+    with pytest.raises(WeatherError, match="no ensemble member 5"):
+        weather.load(str(p), member=5)

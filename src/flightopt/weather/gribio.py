@@ -258,7 +258,9 @@ def read_grib(path: str, bbox=None, levels_pa=None, time_window=None, member: in
             except ec.CodesInternalError as e:
                 raise WeatherError(f"{path}: unreadable GRIB message ({e})") from None
     if member is None and len(seen_members) > 1:
-        ms = sorted(seen_members)
+        with _eccodes_messages():               # every member of the file, from the headers
+            ms = sorted({int(ec.codes_get(h, "perturbationNumber")) for h in _messages(ec, path)
+                         if ec.codes_is_defined(h, "perturbationNumber")})
         raise WeatherError(f"{path}: an ensemble of {len(ms)} members (number {ms[0]} .. {ms[-1]}); choose one with "
                            "--member N (weather.member in a scenario)")
     if member is not None and member not in seen_members:
