@@ -133,3 +133,35 @@ def test_grib_ensembles_by_perturbation_number(tmp_path):
     np.testing.assert_array_equal(one.data, weather.load(None).data)
     with pytest.raises(WeatherError, match="no ensemble member 5"):
         weather.load(str(p), member=5)
+
+
+def test_member_on_the_command_line_and_in_a_scenario(base, tmp_path):
+    from click.testing import CliRunner
+
+    from flightopt.cli import cli
+    from flightopt.scenario import load_scenario
+
+    r = CliRunner().invoke(cli, ["optimize", "--scenario", "demo", "--member", "1", "--generations", "2",
+                                 "--out", str(tmp_path / "o")])
+    assert r.exit_code == 2 and "not an ensemble" in r.output
+    ds = xr.Dataset(_vars(base, ("number", "time", "level", "latitude", "longitude"),
+                          lambda a: np.stack([a, a + 1.0])),
+                    coords={"number": [0, 1], "time": base.times.astype("datetime64[ns]"),
+                            "level": ("level", base.levels_pa / 100.0, {"units": "hPa"}),
+                            "latitude": base.lat, "longitude": base.lon_axis})
+    ds.to_netcdf(tmp_path / "ens.nc")
+    from pathlib import Path
+
+    text = Path(load_scenario("demo").source).read_text()
+    toml = text.replace('files = ["embedded"]', 'files = ["ens.nc"]\nmember = 1')
+    assert "member = 1" in toml
+    (tmp_path / "s.toml").write_text(toml)
+    sc = load_scenario(str(tmp_path / "s.toml"))
+    wx = sc.load_weather(sc.grid_model())
+    t = float(base.times[0].astype("datetime64[s]").astype(np.int64))
+    T1 = wx.interp(50.0, -30.0, 25000.0, t)[0]
+    T0 = base.interp(50.0, -30.0, 25000.0, t)[0]
+    assert sc.weather.member == 1 and float(T1 - T0) == pytest.approx(1.0, abs=1e-9)     # member 1 = base + 1
+    r = CliRunner().invoke(cli, ["optimize", "--scenario", str(tmp_path / "s.toml"), "--member", "0",
+                                 "--generations", "2", "--no-polish", "--out", str(tmp_path / "o2")])
+    assert r.exit_code == 0, r.output

@@ -194,9 +194,12 @@ FLIGHT_OPTIONS = [
                  help="Fuel on board [kg] (with --from)."),
     click.option("--weather", "weather_files", multiple=True, type=click.Path(), default=None,
                  help="Forecast file(s) (with --from; default: the embedded GFS forecast)."),
+    click.option("--member", type=click.IntRange(0, 10000), default=None,
+                 help="Ensemble member of the forecast to fly in (ECMWF ENS / GEFS 'number'; with --scenario or "
+                      "--from; a scenario's [weather] member otherwise)."),
 ]
 flight_options = with_options(FLIGHT_OPTIONS)
-FLIGHT_KEYS = ("origin", "destination", "aircraft_type", "departure", "mass_kg", "fuel_kg", "weather_files")
+FLIGHT_KEYS = ("origin", "destination", "aircraft_type", "departure", "mass_kg", "fuel_kg", "weather_files", "member")
 
 
 def scenario_of(o: dict, ci: float | None = None):
@@ -206,7 +209,7 @@ def scenario_of(o: dict, ci: float | None = None):
     from flightopt.errors import ScenarioError
 
     if o.get("origin") is None:
-        return load(o["scenario_name"])
+        return _member(load(o["scenario_name"]), o.get("member"))
     missing = [f"--{k.replace('_type', '').replace('_', '-')}" for k in FLIGHT_KEYS[:6] if o.get(k) is None]
     missing = ["--to" if m == "--destination" else m for m in missing]
     if missing:
@@ -217,4 +220,11 @@ def scenario_of(o: dict, ci: float | None = None):
 
     sc, _ = flight_scenario(o["aircraft_type"], o["origin"], o["destination"], o["departure"], o["mass_kg"],
                             o["fuel_kg"], 30.0 if ci is None else ci, list(o.get("weather_files") or []) or None)
-    return sc
+    return _member(sc, o.get("member"))
+
+
+def _member(sc, member: int | None):
+    """The scenario flown in ensemble member ``member`` (None: as it is)."""
+    if member is None:
+        return sc
+    return sc.derive(weather=sc.weather.model_copy(update={"member": int(member)}))

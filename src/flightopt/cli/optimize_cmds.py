@@ -49,7 +49,8 @@ def _flight(given: dict) -> dict:
 @flight_options
 @resumable
 def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybrid, no_polish, certify, origin, destination, aircraft_type,
-                 departure, mass_kg, fuel_kg, weather_files, out_dir, checkpoint_every, resume, max_wall_s, force):
+                 departure, mass_kg, fuel_kg, weather_files, member, out_dir, checkpoint_every, resume, max_wall_s,
+                 force):
     """Find the flight plan (route through the grid and altitude/speed profile)
     of minimum total cost = fuel [kg] + CI [kg/min] x time [min] with the
     genetic algorithm followed by a deterministic local search (vertical moves
@@ -148,7 +149,8 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybri
 @flight_options
 @resumable
 def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, population, generations, hybrid,
-            polish, certify, origin, destination, aircraft_type, departure, mass_kg, fuel_kg, weather_files, out_dir, checkpoint_every,
+            polish, certify, origin, destination, aircraft_type, departure, mass_kg, fuel_kg, weather_files, member,
+            out_dir, checkpoint_every,
             resume, max_wall_s, force):
     """One minimum-fuel plan per Required-Time-of-Arrival window at WPT_final
     (the thesis' NSGA-II variant): a dispatcher can pick the next window's plan
