@@ -75,3 +75,27 @@ def test_click_window_5_then_refused_next_window(page, tmp_path):
         assert not [e for e in d.get_log("browser") if e.get("level") == "SEVERE"]
     finally:
         d.quit()
+
+
+def test_the_optimize_page(tmp_path):
+    from selenium.webdriver.common.by import By
+
+    from flightopt.workflows.optimize import OptimizeSettings, optimize
+
+    out = tmp_path / "o"
+    s = optimize(load_scenario("demo"), OptimizeSettings(population=10, generations=5, polish=False),
+                 out_dir=str(out)).summary
+    text = (out / "report.html").read_text()
+    assert "https://" not in text and "<script src" not in text
+    d = _browser()
+    try:
+        d.get((out / "report.html").as_uri())
+        assert not [e for e in d.get_log("browser") if e.get("level") == "SEVERE"]
+        assert d.find_element(By.CSS_SELECTOR, 'tr[aria-selected="true"]').get_attribute("data-window") == "0"
+        assert d.find_element(By.ID, "atc").text == s["atc_route"]
+        nav = (out / "navlog.csv").read_text().splitlines()
+        assert len(d.find_elements(By.CSS_SELECTOR, "#navlog tr")) == len(nav)        # header + one per waypoint
+        assert not d.find_elements(By.ID, "next")
+        assert d.find_element(By.ID, "which").text.startswith("optimum:")
+    finally:
+        d.quit()

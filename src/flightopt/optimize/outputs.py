@@ -1,5 +1,6 @@
 """Write an optimisation's results: summary.json, plan.json, trajectory.csv,
-navlog.csv, route.geojson, convergence.csv, map.png, profile.png."""
+navlog.csv, route.geojson, convergence.csv, map.png, profile.png and
+report.html (the interactive page)."""
 
 from __future__ import annotations
 
@@ -35,6 +36,7 @@ def write_optimum(out_dir: str, ctx: SimContext, result: object, summary: dict, 
     workers then have their imports done); None: one made here."""
     from flightopt.report import convergence_plot, profile_plot, route_map
     from flightopt.report.parallel import Painter
+    from flightopt.report.rta_page import plan_page
 
     os.makedirs(out_dir, exist_ok=True)
     plan = result.plan()
@@ -75,4 +77,7 @@ def write_optimum(out_dir: str, ctx: SimContext, result: object, summary: dict, 
                 w.writerow([int(row[0]), f"{row[1]:.3f}", f"{row[2]:.3f}", f"{row[3]:.3f}"])
         if has_track:
             sim.write_csv(os.path.join(out_dir, "trajectory.csv"), ctx.start_time_s)
+        # the interactive page reads the files just written; the map worker has cartopy and the coastlines loaded
+        pt.submit(0, plan_page, os.path.join(out_dir, "report.html"), out_dir, g,
+                  f"{ctx.scenario.name}: optimum at CI {summary['ci']:g}")
     return summary

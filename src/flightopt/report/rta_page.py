@@ -1,4 +1,5 @@
-"""The interactive RTA page (``report.html`` of ``flightopt rta``): one
+"""The interactive pages (``report.html`` of ``flightopt rta``, one option
+per window; of ``optimize`` and ``dp``, the one plan): one
 self-contained HTML file (no network, no CDN; data, SVG and script inline).
 
 A map in SVG (coastlines from the shipped Natural Earth lines, the routing
@@ -82,21 +83,53 @@ def rta_page(path: str, out_dir: str, grid, title: str) -> str:
     rows = _read_csv(os.path.join(out_dir, "rta_options.csv"))
     fuels = [float(r["fuel_kg"]) for r in rows if r["fuel_kg"] != ""]
     best = min(fuels) if fuels else float("nan")
+    entries = []
+    for r in rows:
+        k = int(r["k"])
+        base = os.path.join(out_dir, "plans", f"window_{k:03d}")
+        entries.append({"k": k, "window": f"{r['window_start_utc'][11:19]}-{r['window_end_utc'][11:19]}",
+                        "status": r["status"], "arrival": r["arrival_utc"][11:19], "fuel": r["fuel_kg"],
+                        "tc": r["total_cost_kg"],
+                        "delta": "" if r["fuel_kg"] == "" else f"{float(r['fuel_kg']) - best:+,.1f}",
+                        "atc": r.get("atc_route", ""),
+                        "files": (base + ".route.geojson", base + ".navlog.csv") if r["fuel_kg"] != "" else None})
+    return options_page(path, grid, title, entries, next_label="refused: next window")
+
+
+def plan_page(path: str, out_dir: str, grid, title: str) -> str:
+    """The same page for one plan (``optimize``, ``dp``): its route, profile,
+    navigation log and ATC route, from summary.json, route.geojson and
+    navlog.csv in ``out_dir``."""
+    with open(os.path.join(out_dir, "summary.json")) as fh:
+        s = json.load(fh)
+    ok = s.get("valid", True) and os.path.exists(os.path.join(out_dir, "navlog.csv"))
+    arrival = (s.get("tod") or {}).get("time_utc") or ""
+    entries = [{"k": 0, "window": "optimum", "status": "valid" if ok else "invalid",
+                "arrival": "", "fuel": f"{s['fuel_kg']:.1f}" if ok else "",
+                "tc": f"{s['total_cost_kg']:.1f}" if ok else "", "delta": "", "atc": s.get("atc_route", ""),
+                "files": (os.path.join(out_dir, "route.geojson"), os.path.join(out_dir, "navlog.csv")) if ok else None}]
+    if ok and entries[0]["files"]:
+        nav = _read_csv(entries[0]["files"][1])
+        entries[0]["arrival"] = nav[-1]["eto_utc"][11:19] if nav else arrival[11:19]
+    return options_page(path, grid, title, entries, next_label=None)
+
+
+def options_page(path: str, grid, title: str, entries: list[dict], next_label: str | None) -> str:
+    """Write the page for ``entries`` (per option: k, window, status, arrival,
+    fuel, tc, delta, atc and ``files`` = (route GeoJSON, navlog CSV) or None);
+    ``next_label``: the text of the next-option button (None: no button)."""
     i = np.arange(grid.n_seg + 1)
     jm = grid.max_offset(i)
     out_lat = np.concatenate([grid.lat[i, grid.side + jm], grid.lat[i[::-1], grid.side - jm[::-1]]])
     out_lon = np.concatenate([grid.lon[i, grid.side + jm], grid.lon[i[::-1], grid.side - jm[::-1]]])
     f = _frame(out_lon, out_lat)
     windows, routes = [], []
-    for r in rows:
-        k = int(r["k"])
-        w = {"k": k, "window": f"{r['window_start_utc'][11:19]}-{r['window_end_utc'][11:19]}",
-             "status": r["status"], "arrival": r["arrival_utc"][11:19], "fuel": r["fuel_kg"],
-             "tc": r["total_cost_kg"], "delta": "" if r["fuel_kg"] == "" else f"{float(r['fuel_kg']) - best:+,.1f}",
-             "atc": r.get("atc_route", ""), "navlog": [], "profile": []}
-        base = os.path.join(out_dir, "plans", f"window_{k:03d}")
-        if r["fuel_kg"] != "" and os.path.exists(base + ".route.geojson"):
-            with open(base + ".route.geojson") as fh:
+    for e in entries:
+        k = e["k"]
+        w = {key: e[key] for key in ("k", "window", "status", "arrival", "fuel", "tc", "delta", "atc")}
+        w.update(navlog=[], profile=[])
+        if e.get("files") and os.path.exists(e["files"][0]):
+            with open(e["files"][0]) as fh:
                 fc = json.load(fh)
             geom = fc["features"][0]["geometry"]
             parts = geom["coordinates"] if geom["type"] == "MultiLineString" else [geom["coordinates"]]
@@ -105,8 +138,8 @@ def rta_page(path: str, out_dir: str, grid, title: str) -> str:
             lon = lon + 360.0 * np.round((f["lon_mid"] - lon.mean()) / 360.0)
             routes.append(f'<polyline class="route" data-window="{k}" data-coords="{html.escape(json.dumps(coords))}" '
                           f'points="{_points(f, lon, [c[1] for c in coords])}"/>')
-            if os.path.exists(base + ".navlog.csv"):
-                nav = _read_csv(base + ".navlog.csv")
+            if os.path.exists(e["files"][1]):
+                nav = _read_csv(e["files"][1])
                 w["navlog"] = nav
                 dist = np.cumsum([float(n["leg_nm"]) for n in nav])
                 w["profile"] = [[round(float(d), 1), int(n["fl"])] for d, n in zip(dist, nav)]
@@ -120,8 +153,11 @@ def rta_page(path: str, out_dir: str, grid, title: str) -> str:
         f'<tr data-window="{w["k"]}" tabindex="0" aria-selected="false"><td>{w["k"]}</td><td>{_e(w["window"])}</td>'
         f'<td>{_e(w["status"])}</td><td>{_e(w["arrival"])}</td><td>{_e(w["fuel"])}</td><td>{_e(w["tc"])}</td>'
         f'<td>{_e(w["delta"])}</td></tr>' for w in windows)
+    button = (f'<button id="next" type="button">{_e(next_label)}</button>' if next_label else "")
     doc = PAGE.format(title=_e(title), w=W_PX, h=H_PX, coast=coast, outline=outline, ortho=ortho,
-                      routes="".join(routes), rows=body_rows,
+                      routes="".join(routes), rows=body_rows, button=button,
+                      hint=("Click a window (or use the arrow keys); \"refused: next window\" takes the next "
+                            "window's plan." if next_label else "The plan's route, profile and navigation log."),
                       data=json.dumps(windows).replace("</", "<\\/"), css=CSS, js=JS)
     with open(path, "w", encoding="utf-8") as fh:
         fh.write(doc)
@@ -182,7 +218,8 @@ JS = r"""
       pl.classList.toggle('sel', on);
       if (on) pl.parentNode.appendChild(pl);
     });
-    document.getElementById('which').textContent = 'window ' + k + ' (' + w.window + ' UTC): ' +
+    const head = w.window.includes(':') ? 'window ' + k + ' (' + w.window + ' UTC)' : w.window;
+    document.getElementById('which').textContent = head + ': ' +
       (w.fuel ? w.fuel + ' kg fuel, arrival ' + w.arrival : w.status);
     document.getElementById('atc').textContent = w.atc || '';
     profile(w);
@@ -197,7 +234,8 @@ JS = r"""
     tr.addEventListener('click', () => select(Number(tr.dataset.window))));
   document.querySelectorAll('polyline.route').forEach(pl =>
     pl.addEventListener('click', () => select(Number(pl.dataset.window))));
-  document.getElementById('next').addEventListener('click', () => step(1));
+  const next = document.getElementById('next');
+  if (next) next.addEventListener('click', () => step(1));
   document.addEventListener('keydown', e => {
     if (e.key === 'ArrowDown') { step(1); e.preventDefault(); }
     if (e.key === 'ArrowUp') { step(-1); e.preventDefault(); }
@@ -210,11 +248,11 @@ PAGE = """<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>{title}</title><style>{css}</style></head>
 <body>
 <h1>{title}</h1>
-<p>Click a window (or use the arrow keys); "refused: next window" takes the next window's plan.</p>
+<p>{hint}</p>
 <div class="wrap">
 <svg id="map" width="{w}" height="{h}" viewBox="0 0 {w} {h}" role="img" aria-label="map of the routes">
 {coast}{outline}{ortho}{routes}</svg>
-<div><button id="next" type="button">refused: next window</button>
+<div>{button}
 <p id="which"></p>
 <svg id="profile" width="580" height="210" role="img" aria-label="altitude profile"></svg></div>
 </div>
