@@ -219,7 +219,9 @@ def test_demo_writes_a_self_contained_report(tmp_path):
         assert (out / f).exists(), f
     html = (out / "report.html").read_text()
     assert len(re.findall(r'<img [^>]*src="data:image/png;base64,', html)) == 5
-    assert not re.search(r'(src|href)="(?!data:)', html)          # nothing loaded from elsewhere
+    assert not re.search(r'src="(?!data:)', html)                 # nothing loaded from elsewhere
+    links = re.findall(r'href="([^"]*)"', html)                    # links only to the demo's own offline pages
+    assert links == ["rta/report.html", "optimize/report.html"] and all((out / h).exists() for h in links)
     assert html.count("<tr>") >= 31 + 8 and "great circle" in html and "RTA options" in html
     assert "exact best route (DP, certified)" in html and "exact route for that vertical plan" in r.output
 

@@ -99,3 +99,18 @@ def test_the_optimize_page(tmp_path):
         assert d.find_element(By.ID, "which").text.startswith("optimum:")
     finally:
         d.quit()
+
+
+def test_the_reference_page(tmp_path):
+    """reference writes the optimum's page (the demo's links to its pages: tests/test_cli.py)."""
+    from click.testing import CliRunner
+
+    from flightopt.cli import cli
+
+    out = tmp_path / "ref"
+    r = CliRunner().invoke(cli, ["reference", "--track", "src/flightopt/data/fr24_wk24_lszh_mmun_20240406.json",
+                                 "--aircraft", "A343", "--scenario", "wk24", "--generations", 5, "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    text = (out / "report.html").read_text()
+    comp = json.loads((out / "comparison.json").read_text())
+    assert comp["optimized"]["atc_route"] in text and 'class="wind"' in text and "https://" not in text

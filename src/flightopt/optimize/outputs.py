@@ -48,10 +48,11 @@ def write_optimum(out_dir: str, ctx: SimContext, result: object, summary: dict, 
     la, lo = plan.lateral.latlon(g)
     alts = plan.vertical.cruise_alt_ft
     main_alt = max(set(alts), key=alts.count)
+    wind = cruise_wind(ctx, main_alt)
     with painter or Painter() as pt:
         # the plots first, so the workers draw while the files below are written
         pt.submit(0, route_map, g, [("optimum", la, lo, {"color": "tab:red", "lw": 2.2})],
-                  os.path.join(out_dir, "map.png"), wind=cruise_wind(ctx, main_alt),
+                  os.path.join(out_dir, "map.png"), wind=wind,
                   title=f"{ctx.scenario.name}: optimum route (CI {summary['ci']:g}), wind at FL{main_alt // 100}")
         has_track = sim.trajectory is not None and len(sim.trajectory["time_s"])
         if has_track:
@@ -79,5 +80,5 @@ def write_optimum(out_dir: str, ctx: SimContext, result: object, summary: dict, 
             sim.write_csv(os.path.join(out_dir, "trajectory.csv"), ctx.start_time_s)
         # the interactive page reads the files just written; the map worker has cartopy and the coastlines loaded
         pt.submit(0, plan_page, os.path.join(out_dir, "report.html"), out_dir, g,
-                  f"{ctx.scenario.name}: optimum at CI {summary['ci']:g}")
+                  f"{ctx.scenario.name}: optimum at CI {summary['ci']:g}", (*wind, f"wind at FL{main_alt // 100}"))
     return summary

@@ -57,7 +57,10 @@ def demo_report(path: str, *, scenario, ctx, opt: dict, rta_summary: dict, rta_r
     b = opt.get("baseline")
     parts = [f"<h1>flightopt demo: {html.escape(sc.description or sc.name)}</h1>",
              '<p class="muted">Written by <code>flightopt demo</code> (offline: embedded forecast, shipped '
-             'coastlines).</p>']
+             'coastlines).</p>',
+             '<p>Interactive pages (self-contained, offline): <a href="rta/report.html">the RTA options</a> (click '
+             'a window or arrow through them; "refused: next window" takes the next window\'s plan) and '
+             '<a href="optimize/report.html">the CI-30 optimum</a> (route, profile, navigation log, ATC route).</p>']
     # scenario
     a, e = sc.endpoints()
     rows = [("aircraft", f"{ctx.aircraft.type} ({ctx.aircraft.backend}, {ctx.aircraft.backend_version})"),

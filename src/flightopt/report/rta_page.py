@@ -77,7 +77,7 @@ def _read_csv(path):
         return list(csv.DictReader(fh))
 
 
-def rta_page(path: str, out_dir: str, grid, title: str) -> str:
+def rta_page(path: str, out_dir: str, grid, title: str, wind=None) -> str:
     """Write the page from an RTA output folder (rta_options.csv, plans/):
     ``grid`` the routing grid, ``title`` the heading. Returns ``path``."""
     rows = _read_csv(os.path.join(out_dir, "rta_options.csv"))
@@ -93,31 +93,57 @@ def rta_page(path: str, out_dir: str, grid, title: str) -> str:
                         "delta": "" if r["fuel_kg"] == "" else f"{float(r['fuel_kg']) - best:+,.1f}",
                         "atc": r.get("atc_route", ""),
                         "files": (base + ".route.geojson", base + ".navlog.csv") if r["fuel_kg"] != "" else None})
-    return options_page(path, grid, title, entries, next_label="refused: next window")
+    return options_page(path, grid, title, entries, next_label="refused: next window", wind=wind)
 
 
-def plan_page(path: str, out_dir: str, grid, title: str) -> str:
-    """The same page for one plan (``optimize``, ``dp``): its route, profile,
-    navigation log and ATC route, from summary.json, route.geojson and
-    navlog.csv in ``out_dir``."""
-    with open(os.path.join(out_dir, "summary.json")) as fh:
-        s = json.load(fh)
-    ok = s.get("valid", True) and os.path.exists(os.path.join(out_dir, "navlog.csv"))
+def plan_page(path: str, out_dir: str, grid, title: str, wind=None, names=("summary.json", "route.geojson",
+                                                                           "navlog.csv"), summary: dict | None = None) -> str:
+    """The same page for one plan (``optimize``, ``dp``, ``reference``): its
+    route, profile, navigation log and ATC route, from the summary (with
+    fuel_kg, total_cost_kg, atc_route; ``summary`` or the file names[0]),
+    route GeoJSON and navlog CSV named ``names`` in ``out_dir``."""
+    if summary is None:
+        with open(os.path.join(out_dir, names[0])) as fh:
+            summary = json.load(fh)
+    s = summary
+    ok = s.get("valid", True) and os.path.exists(os.path.join(out_dir, names[2]))
     arrival = (s.get("tod") or {}).get("time_utc") or ""
     entries = [{"k": 0, "window": "optimum", "status": "valid" if ok else "invalid",
                 "arrival": "", "fuel": f"{s['fuel_kg']:.1f}" if ok else "",
                 "tc": f"{s['total_cost_kg']:.1f}" if ok else "", "delta": "", "atc": s.get("atc_route", ""),
-                "files": (os.path.join(out_dir, "route.geojson"), os.path.join(out_dir, "navlog.csv")) if ok else None}]
+                "files": (os.path.join(out_dir, names[1]), os.path.join(out_dir, names[2])) if ok else None}]
     if ok and entries[0]["files"]:
         nav = _read_csv(entries[0]["files"][1])
         entries[0]["arrival"] = nav[-1]["eto_utc"][11:19] if nav else arrival[11:19]
-    return options_page(path, grid, title, entries, next_label=None)
+    return options_page(path, grid, title, entries, next_label=None, wind=wind)
 
 
-def options_page(path: str, grid, title: str, entries: list[dict], next_label: str | None) -> str:
+def _wind_layer(f, wind) -> str:
+    """Wind arrows (SVG lines, length proportional to speed) at the forecast's
+    grid points inside the map: ``wind`` = (lat2d, lon2d, u, v [m/s], label)."""
+    lat, lon, u, v, label = wind
+    lat, lon, u, v = (np.asarray(a, dtype=float) for a in (lat, lon, u, v))
+    lon = f["lon_mid"] + (lon - f["lon_mid"] + 180.0) % 360.0 - 180.0
+    x, y = _xy(f, lon, lat)
+    ok = (x >= 0) & (x <= W_PX) & (y >= 0) & (y <= H_PX)
+    step = max(1, int(np.sqrt(ok.sum() / 250.0)))
+    out = []
+    for i in range(0, lat.shape[0], step):
+        for j in range(0, lat.shape[1], step):
+            if not ok[i, j]:
+                continue
+            dx, dy = u[i, j] * 0.35, -v[i, j] * 0.35          # 0.35 px per m/s: 100 kt about 18 px
+            out.append(f'<line class="wind" x1="{x[i, j]:.1f}" y1="{y[i, j]:.1f}" x2="{x[i, j] + dx:.1f}" '
+                       f'y2="{y[i, j] + dy:.1f}"/>')
+    return f'<g id="wind" aria-label="{_e(label)}">' + "".join(out) + \
+        f'<text x="8" y="{H_PX - 8}" font-size="11">{_e(label)}</text></g>'
+
+
+def options_page(path: str, grid, title: str, entries: list[dict], next_label: str | None, wind=None) -> str:
     """Write the page for ``entries`` (per option: k, window, status, arrival,
     fuel, tc, delta, atc and ``files`` = (route GeoJSON, navlog CSV) or None);
-    ``next_label``: the text of the next-option button (None: no button)."""
+    ``next_label``: the text of the next-option button (None: no button);
+    ``wind``: (lat2d, lon2d, u, v [m/s], label) drawn as arrows, or None."""
     i = np.arange(grid.n_seg + 1)
     jm = grid.max_offset(i)
     out_lat = np.concatenate([grid.lat[i, grid.side + jm], grid.lat[i[::-1], grid.side - jm[::-1]]])
@@ -154,6 +180,8 @@ def options_page(path: str, grid, title: str, entries: list[dict], next_label: s
         f'<td>{_e(w["status"])}</td><td>{_e(w["arrival"])}</td><td>{_e(w["fuel"])}</td><td>{_e(w["tc"])}</td>'
         f'<td>{_e(w["delta"])}</td></tr>' for w in windows)
     button = (f'<button id="next" type="button">{_e(next_label)}</button>' if next_label else "")
+    if wind is not None:
+        coast += _wind_layer(f, wind)
     doc = PAGE.format(title=_e(title), w=W_PX, h=H_PX, coast=coast, outline=outline, ortho=ortho,
                       routes="".join(routes), rows=body_rows, button=button,
                       hint=("Click a window (or use the arrow keys); \"refused: next window\" takes the next "
@@ -172,7 +200,8 @@ CSS = """
 body { font-family: -apple-system, Segoe UI, Helvetica, Arial, sans-serif; margin: 1.5em auto; max-width: 1200px;
        color: #222; padding: 0 1em; }
 svg { border: 1px solid #ccc; background: #f7fbff; }
-.coast { fill: none; stroke: #555; stroke-width: .6; } .grid { fill: none; stroke: #888; stroke-dasharray: 4 3; }
+.coast { fill: none; stroke: #555; stroke-width: .6; } .wind { stroke: #6a8fb5; stroke-width: .8; }
+.grid { fill: none; stroke: #888; stroke-dasharray: 4 3; }
 .ortho { fill: none; stroke: #000; stroke-width: 1; }
 .route { fill: none; stroke: #e8a33c; stroke-width: 1; opacity: .6; cursor: pointer; }
 .route.sel { stroke: #c00; stroke-width: 3; opacity: 1; }

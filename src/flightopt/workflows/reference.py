@@ -4,6 +4,7 @@ the same mass, weather and cost index; and the thesis' Table 4.6 over CIs."""
 
 from __future__ import annotations
 
+import json
 import os
 from dataclasses import dataclass
 from importlib import resources
@@ -43,7 +44,8 @@ class ReferenceSettings:
 def compare(track_file: str, settings: ReferenceSettings = ReferenceSettings(), *, out_dir: str,
             progress: ProgressFactory = no_progress) -> dict:
     """Reference plan of a recorded track vs the optimum; writes
-    reference_plan.json, optimized_plan.json, optimized_navlog.csv,
+    reference_plan.json, optimized_plan.json, optimized_navlog.csv/.txt,
+    optimized_route.geojson, report.html (the optimum's page),
     comparison.json/.md, map.png and profile.png into ``out_dir`` and
     returns the comparison."""
     from flightopt import geo, tracks
@@ -94,9 +96,21 @@ def compare(track_file: str, settings: ReferenceSettings = ReferenceSettings(), 
 
     flown = simulate.simulate(res.plan(), ctx, trajectory=True, ci=ci)
     comp["optimized"]["atc_route"] = navlog.atc_route(res.plan(), ctx.grid, sc)
-    if flown.valid:
-        navlog.write_csv(os.path.join(out_dir, "optimized_navlog.csv"), navlog.navlog(flown, res.plan(), ctx))
     write_json(os.path.join(out_dir, "comparison.json"), comp)
+    if flown.valid:
+        rows = navlog.navlog(flown, res.plan(), ctx)
+        navlog.write_csv(os.path.join(out_dir, "optimized_navlog.csv"), rows)
+        with open(os.path.join(out_dir, "optimized_route.geojson"), "w") as fh:
+            json.dump({"type": "FeatureCollection", "features": navlog.route_features(
+                flown, res.plan(), ctx, rows, {"name": "optimum", "total_cost_kg": opt.total_cost_kg})}, fh)
+        from flightopt.optimize.outputs import cruise_wind as _wind
+        from flightopt.report.rta_page import plan_page
+
+        alt0 = max(set(res.plan().vertical.cruise_alt_ft), key=res.plan().vertical.cruise_alt_ft.count)
+        plan_page(os.path.join(out_dir, "report.html"), out_dir, ctx.grid,
+                  f"{comp['track']}: the optimum (CI {ci:g}) of the recorded flight",
+                  (*_wind(ctx, alt0), f"wind at FL{alt0 // 100}"),
+                  names=("", "optimized_route.geojson", "optimized_navlog.csv"), summary=comp["optimized"])
     fmt_t = hours_minutes
     md = [f"# {comp['track']}: reference plan vs optimum (CI {ci:g})", "",
           f"Scenario `{sc.name}`, aircraft {sc.aircraft.type} ({ctx.aircraft.backend}), seed {seed}; start mass "

@@ -145,8 +145,16 @@ def rta_options(scenario: Scenario, settings: RTARunSettings = RTARunSettings(),
     rta_plots(res, ft0, os.path.join(out_dir, "objective_space.png"), os.path.join(out_dir, "evolution.png"))
     from flightopt.report.rta_page import rta_page
 
+    from flightopt.optimize.outputs import cruise_wind
+
+    mid = [k for k in range(W.n) if res.filled[k]]
+    wind = None
+    if mid:
+        alts = res.plan(mid[len(mid) // 2]).vertical.cruise_alt_ft
+        main_alt = max(set(alts), key=alts.count)
+        wind = (*cruise_wind(ctx, main_alt), f"wind at FL{main_alt // 100}")
     rta_page(os.path.join(out_dir, "report.html"), out_dir, ctx.grid,
-             f"{sc.name}: RTA options (RTA0 {utc_iso(t0 + ft0)}, {W.n} windows)")
+             f"{sc.name}: RTA options (RTA0 {utc_iso(t0 + ft0)}, {W.n} windows)", wind)
     summary = {"scenario": sc.name, "windows": W.n, "filled": int(res.filled.sum()),
                "unreachable": int((~res.reachable).sum()), "not_found": int((res.reachable & ~res.filled).sum()),
                "reachable_flight_time_s": [round(res.reach_range[0], 1), round(res.reach_range[1], 1)],
