@@ -114,3 +114,10 @@ def test_the_reference_page(tmp_path):
     text = (out / "report.html").read_text()
     comp = json.loads((out / "comparison.json").read_text())
     assert comp["optimized"]["atc_route"] in text and 'class="wind"' in text and "https://" not in text
+    import csv
+
+    for who in ("reference", "optimized"):            # both plans' navigation logs and routes
+        rows = list(csv.DictReader((out / f"{who}_navlog.csv").read_text().splitlines()))
+        assert float(rows[-1]["fuel_used_kg"]) == pytest.approx(comp[who]["fuel_kg"], abs=0.1)
+        fc = json.loads((out / f"{who}_route.geojson").read_text())
+        assert sum(f["geometry"]["type"] == "Point" for f in fc["features"]) == len(rows)

@@ -131,7 +131,8 @@ OUTPUT_NAMES = frozenset({"run.json", "checkpoint.npz", "summary.json", "plan.js
                           "convergence.csv", "convergence.png", "map.png", "profile.png", "rta_options.csv",
                           "navlog.csv", "navlog.txt", "report.html", "objective_space.png", "evolution.png", "dp.json",
                           "plans", "reference_plan.json", "optimized_plan.json", "optimized_navlog.csv",
-                          "optimized_navlog.txt", "optimized_route.geojson", "comparison.json", "comparison.md"})
+                          "optimized_navlog.txt", "optimized_route.geojson", "reference_navlog.csv", "reference_navlog.txt",
+                          "reference_route.geojson", "comparison.json", "comparison.md"})
 
 
 def prepare_out_dir(out_dir: str, force: bool = False) -> None:

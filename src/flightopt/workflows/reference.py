@@ -44,8 +44,9 @@ class ReferenceSettings:
 def compare(track_file: str, settings: ReferenceSettings = ReferenceSettings(), *, out_dir: str,
             progress: ProgressFactory = no_progress) -> dict:
     """Reference plan of a recorded track vs the optimum; writes
-    reference_plan.json, optimized_plan.json, optimized_navlog.csv/.txt,
-    optimized_route.geojson, report.html (the optimum's page),
+    reference_plan.json, optimized_plan.json, reference_/optimized_navlog.csv
+    (and .txt), reference_/optimized_route.geojson, report.html (the
+    optimum's page),
     comparison.json/.md, map.png and profile.png into ``out_dir`` and
     returns the comparison."""
     from flightopt import geo, tracks
@@ -97,6 +98,14 @@ def compare(track_file: str, settings: ReferenceSettings = ReferenceSettings(), 
     flown = simulate.simulate(res.plan(), ctx, trajectory=True, ci=ci)
     comp["optimized"]["atc_route"] = navlog.atc_route(res.plan(), ctx.grid, sc)
     write_json(os.path.join(out_dir, "comparison.json"), comp)
+    ref_flown = simulate.simulate(ref.plan, ref.ctx, trajectory=True, ci=ci)
+    if ref_flown.valid:                 # the reference plan's own log and route (on the recorded route's waypoints)
+        ref_rows = navlog.navlog(ref_flown, ref.plan, ref.ctx)
+        navlog.write_csv(os.path.join(out_dir, "reference_navlog.csv"), ref_rows)
+        with open(os.path.join(out_dir, "reference_route.geojson"), "w") as fh:
+            json.dump({"type": "FeatureCollection", "features": navlog.route_features(
+                ref_flown, ref.plan, ref.ctx, ref_rows, {"name": "reference",
+                                                         "total_cost_kg": ref.result.total_cost_kg})}, fh)
     if flown.valid:
         rows = navlog.navlog(flown, res.plan(), ctx)
         navlog.write_csv(os.path.join(out_dir, "optimized_navlog.csv"), rows)
