@@ -165,3 +165,24 @@ def test_member_on_the_command_line_and_in_a_scenario(base, tmp_path):
     r = CliRunner().invoke(cli, ["optimize", "--scenario", str(tmp_path / "s.toml"), "--member", "0",
                                  "--generations", "2", "--no-polish", "--out", str(tmp_path / "o2")])
     assert r.exit_code == 0, r.output
+
+
+def test_only_the_levels_a_flight_needs_are_decoded(tmp_path):
+    """A scenario decodes the levels bracketing its pressures only, with the same values as a full read."""
+    from flightopt.scenario import load_scenario
+    from flightopt.weather.gribio import bracket_levels
+
+    assert bracket_levels([10000, 15000, 20000, 70000, 75000], (16000, 69000)) == [15000, 20000, 70000]
+    assert bracket_levels([20000, 30000], (10000, 90000)) == [20000, 30000]
+    assert bracket_levels([20000, 30000], None) == [20000, 30000]
+    sc = load_scenario("demo")
+    g = sc.grid_model()
+    part = sc.load_weather(g)
+    full = weather.load(None)
+    lo, hi = sc.pressure_range_pa()
+    assert part.levels_pa.size < full.levels_pa.size and part.levels_pa.min() <= lo and part.levels_pa.max() >= hi
+    la, lo_, _ = 50.0, -30.0, None
+    t = float(full.times[0].astype("datetime64[s]").astype(np.int64))
+    for p in (lo, 25000.0, 41000.0, hi):
+        for a, b in zip(part.interp(la, lo_, p, t), full.interp(la, lo_, p, t)):
+            assert float(a) == float(b)

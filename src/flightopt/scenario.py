@@ -343,7 +343,8 @@ class Scenario(_Model):
         return [f if os.path.isabs(f) else os.path.join(base, f) for f in files]
 
     def load_weather(self, g: gridmod.RoutingGrid | None = None, margin_deg: float = 3.0) -> WeatherGrid:
-        """Load the scenario's forecast, cut to the grid's area (+ margin)."""
+        """Load the scenario's forecast, cut to the grid's area (+ margin), the
+        times the flight can meet and the levels bracketing its pressures."""
         g = g or self.grid_model()
         la, lo = g.node_latlon()
         lon_c = float(lo.mean())
@@ -356,7 +357,7 @@ class Scenario(_Model):
         t0 = self.start.time_s
         paths = self.weather_paths()
         return _load_weather(None if paths is None else tuple(paths), _file_stamps(paths), bbox,
-                             (t0, t0 + MAX_FLIGHT_H * 3600.0), self.weather.member)
+                             (t0, t0 + MAX_FLIGHT_H * 3600.0), self.weather.member, self.pressure_range_pa())
 
     def pressure_range_pa(self) -> tuple[float, float]:
         """(lowest, highest) pressure [Pa] the flight can reach: top of the cruise range, lowest end point."""
@@ -424,13 +425,14 @@ def _file_stamps(paths: list[str] | None) -> tuple:
 
 @lru_cache(maxsize=4)
 def _load_weather(paths: tuple | None, stamps: tuple, bbox: tuple, time_window: tuple,
-                  member: int | None = None) -> WeatherGrid:
+                  member: int | None = None, pressure_range: tuple | None = None) -> WeatherGrid:
     """The forecast of a scenario, read once per process for the same files,
     area and times (the scenario check and the simulation context both need
     it; WeatherGrid is not modified after loading)."""
     from flightopt import weather
 
-    return weather.load(None if paths is None else list(paths), bbox=bbox, time_window=time_window, member=member)
+    return weather.load(None if paths is None else list(paths), bbox=bbox, time_window=time_window, member=member,
+                        pressure_range=pressure_range)
 
 
 def _loc(loc) -> str:

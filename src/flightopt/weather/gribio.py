@@ -56,15 +56,33 @@ def sniff(path: str) -> str:
     raise WeatherError(f"{path}: not a GRIB, NetCDF or zarr file (no GRIB/CDF/HDF5 signature)")
 
 
-def read(path: str, bbox=None, levels_pa=None, time_window=None, member: int | None = None) -> RawFields:
+def read(path: str, bbox=None, levels_pa=None, time_window=None, member: int | None = None,
+         pressure_range=None) -> RawFields:
     """Read the T, U, V fields of one file (see module docstring).
     ``time_window`` = (first, last) datetime64[s]: keep only the valid times
     that bracket it (the last one at or before ``first``, the first one at or
-    after ``last``, and those between); values of other times are never decoded."""
+    after ``last``, and those between); values of other times are never decoded.
+    ``pressure_range`` = (lowest, highest) [Pa]: likewise only the levels
+    bracketing it (:func:`bracket_levels`) are decoded."""
     kind = sniff(path)
     if kind == "grib":
-        return read_grib(path, bbox=bbox, levels_pa=levels_pa, time_window=time_window, member=member)
-    return read_xarray(path, kind, bbox=bbox, levels_pa=levels_pa, time_window=time_window, member=member)
+        return read_grib(path, bbox=bbox, levels_pa=levels_pa, time_window=time_window, member=member,
+                         pressure_range=pressure_range)
+    return read_xarray(path, kind, bbox=bbox, levels_pa=levels_pa, time_window=time_window, member=member,
+                       pressure_range=pressure_range)
+
+
+def bracket_levels(levels_pa, pressure_range) -> list[float]:
+    """The levels [Pa] needed to interpolate anywhere in ``pressure_range`` =
+    (lowest, highest) [Pa]: those inside it and the nearest one beyond each
+    end (all of them when the range is None)."""
+    lv = np.unique(np.asarray(list(levels_pa), dtype=np.float64))
+    if pressure_range is None or lv.size == 0:
+        return [float(x) for x in lv]
+    lo, hi = sorted(float(x) for x in pressure_range)
+    i0 = max(int(np.searchsorted(lv, lo, side="right")) - 1, 0)
+    i1 = min(int(np.searchsorted(lv, hi, side="left")), lv.size - 1)
+    return [float(x) for x in lv[i0:i1 + 1]]
 
 
 def bracket(times, window) -> set:
@@ -201,6 +219,18 @@ def _first_unread(path, read) -> tuple[int, int]:
     return 0, -1
 
 
+def _grib_levels(ec, path) -> list:
+    """Isobaric levels [Pa] of the file's t/u/v messages (headers only)."""
+    out = set()
+    for h in _messages(ec, path):
+        try:
+            if ec.codes_get(h, "typeOfLevel") == "isobaricInhPa" and ec.codes_get(h, "shortName") in _GRIB_NAMES:
+                out.add(float(ec.codes_get(h, "level")) * 100.0)
+        except ec.CodesInternalError as e:
+            raise WeatherError(f"{path}: unreadable GRIB message ({e})") from None
+    return sorted(out)
+
+
 def _grib_times(ec, path) -> list:
     """Valid times of the file's messages (headers only: cheap)."""
     out = []
@@ -233,7 +263,8 @@ def valid_times(path: str) -> list:
         return list(np.atleast_1d(np.asarray(ds[timen].values).astype("datetime64[s]")))
 
 
-def read_grib(path: str, bbox=None, levels_pa=None, time_window=None, member: int | None = None) -> RawFields:
+def read_grib(path: str, bbox=None, levels_pa=None, time_window=None, member: int | None = None,
+              pressure_range=None) -> RawFields:
     """Read T/U/V on isobaric levels from a GRIB (edition 1 or 2) file with ecCodes.
 
     NCEP packs u and v in one multi-field message: multi-field support is
@@ -248,6 +279,8 @@ def read_grib(path: str, bbox=None, levels_pa=None, time_window=None, member: in
     want_levels = None if levels_pa is None else {float(p) for p in levels_pa}
     with _eccodes_messages():
         want_times = None if time_window is None else bracket(_grib_times(ec, path), time_window)
+        if want_levels is None and pressure_range is not None:
+            want_levels = set(bracket_levels(_grib_levels(ec, path), pressure_range)) or None
         for h in _messages(ec, path):
             try:
                 if not _wanted_member(ec, h, member, seen_members):
@@ -351,7 +384,7 @@ def _pick(names, candidates, what, path):
 
 
 def read_xarray(path: str, kind: str, bbox=None, levels_pa=None, time_window=None,
-                member: int | None = None) -> RawFields:
+                member: int | None = None, pressure_range=None) -> RawFields:
     """Read T/U/V on pressure levels from a NetCDF file or zarr store with xarray."""
     import xarray as xr
 
@@ -364,7 +397,7 @@ def read_xarray(path: str, kind: str, bbox=None, levels_pa=None, time_window=Non
         first = str(e).strip().splitlines()[0] if str(e).strip() else ""
         raise WeatherError(f"{path}: cannot open as {kind} ({type(e).__name__}: {first})") from None
     with ds:
-        return read_dataset(ds, path, bbox, levels_pa, time_window, member)
+        return read_dataset(ds, path, bbox, levels_pa, time_window, member, pressure_range)
 
 
 ENSEMBLE_DIMS = ("number", "realization", "member")
@@ -422,7 +455,8 @@ def normalise(ds, path: str, member: int | None = None):
     return ds
 
 
-def read_dataset(ds, path: str, bbox=None, levels_pa=None, time_window=None, member: int | None = None) -> RawFields:
+def read_dataset(ds, path: str, bbox=None, levels_pa=None, time_window=None, member: int | None = None,
+                 pressure_range=None) -> RawFields:
     """T/U/V on pressure levels from an open xarray Dataset (``path`` names it
     in errors) in any layout :func:`normalise` knows; ``member``: the
     ensemble member to read."""
@@ -453,6 +487,8 @@ def read_dataset(ds, path: str, bbox=None, levels_pa=None, time_window=None, mem
                     lon_flip=bool(lons.size > 1 and lons[0] > lons[-1]))
     out = RawFields(source=path, geometry=geom, selection=select(geom, bbox, path))
     want = None if levels_pa is None else {float(p) for p in levels_pa}
+    if want is None and pressure_range is not None:
+        want = set(bracket_levels(lev_pa, pressure_range)) or None
     keep_t = bracket(times, time_window) if time_window is not None else None
     for v in VARIABLES:
         da = ds[vnames[v]]

@@ -187,7 +187,7 @@ def _step(x):
 
 def load(paths: str | os.PathLike | list | None = None, *, bbox: tuple[float, float, float, float] | None = None,
          levels_hpa: list[float] | None = None, time_window: tuple | None = None,
-         member: int | None = None) -> WeatherGrid:
+         member: int | None = None, pressure_range: tuple | None = None) -> WeatherGrid:
     """Read one or several forecast files into one :class:`WeatherGrid`.
 
     Parameters
@@ -200,6 +200,9 @@ def load(paths: str | os.PathLike | list | None = None, *, bbox: tuple[float, fl
     time_window : (first, last) times (anything :func:`to_epoch_s` takes) the
         forecast must cover: only the valid times bracketing it are read
         (files entirely outside are skipped; others' values are not decoded).
+    pressure_range : (lowest, highest) pressure [Pa] the flight meets: only
+        the levels bracketing it are decoded (the interpolation is linear
+        between neighbouring levels, so the values are the same).
     member : the ensemble member to read (GRIB ``perturbationNumber``, a
         NetCDF/zarr ``number``/``realization``/``member`` dimension); a file
         of several members without one is refused.
@@ -226,7 +229,8 @@ def load(paths: str | os.PathLike | list | None = None, *, bbox: tuple[float, fl
             per = [gribio.valid_times(p) for p in paths]
             keep = gribio.bracket([t for ts in per for t in ts], win)
             paths = [p for p, ts in zip(paths, per) if any(t in keep for t in ts)] or paths[:1]
-    raws = [gribio.read(p, bbox=bbox, levels_pa=levels_pa, time_window=win, member=member) for p in paths]
+    raws = [gribio.read(p, bbox=bbox, levels_pa=levels_pa, time_window=win, member=member,
+                        pressure_range=pressure_range) for p in paths]
     return _stack(raws, levels_pa)
 
 
