@@ -162,9 +162,11 @@ def test_member_on_the_command_line_and_in_a_scenario(base, tmp_path):
     T1 = wx.interp(50.0, -30.0, 25000.0, t)[0]
     T0 = base.interp(50.0, -30.0, 25000.0, t)[0]
     assert sc.weather.member == 1 and float(T1 - T0) == pytest.approx(1.0, abs=1e-9)     # member 1 = base + 1
-    r = CliRunner().invoke(cli, ["optimize", "--scenario", str(tmp_path / "s.toml"), "--member", "0",
-                                 "--generations", "2", "--no-polish", "--out", str(tmp_path / "o2")])
-    assert r.exit_code == 0, r.output
+    from flightopt.cli._helpers import scenario_of
+
+    sc0 = scenario_of({"scenario_name": str(tmp_path / "s.toml"), "member": 0})      # --member on the command line
+    T = sc0.load_weather(sc0.grid_model()).interp(50.0, -30.0, 25000.0, t)[0]
+    assert sc0.weather.member == 0 and float(T - T0) == pytest.approx(0.0, abs=1e-9)
 
 
 def test_only_the_levels_a_flight_needs_are_decoded(tmp_path):
