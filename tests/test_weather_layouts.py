@@ -188,3 +188,21 @@ def test_only_the_levels_a_flight_needs_are_decoded(tmp_path):
     for p in (lo, 25000.0, 41000.0, hi):
         for a, b in zip(part.interp(la, lo_, p, t), full.interp(la, lo_, p, t)):
             assert float(a) == float(b)
+
+
+def test_weather_info_shows_what_a_read_of_an_area_and_levels_decodes():
+    import json as _json
+
+    from click.testing import CliRunner
+
+    from flightopt.cli import cli
+
+    r = CliRunner().invoke(cli, ["weather", "info", "--bbox", "40,-75,60,0", "--levels", "200,250,300", "--json"])
+    assert r.exit_code == 0, r.output
+    info = _json.loads(r.output)
+    assert sorted(info["levels_hpa"]) == [200, 250, 300]
+    assert info["lat"][0] == 40 and info["lat"][1] == 60
+    for args, msg in ((["--levels", "333"], "none of the levels 333 hPa"), (["--bbox", "1,2"], "need 4 finite"),
+                      (["--bbox", "60,0,40,10"], "LAT_MIN < LAT_MAX"), (["--levels", "x"], "comma-separated")):
+        r = CliRunner().invoke(cli, ["weather", "info", *args])
+        assert r.exit_code == 2 and msg in r.output, (args, r.output)

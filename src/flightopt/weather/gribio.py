@@ -300,6 +300,12 @@ def read_grib(path: str, bbox=None, levels_pa=None, time_window=None, member: in
         raise WeatherError(f"{path}: no ensemble member {member}"
                            + (f"; the file holds number {min(seen_members)} .. {max(seen_members)}" if seen_members
                               else ": the file is not an ensemble"))
+    if (out is None or not out.fields) and levels_pa is not None and seen_grid_types:
+        with _eccodes_messages():
+            have = _grib_levels(ec, path)
+        if have:
+            raise WeatherError(f"{path}: none of the levels {', '.join(f'{p / 100:g}' for p in sorted(want_levels))} "
+                               f"hPa are in the file (it has {', '.join(f'{p / 100:g}' for p in have)} hPa)")
     if out is None or not out.fields:
         bad = sorted(g for g in seen_grid_types if g != "regular_ll")
         if bad:
