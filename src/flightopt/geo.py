@@ -87,10 +87,15 @@ def _split_antimeridian(coords: list[list[float]]) -> list[list[list[float]]]:
 
 
 def _norm(c: list[float], lon: float | None = None) -> list[float]:
-    x = ((c[0] + 180.0) % 360.0) - 180.0 if lon is None else lon
-    if lon is None and x == -180.0 and c[0] > 0:
-        x = 180.0
-    return [round(x, 6)] + [round(float(q), 6) if k == 0 else round(float(q), 1) for k, q in enumerate(c[1:])]
+    """A point [lon, lat(, alt)] for GeoJSON: longitude in [-180, 180] (or
+    ``lon`` as given, for a crossing point), lon/lat to 6 decimals, altitude
+    [m] to 0.1."""
+    if lon is None:
+        lon = ((c[0] + 180.0) % 360.0) - 180.0
+        if lon == -180.0 and c[0] > 0:
+            lon = 180.0
+    out = [round(float(lon), 6), round(float(c[1]), 6)]
+    return out + [round(float(c[2]), 1)] if len(c) > 2 else out
 
 
 def line_geometry(lat, lon, alt_m=None) -> dict:

@@ -47,20 +47,18 @@ def certify_windows(ctx: SimContext, res: RTAResult, *, max_labels: int = certif
             row["not_certified_because"] = ["window not filled"]
             rows.append(row)
             continue
-        if interrupted or (deadline is not None and time.perf_counter() > deadline):
-            interrupted = True
-            row["not_certified_because"] = ["not attempted: interrupted"]
-            row["incumbent_kg"] = round(float(res.ts_fuel[k]), 3)
-            rows.append(row)
-            continue
-        tk = time.perf_counter()
-        vert = res.ts_vert[k].astype(np.int64)
-        space = certify.default_space(ctx, vert)
-        one = Windows(W.lo[k:k + 1], W.hi[k:k + 1], W.lo_closed[k:k + 1], W.hi_closed[k:k + 1])
-        try:
-            (b,), stats, reasons = certify.solve_windows(ctx, space, one, max_labels=max_labels)
-        except KeyboardInterrupt:          # Ctrl-C: the windows certified so far are kept
-            interrupted = True
+        interrupted = interrupted or (deadline is not None and time.perf_counter() > deadline)
+        b = None
+        if not interrupted:
+            tk = time.perf_counter()
+            vert = res.ts_vert[k].astype(np.int64)
+            space = certify.default_space(ctx, vert)
+            one = Windows(W.lo[k:k + 1], W.hi[k:k + 1], W.lo_closed[k:k + 1], W.hi_closed[k:k + 1])
+            try:
+                (b,), stats, reasons = certify.solve_windows(ctx, space, one, max_labels=max_labels)
+            except KeyboardInterrupt:          # Ctrl-C: the windows certified so far are kept
+                interrupted = True
+        if b is None:
             row["not_certified_because"] = ["not attempted: interrupted"]
             row["incumbent_kg"] = round(float(res.ts_fuel[k]), 3)
             rows.append(row)
