@@ -61,6 +61,10 @@ class SimulationError(FlightoptError):
     """A flight simulation did not converge."""
 
 
+class AirspaceError(FlightoptError):
+    """An airspace file, area or via point is invalid, or closes the route."""
+
+
 class TrackError(FlightoptError):
     """A recorded flight track cannot be read."""
 

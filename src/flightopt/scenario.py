@@ -25,7 +25,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from flightopt import atmosphere, geo
 from flightopt import grid as gridmod
-from flightopt.errors import FlightoptError, ScenarioError, WeatherCoverageError
+from flightopt.errors import AirspaceError, FlightoptError, ScenarioError, WeatherCoverageError
 from flightopt.units import FT, NM
 
 if TYPE_CHECKING:
@@ -254,6 +254,11 @@ class Rta(_Model):
         return v
 
 
+class Constraints(_Model):
+    airspace: str | None = Field(None, description="GeoJSON FeatureCollection of closed / avoid areas, relative to "
+                                                   "the scenario file (docs/constraints.md)")
+
+
 class LateralPlanSpec(_Model):
     name: str
     offsets: tuple[int, ...] = Field(description="lateral offset (in lateral steps, + right of track) at every node")
@@ -271,6 +276,7 @@ class Scenario(_Model):
     vertical: Vertical = Vertical()
     cost: Cost = Cost()
     rta: Rta = Rta()
+    constraints: Constraints = Constraints()
     lateral_plans: tuple[LateralPlanSpec, ...] = ()
     source: str = Field("", description="the file this scenario was read from (set by the loader)")
 
@@ -331,6 +337,38 @@ class Scenario(_Model):
         resources.check(f"{self._where()}grid of {n:,} segments (step {settings['step_nm']:g} NM) and its ADM "
                         f"({self.vertical.cruise_levels_ft().size} levels)", usable, need,
                         "use a larger grid.step_nm or lateral_step_nm, a smaller max_dev_nm or fewer cruise levels")
+
+    def airspace_path(self) -> str | None:
+        """The airspace file's path (None: no airspace constraints)."""
+        f = self.constraints.airspace
+        if not f:
+            return None
+        base = os.path.dirname(self.source) if self.source else os.getcwd()
+        return f if os.path.isabs(f) else os.path.join(base, f)
+
+    def airspace_areas(self) -> tuple:
+        """The areas of ``constraints.airspace`` (empty: none)."""
+        from flightopt import airspace
+
+        p = self.airspace_path()
+        if p is None:
+            return ()
+        try:
+            return airspace.load(p)
+        except FlightoptError as e:
+            raise AirspaceError(f"{self._where()}constraints.airspace: {e}") from None
+
+    def airspace_model(self, g: gridmod.RoutingGrid):
+        """The airspace table of ``constraints.airspace`` on grid ``g`` (None: no areas)."""
+        from flightopt import airspace
+
+        areas = self.airspace_areas()
+        if not areas:
+            return None
+        try:
+            return airspace.build(areas, g)
+        except FlightoptError as e:
+            raise AirspaceError(f"{self._where()}constraints.airspace: {e}") from None
 
     def weather_paths(self) -> list[str] | None:
         """Forecast file paths (None = the embedded forecast)."""

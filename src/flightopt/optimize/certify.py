@@ -236,10 +236,10 @@ def _search(ctx: SimContext, ci: float, space: Space, max_labels: int) -> _Front
     cf[LY.CI] = float(ci)
     kind, sec_of, sec_end = dp._node_tables(ctx)
     g = ctx.grid
-    maxoff = g.max_offset(np.arange(g.n_seg + 1)).astype(np.int64)
+    edge_ok = dp.edge_table(ctx, "certify")
     arrays = space.arrays()
     lab, n_lab, fin, n_fin, fpath, st = label_search(
-        ac.backend_id, ac.params, ctx.w4, ctx.adm_args, ctx.grid_args, maxoff, kind, sec_of, sec_end, *arrays, cf,
+        ac.backend_id, ac.params, ctx.w4, ctx.adm_args, ctx.grid_args, edge_ok, kind, sec_of, sec_end, *arrays, cf,
         ctx.ic, ctx.cn, 0.0, 0, dp.FINISH_DEPTH, np.zeros((g.n_seg + 1, 2 * g.side + 1)), np.inf, int(max_labels))
     if st[S_ERROR]:
         raise PlanError(f"certify: space not supported: {ERRORS[int(st[S_ERROR])]} (from node {int(st[S_ERR_NODE])})")

@@ -211,6 +211,23 @@ def _offsets(lab, fin, fpath, g, side):
     return [c - side for c in head[::-1] + tail]
 
 
+def edge_table(ctx: SimContext, what: str = "dp") -> np.ndarray:
+    """(n, 2 side + 1, 2 nw + 1) uint8: the segments the label search may
+    expand: the grid's, minus those through a closed area that is closed at
+    every level and always (docs/constraints.md). Areas with a level band, an
+    active period or an avoid cost depend on the flown profile and are not
+    modelled in the labels: refused rather than ignored, so that a DP result
+    and its certificate stay exact."""
+    sp = ctx.airspace
+    if sp is None:
+        return np.isfinite(ctx.grid.seg_len_m).astype(np.uint8)
+    other = [a for a in sp.areas if not (a.static and a.kind == "closed")]
+    if other:
+        raise PlanError(f"{what}: airspace area {other[0].label()} depends on level, time or has a cost; the DP "
+                        f"handles areas closed at every level and always only (use optimize / rta)")
+    return sp.edge_ok()
+
+
 def solve(ctx: SimContext, vertical: VerticalPlan, *, ci: float | None = None, windows: Windows | None = None,
           bucket_s: float | None = None,
           cap: int = 0, finish_depth: int = FINISH_DEPTH) -> DPResult:
@@ -247,8 +264,7 @@ def solve(ctx: SimContext, vertical: VerticalPlan, *, ci: float | None = None, w
     cf[LY.CI] = ci if ci is not None else 0.0
     _, vert = encode([FlightPlan(LateralPlan([0] * (ctx.grid.n_seg + 1)), vertical)])
     kind, sec_of, sec_end = _node_tables(ctx)
-    maxoff = ctx.grid.max_offset(np.arange(ctx.grid.n_seg + 1)).astype(np.int64)
-    args = (ac.backend_id, ac.params, ctx.w4, ctx.adm_args, ctx.grid_args, maxoff, kind, sec_of, sec_end,
+    args = (ac.backend_id, ac.params, ctx.w4, ctx.adm_args, ctx.grid_args, edge_table(ctx), kind, sec_of, sec_end,
             *one_plan_space(vert[0]), cf, ctx.ic, ctx.cn)
     n1 = ctx.grid.n_seg + 1
     no_go = np.zeros((n1, 2 * ctx.grid.side + 1))

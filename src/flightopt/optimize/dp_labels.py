@@ -111,7 +111,7 @@ def _add(lab, n_lab, head, i, j, parent, s, t, m, flag, st, cl, fm):
 
 
 @njit(cache=True, error_model='numpy', fastmath=LY.FAST)
-def label_search(b, P, w4, adm, grid, maxoff, kind, sec_of, sec_end, climbs, states, allowed, finals, descents, cf,
+def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, states, allowed, finals, descents, cf,
                  ic, cn, bucket_s, cap, fd, rnode, deadline, max_labels):
     """The label search over the plans of a space: every lateral plan of the
     grid; climb laws ``climbs`` (rows: CAS kt, Mach x1000); per section k the
@@ -217,7 +217,7 @@ def label_search(b, P, w4, adm, grid, maxoff, kind, sec_of, sec_end, climbs, sta
                     _set_node(grid, i, side, nw, cols, 0, cum, plat, plon, azd, aza, nid, L)
                     d = -1
                     while True:
-                        d = _dfs_next(cols, cur, d, i, side, nw, maxoff)
+                        d = _dfs_next(cols, cur, d, i, side, nw, edge_ok)
                         if d == 0:
                             break
                         jj = cols[d]
@@ -311,7 +311,7 @@ def label_search(b, P, w4, adm, grid, maxoff, kind, sec_of, sec_end, climbs, sta
                         cur[d] += 1
                 continue
             if kd == K_EOC or (kd == K_FINAL and i >= n - fd):
-                fin, n_fin, fpath, n_fp = _finish_all(b, P, w4, adm, grid, maxoff, cf, ic, lab, li, i, j0, n, side,
+                fin, n_fin, fpath, n_fp = _finish_all(b, P, w4, adm, grid, edge_ok, cf, ic, lab, li, i, j0, n, side,
                                                       nw, eoc, st_alt, st_mach, st_level, finals, descents, cols,
                                                       cur, cum, plat, plon, azd, aza, nid, L, chain, buf, dbuf, res,
                                                       fin, n_fin, fpath, n_fp, flag, stats, nr0, rec0)
@@ -324,7 +324,7 @@ def label_search(b, P, w4, adm, grid, maxoff, kind, sec_of, sec_end, climbs, sta
             cum[0] = s0
             _set_node(grid, i, side, nw, cols, 0, cum, plat, plon, azd, aza, nid, L)
             for jj in range(j0 - nw, j0 + nw + 1):
-                if abs(jj - side) > maxoff[i + 1]:
+                if not edge_ok[i, j0, jj - j0 + nw]:
                     continue
                 cols[1] = jj
                 _set_node(grid, i, side, nw, cols, 1, cum, plat, plon, azd, aza, nid, L)

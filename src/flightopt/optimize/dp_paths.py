@@ -69,12 +69,13 @@ def _set_node(grid, i0, side, nw, cols, q, cum, plat, plon, azd, aza, nid, L):
 
 
 @njit(cache=True, error_model='numpy', fastmath=LY.FAST, _nrt=False)
-def _dfs_next(cols, cur, d, i, side, nw, maxoff):
+def _dfs_next(cols, cur, d, i, side, nw, edge_ok):
     """Depth-first walk over the paths from node i (column cols[0]): from the
     candidate cur[d] at depth d, the next valid one (its column put in
     cols[d]); returns its depth, 0 when every path has been seen. Start with
     d = -1; the caller goes deeper with cur[d + 1] = cols[d] - nw, d + 1, or on
-    with cur[d] += 1."""
+    with cur[d] += 1. ``edge_ok`` (n, 2 side + 1, 2 nw + 1): the segments that
+    may be flown (those of the grid, minus any through closed airspace)."""
     if d < 0:
         d = 1
         cur[1] = cols[0] - nw
@@ -84,7 +85,7 @@ def _dfs_next(cols, cur, d, i, side, nw, maxoff):
             if d >= 1:
                 cur[d] += 1
             continue
-        if abs(cur[d] - side) > maxoff[i + d]:
+        if not edge_ok[i + d - 1, cols[d - 1], cur[d] - cols[d - 1] + nw]:
             cur[d] += 1
             continue
         cols[d] = cur[d]
@@ -105,7 +106,7 @@ def _path_from(lab, li, n_back, cols, depth, out):
 
 
 @njit(cache=True, error_model='numpy', fastmath=LY.FAST)
-def _finish_all(b, P, w4, adm, grid, maxoff, cf, ic, lab, li, i, j0, n, side, nw, eoc, st_alt, st_mach, st_level,
+def _finish_all(b, P, w4, adm, grid, edge_ok, cf, ic, lab, li, i, j0, n, side, nw, eoc, st_alt, st_mach, st_level,
                 finals, descents, cols, cur, cum, plat, plon, azd, aza, nid, L, chain, buf, dbuf, res, fin, n_fin,
                 fpath, n_fp, flag, stats, nr0, rec0):
     """Finish label ``li`` (node i, column j0) along every path to WPT_final
@@ -121,7 +122,7 @@ def _finish_all(b, P, w4, adm, grid, maxoff, cf, ic, lab, li, i, j0, n, side, nw
     cols[0] = j0
     d = -1
     while True:
-        d = _dfs_next(cols, cur, d, i, side, nw, maxoff)
+        d = _dfs_next(cols, cur, d, i, side, nw, edge_ok)
         if d == 0:
             break
         if d < depth:

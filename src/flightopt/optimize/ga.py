@@ -117,7 +117,7 @@ def initial_population(rng: np.random.Generator, ctx: SimContext, env: op.Envelo
     # time-dominated costs (high CI) start near their optimum as low CI starts near its own
     for k in range(1, n, 3):
         verts[k] = op.fastest_row(verts[k], tab, bounds)
-    return np.array(lats[:n], dtype=np.int64), np.array(verts, dtype=np.int64)
+    return op.legal_routes(ctx, np.array(lats[:n], dtype=np.int64)), np.array(verts, dtype=np.int64)
 
 
 ROULETTE_POWER = 4.0
@@ -248,7 +248,7 @@ def run(ctx: SimContext, ci: float, settings: GASettings = GASettings(), seed: i
             for _ in range(settings.randoms):
                 new_lat.append(op.random_lateral_row(rng, g))
                 new_vert.append(_random_vertical(rng, tab, bounds, fixed))
-            nl, nv = np.array(new_lat, dtype=np.int64), np.array(new_vert, dtype=np.int64)
+            nl, nv = op.legal_routes(ctx, np.array(new_lat, dtype=np.int64)), np.array(new_vert, dtype=np.int64)
             c_new, v_new, nv = prob.evaluate(nl, nv)
             e = settings.elites
             lat = np.concatenate([lat[:e], nl])

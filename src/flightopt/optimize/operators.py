@@ -468,6 +468,15 @@ def speed_mutation(rng, a: np.ndarray, K: int, tab: SectionTable, bounds: Bounds
     return child
 
 
+def legal_routes(ctx, lat: np.ndarray) -> np.ndarray:
+    """Route rows moved off the segments through static closed airspace (to
+    the nearest route that avoids them, see ``Airspace.repair``); unchanged
+    without airspace. The optimisers pass every new route through it, so no
+    evaluation is spent on a route that is closed at every level."""
+    sp = ctx.airspace
+    return lat if sp is None or not sp.blocked.any() else sp.repair_rows(lat)
+
+
 def random_lateral_row(rng, grid) -> np.ndarray:
     """:func:`random_lateral` as an encoded row."""
     return _random_offsets(rng, grid)

@@ -117,7 +117,7 @@ class _Evaluator:
         r = simulate.simulate_many(lat, vert, self.ctx_cfp if cfp else self.ctx_ncfp, ci=0.0)
         self.sim_s += time.perf_counter() - t
         self.evaluations += lat.shape[0]
-        fuel = np.where(r["valid"], r["fuel_kg"], self.pen_fuel)
+        fuel = np.where(r["valid"], r["fuel_kg"] + r["airspace_kg"], self.pen_fuel)     # + avoid areas' cost
         ft = np.where(r["valid"], r["time_s"], self.pen_time)
         return fuel, ft, r["valid"], r["vert"]
 
@@ -242,7 +242,7 @@ def run(ctx: SimContext, windows: Windows, ft0: float, settings: RTASettings = R
         start = int(meta["next_gen"])
         t0 -= float(meta["wall_s"])
     else:
-        lat = np.array([op.random_lateral_row(rng, g) for _ in range(n)], dtype=np.int64)
+        lat = op.legal_routes(ctx, np.array([op.random_lateral_row(rng, g) for _ in range(n)], dtype=np.int64))
         vert = np.array([op.random_vertical_row(rng, tab, bounds) for _ in range(n)], dtype=np.int64)
         fuel, ft, valid, vert = ev(lat, vert, cfp=settings.correct_initial)
         win = update_ts(lat, vert, fuel, ft, valid, 0)
@@ -296,7 +296,7 @@ def run(ctx: SimContext, windows: Windows, ft0: float, settings: RTASettings = R
                         kids_l.append(ts_lat[k].copy())
                         kids_v.append(op.vertical_mutation(rng, ts_vert[k], K, env, bounds, ctx.scenario.vertical,
                                                            uniform_share=settings.local_uniform_share))
-            kl, kv = np.array(kids_l, dtype=np.int64), np.array(kids_v, dtype=np.int64)
+            kl, kv = op.legal_routes(ctx, np.array(kids_l, dtype=np.int64)), np.array(kids_v, dtype=np.int64)
             kf, kt, kval, kv = ev(kl, kv)
             kwin = update_ts(kl, kv, kf, kt, kval, gen)
             # extended population -> the best n by fronts

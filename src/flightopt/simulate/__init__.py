@@ -22,6 +22,7 @@ from numba import njit, prange
 
 from flightopt.errors import SimulationError
 from flightopt.plan import FlightPlan, encode
+from flightopt.simulate import constraints as AS
 from flightopt.simulate import engine as E
 from flightopt.simulate import layout as L
 from flightopt.simulate.context import DEFAULTS, POLICIES, SimContext, context  # noqa: F401  (the package's API)
@@ -47,11 +48,13 @@ class SimResult:
     iterations: int
     plan: FlightPlan
     trajectory: dict | None = None
+    airspace_kg: float | None = None        # cost of the avoid areas flown through (None: no airspace given)
 
     def summary(self) -> dict:
         return {"valid": self.valid, "reason": self.reason, "fuel_kg": round(self.fuel_kg, 3),
                 "time_s": round(self.time_s, 3), "total_cost_kg": round(self.total_cost_kg, 3), "ci": self.ci,
-                "toc": self.toc, "eoc": self.eoc, "tod": self.tod, "tod_iterations": self.iterations}
+                "toc": self.toc, "eoc": self.eoc, "tod": self.tod, "tod_iterations": self.iterations,
+                **({} if self.airspace_kg is None else {"airspace_kg": round(self.airspace_kg, 3)})}
 
     def write_csv(self, path: str, t0_s: float) -> None:
         """trajectory.csv: one row per integration point."""
@@ -114,29 +117,68 @@ def _check(plan: FlightPlan, ctx: SimContext) -> None:
 def simulate(plan: FlightPlan, ctx: SimContext, *, policy: str | None = None, trajectory: bool = False,
              ci: float | None = None) -> SimResult:
     """Simulate one plan; ``policy`` 'ncfp' (invalid + reason) or 'cfp'
-    (corrected plan returned in ``result.plan``)."""
+    (corrected plan returned in ``result.plan``). Airspace constraints of the
+    context apply (reason 'enters closed area ...'; avoid costs in the total)."""
     if policy is not None:
         ctx = ctx.with_policy(policy)
     _check(plan, ctx)
     cf = ctx.cf if ci is None else _with_ci(ctx.cf, ci)
     lat, vert = encode([plan])
-    res = np.zeros(L.N_RESULT)
-    buf = np.zeros((MAX_ROWS if trajectory else 1, L.N_COLS))
-    dbuf = np.zeros((MAX_ROWS // 2 if trajectory else 1, L.N_COLS))
-    v = vert[0].astype(np.int64)
-    vv = v[None, :].copy()
+    lat = lat[:1].astype(np.int64)
+    vv = vert[:1].astype(np.int64)
     out = np.zeros((1, L.N_RESULT))
-    _batch(ctx.aircraft.backend_id, ctx.aircraft.params, ctx.w4, ctx.adm_args, ctx.grid_args,
-           lat[:1].astype(np.int64), vv, cf, ctx.ic, ctx.cn, out, buf, dbuf, trajectory)
-    res[:] = out[0]
+    bufs = []
+
+    def run(la, ve, o):
+        buf, dbuf = _buffers(trajectory)
+        _batch(ctx.aircraft.backend_id, ctx.aircraft.params, ctx.w4, ctx.adm_args, ctx.grid_args, la, ve, cf,
+               ctx.ic, ctx.cn, o, buf, dbuf, trajectory)
+        bufs.append(buf)
+
+    sp = ctx.airspace
+    cost, area = None, -1
+    if sp is None:
+        run(lat, vv, out)
+    else:
+        c, a = AS.evaluate(sp, lat, vv, out, run, lambda la, ve: _record(ctx, la, ve, cf)[1])
+        cost, area = float(c[0]), int(a[0])
+    res = out[0]
     v = vv[0]
     from flightopt.plan import decode
 
-    out_plan = decode(lat[:1], v[None, :].astype(np.int32))[0] if not np.array_equal(v, vert[0]) else plan
-    r = _result(ctx if ci is None else ctx, out_plan, res, buf if trajectory else None)
+    out_plan = decode(lat, v[None, :].astype(np.int32))[0] if not np.array_equal(v, vert[0]) else plan
+    buf = bufs[0] if trajectory and bufs else None
+    if trajectory and buf is None:          # not flown (a blocked route): nothing to record
+        buf = np.zeros((0, L.N_COLS))
+    r = _result(ctx, out_plan, res, buf)
+    if area >= 0:
+        tr = None
+        if not sp.blocked_rows(lat)[0][0]:          # flown: the point of entry on its trajectory
+            rec = buf[:int(res[L.R_NREC])] if trajectory else _record(ctx, lat[0], v, cf)[1]
+            tr = (rec[:, L.C_S], rec[:, L.C_T], rec[:, L.C_H])
+        r = SimResult(**{**r.__dict__, "reason": AS.describe(sp, area, float(res[L.R_WHERE]), tr)})
+    if cost is not None:
+        r = SimResult(**{**r.__dict__, "airspace_kg": cost})
     if ci is not None:
         r = SimResult(**{**r.__dict__, "ci": float(ci)})
     return r
+
+
+def _buffers(record: bool):
+    return np.zeros((MAX_ROWS if record else 1, L.N_COLS)), np.zeros((MAX_ROWS // 2 if record else 1, L.N_COLS))
+
+
+def _record(ctx, lat_row, vert_row, cf):
+    """Fly one encoded plan as given (no CFP) recording its trajectory:
+    (result row, trajectory rows)."""
+    buf, dbuf = _buffers(True)
+    out = np.zeros((1, L.N_RESULT))
+    ncf = cf.copy()
+    ncf[L.POLICY] = 0.0
+    _batch(ctx.aircraft.backend_id, ctx.aircraft.params, ctx.w4, ctx.adm_args, ctx.grid_args,
+           np.ascontiguousarray(lat_row[None, :], dtype=np.int64), np.array(vert_row[None, :], dtype=np.int64), ncf,
+           ctx.ic, ctx.cn, out, buf, dbuf, True)
+    return out[0], buf[:int(out[0, L.R_NREC])]
 
 
 def _with_ci(cf, ci):
@@ -166,11 +208,20 @@ def simulate_many(lat: np.ndarray, vert: np.ndarray, ctx: SimContext, *, ci: flo
     cf = ctx.cf if ci is None else _with_ci(ctx.cf, ci)
     out = np.zeros((lat.shape[0], L.N_RESULT))
     scratch = np.zeros((1, L.N_COLS))
-    _batch(ctx.aircraft.backend_id, ctx.aircraft.params, ctx.w4, ctx.adm_args, ctx.grid_args, lat, vert, cf, ctx.ic,
-           ctx.cn, out, scratch, scratch, False)
+
+    def run(la, ve, o):
+        _batch(ctx.aircraft.backend_id, ctx.aircraft.params, ctx.w4, ctx.adm_args, ctx.grid_args, la, ve, cf,
+               ctx.ic, ctx.cn, o, scratch, scratch, False)
+
+    if ctx.airspace is None:
+        run(lat, vert, out)
+        cost, area = np.zeros(lat.shape[0]), np.full(lat.shape[0], -1)
+    else:
+        cost, area = AS.evaluate(ctx.airspace, lat, vert, out, run, lambda la, ve: _record(ctx, la, ve, cf)[1])
     valid = out[:, L.R_VALID] > 0.5
     return {"valid": valid, "reason": out[:, L.R_REASON].astype(int), "fuel_kg": out[:, L.R_FUEL],
-            "time_s": out[:, L.R_TIME], "total_cost_kg": out[:, L.R_TC], "vert": vert, "raw": out}
+            "time_s": out[:, L.R_TIME], "total_cost_kg": out[:, L.R_TC], "vert": vert, "raw": out,
+            "airspace_kg": cost, "area": area}
 
 
 def simulate_reference(lat: np.ndarray, vert: np.ndarray, ctx: SimContext) -> np.ndarray:

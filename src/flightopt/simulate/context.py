@@ -52,6 +52,7 @@ class SimContext:
     mass_kg: float
     fuel_kg: float
     notes: tuple = ()
+    airspace: object = None     # flightopt.airspace.Airspace on this grid, or None
     _arrays: dict = field(default_factory=dict, repr=False)
 
     @property
@@ -82,7 +83,7 @@ class SimContext:
         cf = self.cf.copy()
         cf[L.POLICY] = POLICIES.index(_policy(policy))
         return SimContext(self.scenario, self.grid, self.aircraft, self.weather, self.adm, cf, self.ic, self.cn,
-                          self.settings, self.mass_kg, self.fuel_kg, self.notes, self._arrays)
+                          self.settings, self.mass_kg, self.fuel_kg, self.notes, self.airspace, self._arrays)
 
 
 def _policy(policy: str) -> str:
@@ -147,4 +148,4 @@ def context(scenario: Scenario, *, policy: str = "ncfp", ci: float | None = None
     cn = np.array(v.change_nodes if v.change_nodes else [v.eoc_node], dtype=np.int64)
     notes = (f"aircraft {ac.type}, backend {ac.backend} ({ac.backend_version})",
              f"start mass {mass:.0f} kg, fuel {fuel:.0f} kg")
-    return SimContext(sc, g, ac, wx, adm, cf, ic, cn, st, mass, fuel, notes)
+    return SimContext(sc, g, ac, wx, adm, cf, ic, cn, st, mass, fuel, notes, sc.airspace_model(g))

@@ -51,6 +51,7 @@ class Reason(IntEnum):
     CANNOT_DESCEND = 10
     UNSTABLE_SPEED = 11
     ABOVE_MAX_ALT = 12
+    AIRSPACE = 13
 
     @property
     def text(self) -> str:
@@ -72,6 +73,7 @@ _TEXT = {
     Reason.CANNOT_DESCEND: 'cannot descend or decelerate at idle as planned',
     Reason.UNSTABLE_SPEED: 'speed below the minimum-drag speed (unstable)',
     Reason.ABOVE_MAX_ALT: 'above the maximum operating altitude',
+    Reason.AIRSPACE: 'enters a closed airspace area',
 }
 #: {code: text}, the same table as a plain dict (kept for callers that index by int)
 REASONS = {int(r): r.text for r in Reason}
@@ -98,3 +100,4 @@ WHY_OUTSIDE_FORECAST = int(Reason.OUTSIDE_FORECAST)
 WHY_CANNOT_DESCEND = int(Reason.CANNOT_DESCEND)
 WHY_UNSTABLE_SPEED = int(Reason.UNSTABLE_SPEED)
 WHY_ABOVE_MAX_ALT = int(Reason.ABOVE_MAX_ALT)
+WHY_AIRSPACE = int(Reason.AIRSPACE)
