@@ -346,6 +346,13 @@ class Scenario(_Model):
         base = os.path.dirname(self.source) if self.source else os.getcwd()
         return f if os.path.isabs(f) else os.path.join(base, f)
 
+    def with_airspace(self, path: str) -> "Scenario":
+        """A copy whose ``constraints.airspace`` is ``path``; the areas are read
+        and checked now, so a bad file fails before any work."""
+        sc = self.derive(constraints=self.constraints.model_copy(update={"airspace": os.path.abspath(path)}))
+        sc.airspace_areas()
+        return sc
+
     def airspace_areas(self) -> tuple:
         """The areas of ``constraints.airspace`` (empty: none)."""
         from flightopt import airspace

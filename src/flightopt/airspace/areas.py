@@ -57,6 +57,16 @@ class Area:
             parts.append(f"{self.active_from or '...'} to {self.active_to or '...'}")
         return f"{self.name} ({', '.join(parts)})"
 
+    def rings(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """The polygons' outer rings as (lon, lat) arrays [deg] (for maps)."""
+        import shapely
+
+        out = []
+        for poly in shapely.get_parts(self.geometry):
+            xy = shapely.get_coordinates(poly.exterior)
+            out.append((xy[:, 0].copy(), xy[:, 1].copy()))
+        return out
+
     def summary(self) -> dict:
         return {"name": self.name, "kind": self.kind, "lower_fl": self.lower_fl, "upper_fl": self.upper_fl,
                 "active_from": self.active_from, "active_to": self.active_to,

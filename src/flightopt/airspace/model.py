@@ -47,6 +47,15 @@ class Airspace:
     nw: int
 
     @property
+    def digest(self) -> str:
+        """SHA-256 of the areas as GeoJSON (what a checkpoint's fingerprint records)."""
+        import hashlib
+        import json
+
+        feats = [a.to_feature() for a in self.areas]
+        return hashlib.sha256(json.dumps(feats, sort_keys=True).encode()).hexdigest()
+
+    @property
     def dynamic(self) -> np.ndarray:
         """Indices of the areas checked on the trajectory (level band or active period)."""
         return np.array([k for k, a in enumerate(self.areas) if not a.static], dtype=np.int64)
@@ -164,9 +173,10 @@ def band_length(sa, sb, s_m, t_s, h_m, h_lo, h_hi, t_lo, t_hi) -> tuple[float, f
         f0, df = f[:-1], np.diff(f)
         flat = np.abs(df) < 1e-9
         with np.errstate(divide="ignore", invalid="ignore"):
-            a = np.where(flat, np.where((f0 >= lo) & (f0 <= hi), 0.0, np.inf), (lo - f0) / df)
-            b = np.where(flat, np.where((f0 >= lo) & (f0 <= hi), 1.0, -np.inf), (hi - f0) / df)
-        lo_u, hi_u = np.minimum(a, b), np.maximum(a, b)
+            a, b = (lo - f0) / df, (hi - f0) / df
+        flat_in = (f0 >= lo) & (f0 <= hi)
+        lo_u = np.where(flat, np.where(flat_in, 0.0, np.inf), np.minimum(a, b))
+        hi_u = np.where(flat, np.where(flat_in, 1.0, -np.inf), np.maximum(a, b))
         u0, u1 = np.maximum(u0, lo_u), np.minimum(u1, hi_u)
     span = np.diff(p)
     inside = np.clip(u1 - u0, 0.0, None) * span

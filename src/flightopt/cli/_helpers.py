@@ -198,8 +198,16 @@ FLIGHT_OPTIONS = [
                  help="Ensemble member of the forecast to fly in (ECMWF ENS / GEFS 'number'; with --scenario or "
                       "--from; a scenario's [weather] member otherwise)."),
 ]
+AIRSPACE_OPTION = click.option(
+    "--airspace", "airspace_file", type=click.Path(), default=None,
+    help="GeoJSON FeatureCollection of closed / avoid areas (Polygon or MultiPolygon, lon/lat; properties name, "
+         "kind closed|avoid, cost_kg_per_nm, lower_fl, upper_fl, active_from, active_to in UTC) the plans must "
+         "respect; replaces the scenario's [constraints] airspace. See docs/constraints.md.")
+FLIGHT_OPTIONS.append(AIRSPACE_OPTION)
 flight_options = with_options(FLIGHT_OPTIONS)
-FLIGHT_KEYS = ("origin", "destination", "aircraft_type", "departure", "mass_kg", "fuel_kg", "weather_files", "member")
+airspace_option = AIRSPACE_OPTION
+FLIGHT_KEYS = ("origin", "destination", "aircraft_type", "departure", "mass_kg", "fuel_kg", "weather_files", "member",
+               "airspace_file")
 
 
 def scenario_of(o: dict, ci: float | None = None):
@@ -209,7 +217,7 @@ def scenario_of(o: dict, ci: float | None = None):
     from flightopt.errors import ScenarioError
 
     if o.get("origin") is None:
-        return _member(load(o["scenario_name"]), o.get("member"))
+        return with_airspace(_member(load(o["scenario_name"]), o.get("member")), o.get("airspace_file"))
     missing = [f"--{k.replace('_type', '').replace('_', '-')}" for k in FLIGHT_KEYS[:6] if o.get(k) is None]
     missing = ["--to" if m == "--destination" else m for m in missing]
     if missing:
@@ -220,7 +228,12 @@ def scenario_of(o: dict, ci: float | None = None):
 
     sc, _ = flight_scenario(o["aircraft_type"], o["origin"], o["destination"], o["departure"], o["mass_kg"],
                             o["fuel_kg"], 30.0 if ci is None else ci, list(o.get("weather_files") or []) or None)
-    return _member(sc, o.get("member"))
+    return with_airspace(_member(sc, o.get("member")), o.get("airspace_file"))
+
+
+def with_airspace(sc, path: str | None):
+    """The scenario with ``path`` as its airspace file (None: as it is)."""
+    return sc if path is None else sc.with_airspace(path)
 
 
 def _member(sc, member: int | None):

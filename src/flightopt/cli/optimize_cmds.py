@@ -16,9 +16,22 @@ from flightopt.cli._helpers import (
     load,
     resumable,
     rich_progress,
+    airspace_option,
     scenario_of,
+    with_airspace,
 )
 from flightopt.units import hours_minutes
+
+
+def _areas_first(path: str | None) -> str | None:
+    """An --airspace file read and checked before anything is written; its
+    absolute path (run.json records it, for --resume from elsewhere)."""
+    if not path:
+        return None
+    from flightopt import airspace
+
+    airspace.load(path)
+    return os.path.abspath(path)
 
 
 def _flight(given: dict) -> dict:
@@ -49,8 +62,8 @@ def _flight(given: dict) -> dict:
 @flight_options
 @resumable
 def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybrid, no_polish, certify, origin, destination, aircraft_type,
-                 departure, mass_kg, fuel_kg, weather_files, member, out_dir, checkpoint_every, resume, max_wall_s,
-                 force):
+                 departure, mass_kg, fuel_kg, weather_files, member, airspace_file, out_dir, checkpoint_every, resume,
+                 max_wall_s, force):
     """Find the flight plan (route through the grid and altitude/speed profile)
     of minimum total cost = fuel [kg] + CI [kg/min] x time [min] with the
     genetic algorithm followed by a deterministic local search (vertical moves
@@ -74,6 +87,7 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybri
     from flightopt.workflows.common import run_options
     from flightopt.workflows.optimize import OptimizeSettings, optimize
 
+    airspace_file = _areas_first(airspace_file)
     o = run_options(out_dir, resume, {"scenario_name": scenario_name, "ci": ci, "seed": seed,
                                        "population": population, "generations": generations, "policy": policy,
                                        "hybrid": hybrid, "no_polish": no_polish, "certify": certify,
@@ -150,7 +164,7 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybri
 @resumable
 def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, population, generations, hybrid,
             polish, certify, origin, destination, aircraft_type, departure, mass_kg, fuel_kg, weather_files, member,
-            out_dir, checkpoint_every,
+            airspace_file, out_dir, checkpoint_every,
             resume, max_wall_s, force):
     """One minimum-fuel plan per Required-Time-of-Arrival window at WPT_final
     (the thesis' NSGA-II variant): a dispatcher can pick the next window's plan
@@ -175,6 +189,7 @@ def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, 
         parse_window_list(window_list)
     if rta0 is not None and rta0 != "auto":
         utc_arg(rta0, "--rta0")
+    airspace_file = _areas_first(airspace_file)
     o = run_options(out_dir, resume, {"scenario_name": scenario_name, "windows": windows, "window_s": window_s,
                                        "rta0": rta0, "window_list": window_list, "variant": variant, "seed": seed,
                                        "population": population, "generations": generations, "hybrid": hybrid,
@@ -269,8 +284,9 @@ def _print_rta(summary, rows, variant, seed, out_dir):
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Output folder.")
 @click.option("--force", is_flag=True, help="Replace the flightopt outputs of an earlier run in OUT (a folder "
               "holding files is refused otherwise).")
+@airspace_option
 def dp_cmd(scenario_name, plan_path, ci, rta_mode, windows, window_s, rta0, window_list, bucket_s, label_cap, full,
-           alt_levels, mach_step, mach_steps, out_dir, force):
+           alt_levels, mach_step, mach_steps, out_dir, force, airspace_file):
     """The optimal route through the routing grid for a fixed vertical plan
     (altitudes and Machs of PLAN), by dynamic programming over every lateral
     plan with the simulator's physics: certified minimum total cost = fuel
@@ -290,7 +306,7 @@ def dp_cmd(scenario_name, plan_path, ci, rta_mode, windows, window_s, rta0, wind
 
     from flightopt.workflows.common import prepare_out_dir
 
-    sc = load(scenario_name)
+    sc = with_airspace(load(scenario_name), airspace_file)
     prepare_out_dir(out_dir, force)
     st = DPSettings(ci=ci, rta=rta_mode, windows=windows, window_s=window_s, rta0=rta0, window_list=window_list,
                     bucket_s=bucket_s, label_cap=label_cap, full=full, alt_levels=alt_levels, mach_step=mach_step,

@@ -5,7 +5,16 @@ from __future__ import annotations
 import click
 from rich.table import Table
 
-from flightopt.cli._helpers import FINITE, SCENARIO_HELP, FiniteFloatRange, Group, console, load
+from flightopt.cli._helpers import (
+    FINITE,
+    SCENARIO_HELP,
+    FiniteFloatRange,
+    Group,
+    airspace_option,
+    console,
+    load,
+    with_airspace,
+)
 from flightopt.units import hours_minutes
 
 
@@ -47,7 +56,8 @@ def plan_ort(scenario_name, alt_ft, mach, climb_cas_kt, descent_cas_kt, out):
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Output folder.")
 @click.option("--force", is_flag=True, help="Replace the flightopt outputs of an earlier run in OUT (a folder "
               "holding files is refused otherwise).")
-def simulate_cmd(scenario_name, plan_path, policy, ci, out_dir, force):
+@airspace_option
+def simulate_cmd(scenario_name, plan_path, policy, ci, out_dir, force, airspace_file):
     """Fly one plan in the scenario's weather and write summary.json (fuel kg,
     time s, total cost kg, validity, TOC/EOC/TOD), trajectory.csv (one row per
     integration point: time, distance NM, lat, lon, ft, kt, Mach, kg, kg/h,
@@ -62,7 +72,7 @@ def simulate_cmd(scenario_name, plan_path, policy, ci, out_dir, force):
     from flightopt.workflows.common import prepare_out_dir
 
     with Painter(workers=1, maps=(False,)) as painter:    # matplotlib imported while the plan is flown
-        sc = load(scenario_name)
+        sc = with_airspace(load(scenario_name), airspace_file)
         p = FlightPlan.load(plan_path)
         prepare_out_dir(out_dir, force)
         s = fly(sc, p, policy=policy, ci=ci)

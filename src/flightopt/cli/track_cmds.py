@@ -7,7 +7,7 @@ import json
 import click
 from rich.table import Table
 
-from flightopt.cli._helpers import FiniteFloatRange, Group, console, load, rich_progress
+from flightopt.cli._helpers import FiniteFloatRange, Group, airspace_option, console, load, rich_progress
 
 
 @click.group(cls=Group)
@@ -75,7 +75,8 @@ def track_info(file, as_json):
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Output folder.")
 @click.option("--force", is_flag=True, help="Replace the flightopt outputs of an earlier run in OUT (a folder "
               "holding files is refused otherwise).")
-def reference_cmd(track_file, aircraft, scenario_name, ci, seed, generations, out_dir, force):
+@airspace_option
+def reference_cmd(track_file, aircraft, scenario_name, ci, seed, generations, out_dir, force, airspace_file):
     """How much would the optimum have saved? Builds the reference plan of a
     recorded flight (cut at its 10,000 ft points; route within 5 NM of the
     track; the recorded cruise levels; speeds optimised: population 30, 300
@@ -90,7 +91,7 @@ def reference_cmd(track_file, aircraft, scenario_name, ci, seed, generations, ou
     from flightopt.workflows.reference import ReferenceSettings, compare
 
     st = ReferenceSettings(aircraft=aircraft, scenario=load(scenario_name) if scenario_name else None, ci=ci,
-                           seed=seed, generations=generations)
+                           seed=seed, generations=generations, airspace=airspace_file)
     from flightopt.workflows.common import prepare_out_dir
 
     prepare_out_dir(out_dir, force)

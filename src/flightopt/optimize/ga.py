@@ -147,7 +147,8 @@ def fingerprint(ctx: SimContext, ci: float, settings: GASettings, seed: int) -> 
     from flightopt.checkpoint import fingerprint as fp
 
     return fp(kind="ga", scenario=ctx.scenario.model_dump(mode="json"), ci=float(ci), settings=asdict(settings),
-              seed=int(seed), backend=ctx.aircraft.backend_id, cf=ctx.cf.tolist())
+              seed=int(seed), backend=ctx.aircraft.backend_id, cf=ctx.cf.tolist(),
+              **({} if ctx.airspace is None else {"airspace": ctx.airspace.digest}))
 
 
 def run(ctx: SimContext, ci: float, settings: GASettings = GASettings(), seed: int = 1,

@@ -13,6 +13,7 @@ import numpy as np
 
 from flightopt import atmosphere as isa
 from flightopt import geo, navlog, simulate
+from flightopt.simulate import constraints as AS
 from flightopt.units import FT
 
 if TYPE_CHECKING:
@@ -44,6 +45,8 @@ def write_optimum(out_dir: str, ctx: SimContext, result: object, summary: dict, 
     g = ctx.grid
     summary = dict(summary, route=plan.route_string(g), atc_route=navlog.atc_route(plan, g, ctx.scenario),
                    toc=sim.toc, eoc=sim.eoc, tod=sim.tod)
+    if ctx.airspace is not None:
+        summary["airspace"] = AS.plan_summary(ctx, plan, sim)
     rows = navlog.navlog(sim, plan, ctx) if sim.valid else []
     la, lo = plan.lateral.latlon(g)
     alts = plan.vertical.cruise_alt_ft
@@ -52,7 +55,7 @@ def write_optimum(out_dir: str, ctx: SimContext, result: object, summary: dict, 
     with painter or Painter() as pt:
         # the plots first, so the workers draw while the files below are written
         pt.submit(0, route_map, g, [("optimum", la, lo, {"color": "tab:red", "lw": 2.2})],
-                  os.path.join(out_dir, "map.png"), wind=wind,
+                  os.path.join(out_dir, "map.png"), wind=wind, areas=AS.map_areas(ctx.airspace),
                   title=f"{ctx.scenario.name}: optimum route (CI {summary['ci']:g}), wind at FL{main_alt // 100}")
         has_track = sim.trajectory is not None and len(sim.trajectory["time_s"])
         if has_track:
@@ -68,7 +71,8 @@ def write_optimum(out_dir: str, ctx: SimContext, result: object, summary: dict, 
         with open(os.path.join(out_dir, "route.geojson"), "w") as fh:
             json.dump({"type": "FeatureCollection", "features": route + [
                 {"type": "Feature", "properties": {"name": "orthodrome"},
-                 "geometry": geo.line_geometry(g.lat[:, g.side], g.lon[:, g.side])}]}, fh)
+                 "geometry": geo.line_geometry(g.lat[:, g.side], g.lon[:, g.side])}]
+                + ([a.to_feature() for a in ctx.airspace.areas] if ctx.airspace is not None else [])}, fh)
         if rows:
             navlog.write_csv(os.path.join(out_dir, "navlog.csv"), rows)
         with open(os.path.join(out_dir, "convergence.csv"), "w", newline="") as fh:

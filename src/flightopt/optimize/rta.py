@@ -182,7 +182,8 @@ def fingerprint(ctx: SimContext, windows: Windows, ft0: float, settings: RTASett
 
     return fp(kind="rta", scenario=ctx.scenario.model_dump(mode="json"), windows=[windows.lo.tolist(),
               windows.hi.tolist()], ft0=float(ft0), settings=asdict(settings), seed=int(seed),
-              reach=[float(reach[0]), float(reach[1])], backend=ctx.aircraft.backend_id, cf=ctx.cf.tolist())
+              reach=[float(reach[0]), float(reach[1])], backend=ctx.aircraft.backend_id, cf=ctx.cf.tolist(),
+              **({} if ctx.airspace is None else {"airspace": ctx.airspace.digest}))
 
 
 def run(ctx: SimContext, windows: Windows, ft0: float, settings: RTASettings = RTASettings(), seed: int = 1,

@@ -136,11 +136,13 @@ def _lon_windows(lon0: float, lon1: float) -> list[tuple[float, float]]:
     return [(x0, min(x1, 180.0))] + ([(-180.0, x1 - 360.0)] if x1 > 180.0 else [])
 
 
-def route_map(grid, routes, path: str, *, wind=None, title: str = "") -> None:
+def route_map(grid, routes, path: str, *, wind=None, title: str = "", areas=()) -> None:
     """Map of the routing grid's outline, the orthodrome and ``routes``
     ([(label, lat array, lon array, style dict)]), with coastlines and borders
-    (offline), and optionally the wind at cruise level ``wind`` = (lat2d, lon2d,
-    u, v) in m/s drawn as speed (kt) shading and arrows."""
+    (offline), optionally the wind at cruise level ``wind`` = (lat2d, lon2d,
+    u, v) in m/s drawn as speed (kt) shading and arrows, and airspace
+    ``areas`` ([(label, kind, [(lon array, lat array), ...])]: closed areas
+    hatched red, avoid areas orange, each labelled with its levels and period)."""
     plt = _plt()
     ccrs, cfeature = _cartopy()
     c = grid.side
@@ -170,6 +172,14 @@ def route_map(grid, routes, path: str, *, wind=None, title: str = "") -> None:
                        linewidth=lw)
     ax.plot(out_lon, out_lat, color="0.4", lw=0.8, ls="--", transform=pc, label="routing grid")
     ax.plot(grid.lon[:, c], grid.lat[:, c], color="k", lw=1.2, transform=pc, label="orthodrome")
+    for label, kind, rings in areas:
+        color = "crimson" if kind == "closed" else "darkorange"
+        for lo, la in rings:
+            ax.fill(lo, la, transform=pc, facecolor=color, alpha=0.18, edgecolor=color, lw=1.0,
+                    hatch="//" if kind == "closed" else None)
+        lo, la = rings[0]
+        ax.text(float(np.mean(lo)), float(np.mean(la)), label, transform=pc, fontsize=7, color=color, ha="center",
+                va="center", wrap=True)
     for label, la, lo, style in routes:
         ax.plot(lo, la, transform=pc, label=label, **({"color": "tab:red", "lw": 2.0} | (style or {})))
     ax.gridlines(draw_labels=True, linewidth=0.3, alpha=0.5)

@@ -113,3 +113,23 @@ def _sample_legs(lat, lon, earth, step_nm: float = 2.0):
         las.append(np.atleast_1d(a))
         los.append(np.atleast_1d(b))
     return np.concatenate(las), np.concatenate(los)
+
+
+def map_areas(sp) -> list:
+    """The areas as report.route_map draws them (plain arrays: they go to the plot workers)."""
+    return [] if sp is None else [(a.label(), a.kind, a.rings()) for a in sp.areas]
+
+
+def plan_summary(ctx, plan, sim) -> dict | None:
+    """summary.json's ``airspace``: per area its definition, the NM of the
+    route inside it and the least distance [NM] to it; the avoid cost [kg]."""
+    sp = ctx.airspace
+    if sp is None:
+        return None
+    la, lo = plan.lateral.latlon(ctx.grid)
+    row = np.asarray(plan.lateral.offsets, dtype=np.int64)
+    areas = margins(sp, row, la, lo, ctx.grid.earth)
+    for d, a in zip(areas, sp.areas):
+        d.update(a.summary())
+    return {"areas": areas, "avoid_cost_kg": round(float(sim.airspace_kg or 0.0), 3),
+            "valid": bool(sim.valid), "reason": sim.reason}

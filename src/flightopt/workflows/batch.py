@@ -219,7 +219,9 @@ def flight_fingerprint(row: dict, template, mode: str, seed: int, generations: i
     return ckpt.fingerprint(kind="batch flight", row={k: str(v) for k, v in row.items()},
                             template=template.model_dump(mode="json"), mode=mode, seed=int(seed),
                             generations=int(generations), places=places or {}, weather=list(zip(files, _file_stamps(files))),
-                            template_weather=_file_stamps(template.weather_paths()))
+                            template_weather=_file_stamps(template.weather_paths()),
+                            **({"airspace": _file_stamps([template.airspace_path()])} if template.airspace_path()
+                               else {}))
 
 
 def load_results(out_dir: str) -> list[dict]:

@@ -39,6 +39,7 @@ class ReferenceSettings:
     seed: int = 1
     runs: int | None = None
     generations: int | None = None
+    airspace: str | None = None         # GeoJSON areas both plans must respect (docs/constraints.md)
 
 
 def compare(track_file: str, settings: ReferenceSettings = ReferenceSettings(), *, out_dir: str,
@@ -61,6 +62,8 @@ def compare(track_file: str, settings: ReferenceSettings = ReferenceSettings(), 
     i0, i1 = tracks.cut_points(tr)
     route = tracks.reference_route(tr, i0, i1)
     sc, mass = R.track_scenario(tr, i0, i1, s.scenario, s.aircraft)
+    if s.airspace:
+        sc = sc.with_airspace(s.airspace)
     ci = sc.cost.ci if s.ci is None else s.ci
     os.makedirs(out_dir, exist_ok=True)
     with progress("count", R.REFERENCE_RUNS * ((generations or R.REFERENCE_GA["generations"]) + 1),
