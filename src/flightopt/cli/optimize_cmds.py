@@ -59,9 +59,13 @@ def _flight(given: dict) -> dict:
                    "route x each section's altitude +-1,000 ft and Mach +-0.002 x the final Mach +-0.002 (when "
                    "that search passes the label limit: with the levels fixed); summary.json 'certificate' gives "
                    "lower_bound_kg, gap_pct and the space. About 20-40 s and 1-2 GB on demo, 100 s on swr40.")
+@click.option("--no-closure-cost", "no_closure_cost", is_flag=True, default=None,
+              help="With airspace constraints: skip the second, unconstrained search that gives the constraints' "
+                   "cost (summary.json 'closure_cost': kg and % over the unconstrained optimum).")
 @flight_options
 @resumable
-def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybrid, no_polish, certify, origin, destination, aircraft_type,
+def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybrid, no_polish, certify,
+                 no_closure_cost, origin, destination, aircraft_type,
                  departure, mass_kg, fuel_kg, weather_files, member, airspace_file, out_dir, checkpoint_every, resume,
                  max_wall_s, force):
     """Find the flight plan (route through the grid and altitude/speed profile)
@@ -91,14 +95,15 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybri
     o = run_options(out_dir, resume, {"scenario_name": scenario_name, "ci": ci, "seed": seed,
                                        "population": population, "generations": generations, "policy": policy,
                                        "hybrid": hybrid, "no_polish": no_polish, "certify": certify,
+                                       "no_closure_cost": no_closure_cost,
                                        "out_dir": out_dir,
                                        **_flight(locals())},
                      {"seed": 1, "population": 30, "generations": 500, "policy": "ncfp", "hybrid": False,
-                      "no_polish": False, "certify": False}, "optimize",
+                      "no_polish": False, "certify": False, "no_closure_cost": False}, "optimize",
                      force=force)
     st = OptimizeSettings(ci=o["ci"], seed=o["seed"], population=o["population"], generations=o["generations"],
                           policy=o["policy"], hybrid=o.get("hybrid", False), polish=not o.get("no_polish", False),
-                          certify=bool(o.get("certify", False)),
+                          certify=bool(o.get("certify", False)), closure_cost=not o.get("no_closure_cost", False),
                           checkpoint_every=checkpoint_every,
                           resume=resume is not None, max_wall_s=max_wall_s)
     s = optimize(scenario_of(o, o["ci"]), st, out_dir=o["out_dir"], progress=rich_progress()).summary
@@ -131,6 +136,13 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybri
                           f"route) costs less than {c['lower_bound_kg']:,.1f} kg; gap {c['gap_pct']:.3f} %")
         else:
             console.print(f"not certified: {'; '.join(c['not_certified_because'])}")
+    for a in (s.get("airspace") or {}).get("areas", []):
+        console.print(f"airspace {a['label']}: " + (f"{a['inside_route_nm']:,.1f} NM inside" if a["inside_route_nm"]
+                                                    else f"passed {a['margin_nm']:,.1f} NM away"))
+    if s.get("closure_cost"):
+        c = s["closure_cost"]
+        console.print(f"cost of the airspace constraints: {c['cost_kg']:,.1f} kg ({c['cost_pct']:.2f} %) over the "
+                      f"unconstrained optimum {c['unconstrained_total_cost_kg']:,.1f} kg")
     console.print(f"{s['evaluations']:,} plans evaluated in {s['wall_s']:.1f} s"
                   + (" (interrupted: best so far written)" if s["interrupted"] else ""))
     console.print(f"wrote {out_dir}/")

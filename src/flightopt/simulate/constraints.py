@@ -94,12 +94,19 @@ def margins(sp, row, lat_nodes, lon_nodes, earth: str = "wgs84") -> list[dict]:
         if inside_nm > 0:
             margin = 0.0
         else:
-            ring = shapely.get_coordinates(shapely.segmentize(shapely.boundary(ar.geometry), 0.03))
-            d = geo.inverse(la[:, None], lo[:, None], ring[None, :, 1], ring[None, :, 0], earth)[0]
+            # the route points nearest in lon/lat first, then geodesic distances from those to the boundary
+            edge = shapely.segmentize(shapely.boundary(ar.geometry), 0.03)
+            near = np.argsort(shapely.distance(edge, shapely.points(np.stack([_wrap(lo), la], axis=-1))))[:25]
+            ring = shapely.get_coordinates(edge)
+            d = geo.inverse(la[near, None], lo[near, None], ring[None, :, 1], ring[None, :, 0], earth)[0]
             margin = float(d.min()) / NM
         out.append({"name": ar.name, "kind": ar.kind, "label": ar.label(), "inside_route_nm": round(inside_nm, 1),
                     "margin_nm": round(margin, 1)})
     return out
+
+
+def _wrap(lon):
+    return np.mod(np.asarray(lon) + 180.0, 360.0) - 180.0
 
 
 def _sample_legs(lat, lon, earth, step_nm: float = 2.0):

@@ -11,6 +11,8 @@ from collections.abc import Callable, Iterator
 from contextlib import AbstractContextManager, contextmanager
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
 from flightopt.errors import CheckpointError, ScenarioError
 from flightopt.objective import total_cost
 from flightopt.optimize.windows import Windows
@@ -93,6 +95,7 @@ def write_windows(out_dir: str, ctx: SimContext, W: Windows, plans: list, fuel: 
     route GeoJSON with the navlog's waypoints, navlog.csv per filled window)
     for windows ``W`` (flight-time bounds [s]); returns the rows."""
     from flightopt import navlog, simulate
+    from flightopt.simulate import constraints as AS
 
     os.makedirs(os.path.join(out_dir, "plans"), exist_ok=True)
     t0 = ctx.scenario.start.time_s
@@ -117,9 +120,16 @@ def write_windows(out_dir: str, ctx: SimContext, W: Windows, plans: list, fuel: 
                        flight_time_s=round(float(time_s[k]), 1), arrival_utc=utc_iso(t0 + time_s[k]),
                        total_cost_kg=round(float(total_cost(fuel[k], time_s[k], ci)), 1),
                        plan_file=name + ".plan.json", atc_route=navlog.atc_route(plans[k], ctx.grid, ctx.scenario))
+            if ctx.airspace is not None:        # the least margin to any area and the avoid areas' cost
+                la, lo = plans[k].lateral.latlon(ctx.grid)
+                m = AS.margins(ctx.airspace, np.asarray(plans[k].lateral.offsets), la, lo, ctx.grid.earth)
+                row.update(airspace_margin_nm=min(a["margin_nm"] for a in m),
+                           airspace_kg=round(float(sim.airspace_kg or 0.0), 1))
         else:
             row.update(status=status[k], fuel_kg="", flight_time_s="", arrival_utc="", total_cost_kg="",
                        plan_file="", atc_route="")
+            if ctx.airspace is not None:
+                row.update(airspace_margin_nm="", airspace_kg="")
         rows.append(row)
     write_csv(os.path.join(out_dir, "rta_options.csv"), rows)
     return rows

@@ -47,6 +47,7 @@ class OptimizeSettings:
     hybrid: bool = False
     polish: bool = True
     certify: bool = False
+    closure_cost: bool = True       # with airspace: also the unconstrained optimum, for the constraints' cost
     checkpoint_every: int | None = None
     resume: bool = False
     max_wall_s: float | None = None
@@ -99,13 +100,11 @@ def optimize(scenario: Scenario, settings: OptimizeSettings = OptimizeSettings()
         raise
 
 
-def _optimize(sc, s: OptimizeSettings, ctx, deadline, out_dir, progress, painter) -> OptimizeResult:
-    from flightopt import checkpoint as ckpt
-    from flightopt import simulate as sim
-
-    ci = sc.cost.ci if s.ci is None else s.ci
+def _search(ctx, ci: float, s: OptimizeSettings, deadline, progress, out_dir, label: str = "ga"):
+    """The GA, then the local search from its best plan: (GA result with the
+    best plan, polish result or None)."""
     gs = ga_settings(s.population, s.generations, s.policy, s.hybrid)
-    with progress("ga", s.generations, best=float("nan"), valid=0.0) as update:
+    with progress(label, s.generations, best=float("nan"), valid=0.0) as update:
         res = ga.run(ctx, ci, gs, seed=s.seed,
                      progress=lambda g, b, v: update(completed=g, best=b, valid=v),
                      checkpoint_dir=out_dir if s.checkpoint_every else None, checkpoint_every=s.checkpoint_every or 25,
@@ -120,6 +119,30 @@ def _optimize(sc, s: OptimizeSettings, ctx, deadline, out_dir, progress, painter
         res.wall_s += pol.wall_s
         res.evaluations += pol.evaluations
         res.interrupted = pol.interrupted
+    return res, pol
+
+
+def closure_cost(ctx, ci: float, s: OptimizeSettings, cost_kg: float, deadline, progress) -> dict | None:
+    """What the airspace constraints cost: the same search (settings, seed)
+    without them, and the difference to the constrained optimum ``cost_kg``."""
+    import dataclasses
+
+    free = dataclasses.replace(ctx, airspace=None)
+    res, _ = _search(free, ci, dataclasses.replace(s, checkpoint_every=None, resume=False), deadline, progress, None,
+                     "unconstrained")
+    if res.interrupted or not res.best_valid:
+        return None
+    return {"unconstrained_total_cost_kg": round(res.best_cost, 3), "cost_kg": round(cost_kg - res.best_cost, 3),
+            "cost_pct": round((cost_kg / res.best_cost - 1.0) * 100.0, 3), "wall_s": round(res.wall_s, 3),
+            "note": "the same search (settings, seed) without the airspace constraints"}
+
+
+def _optimize(sc, s: OptimizeSettings, ctx, deadline, out_dir, progress, painter) -> OptimizeResult:
+    from flightopt import checkpoint as ckpt
+    from flightopt import simulate as sim
+
+    ci = sc.cost.ci if s.ci is None else s.ci
+    res, pol = _search(ctx, ci, s, deadline, progress, out_dir)
     cert = None
     if s.certify and not res.interrupted and res.best_valid:
         from flightopt.optimize import certify
@@ -150,6 +173,8 @@ def _optimize(sc, s: OptimizeSettings, ctx, deadline, out_dir, progress, painter
     else:
         summary["baseline"] = None
         summary["improvement_pct"] = None
+    if ctx.airspace is not None and s.closure_cost and best.valid and not res.interrupted:
+        summary["closure_cost"] = closure_cost(ctx, ci, s, best.total_cost_kg, deadline, progress)
     out = OptimizeResult(summary, plan, ctx, res)
     if out_dir is not None:
         out = OptimizeResult(out.write(out_dir, painter), plan, ctx, res)

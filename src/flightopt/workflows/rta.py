@@ -165,7 +165,8 @@ def rta_options(scenario: Scenario, settings: RTARunSettings = RTARunSettings(),
                "backend": ctx.aircraft.backend, "backend_version": ctx.aircraft.backend_version,
                "reachable_utc": [utc_iso(t0 + res.reach_range[0]), utc_iso(t0 + res.reach_range[1])],
                "hybrid": dp_gain, **({"polish": pol} if s.polish else {}),
-               **({"certificate": cert} if s.certify else {})}
+               **({"certificate": cert} if s.certify else {}),
+               **({"airspace": [a.summary() for a in ctx.airspace.areas]} if ctx.airspace is not None else {})}
     with open(os.path.join(out_dir, "summary.json"), "w") as fh:
         json.dump(summary, fh, indent=2)
     if s.checkpoint_every and not res.interrupted:
