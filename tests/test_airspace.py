@@ -284,3 +284,49 @@ def test_band_length_on_level_climbing_and_timed_pieces():
     climb = np.array([9000.0, 11000.0, 13000.0])
     assert airspace.band_length(0, 200, s, t, climb, 10000, 12000, -np.inf, np.inf) == pytest.approx((100.0, 50.0))
     assert airspace.band_length(0, 200, s, t, level, -np.inf, np.inf, 15.0, 30.0) == pytest.approx((50.0, 150.0))
+
+
+# ------------------------------------------------------------------ via points
+def test_via_points_bind_every_optimiser_and_the_dp_stays_exact(tmp_path, jet_grib):
+    sc = _scenario(tmp_path, str(jet_grib), 1)
+    g = sc.grid_model()
+    # a point 25 NM north of the orthodrome's node 4 (abreast of segment 3 or 4)
+    la, lo, _ = __import__("flightopt.geo", fromlist=["direct"]).direct(g.lat[4, g.side], g.lon[4, g.side],
+                                                                          float(g.ort_az[4]) - 90.0, 25 * NM)
+    sv = sc.with_vias([(float(la), float(lo), 8.0)])
+    ctx = simulate.context(sv)
+    v = ctx.airspace.vias[0]
+    lat, r = brute_force(ctx, vplan([33000, 35000], [0.84, 0.85]), 30.0)
+    # semantics, checked independently (geographiclib): a route is refused iff its segment abreast of the point
+    # passes farther than within_nm from it
+    for k in range(0, lat.shape[0], 7):
+        x, y, s = _route_samples(ctx, lat[k].tolist(), 0.5)
+        seg = ctx.airspace.seg_len_m
+        cum = np.concatenate([[0.0], np.cumsum([seg[i, lat[k][i] + g.side, lat[k][i + 1] - lat[k][i] + g.nw]
+                                                for i in range(g.n_seg)])])
+        on = (s >= cum[v.segment] - 1e-6) & (s <= cum[v.segment + 1] + 1e-6)
+        d = min(Geodesic.WGS84.Inverse(yy, xx, v.lat, v.lon)["s12"] for xx, yy in zip(x[on], y[on])) / NM
+        if abs(d - v.within_nm) > 0.3:
+            assert (r["reason"][k] == simulate.L.WHY_AIRSPACE) == (d > v.within_nm), (k, d)
+    assert (r["reason"] == simulate.L.WHY_AIRSPACE).sum() > 10 and r["valid"].sum() > 10
+    best = np.nanmin(np.where(r["valid"], r["total_cost_kg"], np.nan))
+    res = dp.solve(ctx, vplan([33000, 35000], [0.84, 0.85]), ci=30.0)
+    assert res.certified and best - 1e-9 <= res.total_cost_kg <= best + TOL_KG
+    bad = simulate.simulate(FlightPlan(LateralPlan([0] * (g.n_seg + 1)), vplan([33000, 35000], [0.84, 0.85])), ctx)
+    assert not bad.valid and "via point" in bad.reason
+
+
+@pytest.mark.parametrize("via, words", [("50,-30:abc", "LAT,LON"), ("95,0", "latitude"), ("50,-30:0", "(0, 500]")])
+def test_bad_via_is_one_line(tmp_path, via, words):
+    r = subprocess.run([sys.executable, "-m", "flightopt", "optimize", "--scenario", "demo", "--via", via,
+                        "--out", str(tmp_path / "o")], capture_output=True, text=True)
+    assert r.returncode == 2 and r.stderr.startswith("error:") and words in r.stderr, r.stderr
+    assert r.stderr.strip().count("\n") == 0
+
+
+def test_via_off_the_grid_or_out_of_order_is_refused(tmp_path, jet_grib):
+    sc = _scenario(tmp_path, str(jet_grib), 1)
+    with pytest.raises(AirspaceError, match="off the grid"):
+        simulate.context(sc.with_vias([(55.0, -16.0, 10.0)]))
+    with pytest.raises(AirspaceError, match="order flown"):
+        simulate.context(sc.with_vias([(50.0, -18.0, 10.0), (50.0, -14.0, 10.0)]))

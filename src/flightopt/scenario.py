@@ -254,9 +254,17 @@ class Rta(_Model):
         return v
 
 
+class ViaPoint(_Model):
+    name: str | None = Field(None, description="default: the position as a waypoint code (5130N02000W)")
+    lat: float = Field(ge=-90.0, le=90.0)
+    lon: float = Field(ge=-180.0, le=180.0)
+    within_nm: float = Field(10.0, gt=0.0, le=500.0, description="on the route's segment abreast of the point")
+
+
 class Constraints(_Model):
     airspace: str | None = Field(None, description="GeoJSON FeatureCollection of closed / avoid areas, relative to "
                                                    "the scenario file (docs/constraints.md)")
+    via: tuple[ViaPoint, ...] = Field((), description="points the route passes within within_nm of, in order")
 
 
 class LateralPlanSpec(_Model):
@@ -353,6 +361,11 @@ class Scenario(_Model):
         sc.airspace_areas()
         return sc
 
+    def with_vias(self, points: list[tuple[float, float, float]]) -> "Scenario":
+        """A copy whose route must pass the (lat, lon, within_nm) ``points`` in order."""
+        via = tuple(ViaPoint(lat=la, lon=lo, within_nm=d) for la, lo, d in points)
+        return self.derive(constraints=self.constraints.model_copy(update={"via": via}))
+
     def airspace_areas(self) -> tuple:
         """The areas of ``constraints.airspace`` (empty: none)."""
         from flightopt import airspace
@@ -370,12 +383,14 @@ class Scenario(_Model):
         from flightopt import airspace
 
         areas = self.airspace_areas()
-        if not areas:
+        vias = [airspace.Via(v.name or geo.waypoint_code(v.lat, v.lon), v.lat, v.lon, v.within_nm)
+                for v in self.constraints.via]
+        if not areas and not vias:
             return None
         try:
-            return airspace.build(areas, g)
+            return airspace.build(areas, g, vias)
         except FlightoptError as e:
-            raise AirspaceError(f"{self._where()}constraints.airspace: {e}") from None
+            raise AirspaceError(f"{self._where()}constraints: {e}") from None
 
     def weather_paths(self) -> list[str] | None:
         """Forecast file paths (None = the embedded forecast)."""

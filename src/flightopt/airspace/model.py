@@ -45,6 +45,8 @@ class Airspace:
     seg_len_m: np.ndarray       # the grid's segment lengths (NaN: no segment)
     side: int
     nw: int
+    vias: tuple = ()            # Via, in along-track order
+    via_blocked: np.ndarray | None = None   # (n, 2 side + 1, 2 nw + 1) bool: abreast of a via point, too far from it
 
     @property
     def digest(self) -> str:
@@ -52,7 +54,7 @@ class Airspace:
         import hashlib
         import json
 
-        feats = [a.to_feature() for a in self.areas]
+        feats = [a.to_feature() for a in self.areas] + [v.summary() for v in self.vias]
         return hashlib.sha256(json.dumps(feats, sort_keys=True).encode()).hexdigest()
 
     @property
@@ -102,6 +104,11 @@ class Airspace:
                 if ar.static and ar.kind == "closed" and self.inside[a, k, j[r, k], s[r, k]] > 0:
                     area[r] = a
                     break
+            else:
+                for q, v in enumerate(self.vias):
+                    if v.segment == k:
+                        area[r] = len(self.areas) + q
+                        break
         return hit, area, first
 
     def static_cost(self, lat: np.ndarray) -> np.ndarray:
@@ -187,9 +194,28 @@ def band_length(sa, sb, s_m, t_s, h_m, h_lo, h_hi, t_lo, t_hi) -> tuple[float, f
     return total, float(p[k] + u0[k] * span[k])
 
 
-def build(areas, grid) -> Airspace:
-    """The airspace table of ``areas`` on ``grid``; :class:`AirspaceError` if a
-    static closed area contains the start or the end, or leaves no route."""
+@dataclass(frozen=True)
+class Via:
+    """A point the route must pass within ``within_nm`` of, measured on the
+    route's segment abreast of it (the grid segment whose along-track span
+    holds the point's projection on the orthodrome)."""
+
+    name: str
+    lat: float
+    lon: float
+    within_nm: float
+    segment: int = -1           # the abreast grid segment (set by build)
+
+    def summary(self) -> dict:
+        return {"name": self.name, "lat": self.lat, "lon": self.lon, "within_nm": self.within_nm,
+                "segment": self.segment}
+
+
+def build(areas, grid, vias=()) -> Airspace:
+    """The airspace table of ``areas`` and via points ``vias`` (Via) on
+    ``grid``; :class:`AirspaceError` if a static closed area contains the
+    start or the end, a via point is off the grid or out of order, or they
+    leave no route."""
     import shapely
 
     n, W, S = grid.seg_len_m.shape
@@ -229,12 +255,46 @@ def build(areas, grid) -> Airspace:
                 if _contains(ar.geometry, plat, plon):
                     raise AirspaceError(f"closed area {ar.name!r} contains the {what} ({plat:.4f}, {plon:.4f}): "
                                         f"no plan can avoid it")
-    sp = Airspace(tuple(areas), inside, tuple(pieces), blocked, exists, grid.seg_len_m, grid.side, grid.nw)
+    vias, via_blocked = _vias(vias, grid, ii, jj, ss, la, lo)
+    blocked |= via_blocked
+    sp = Airspace(tuple(areas), inside, tuple(pieces), blocked, exists, grid.seg_len_m, grid.side, grid.nw, vias,
+                  via_blocked)
     if blocked.any() and sp.repair(np.zeros(n + 1, dtype=np.int64)) is None:
-        names = ", ".join(repr(ar.name) for ar in areas if ar.static and ar.kind == "closed")
-        raise AirspaceError(f"the closed areas {names} leave no route through the routing grid; widen "
-                            f"grid.max_dev_nm or max_lateral_steps")
+        names = [repr(ar.name) for ar in areas if ar.static and ar.kind == "closed"] + [repr(v.name) for v in vias]
+        raise AirspaceError(f"the closed areas and via points {', '.join(names)} leave no route through the "
+                            f"routing grid; widen grid.max_dev_nm or max_lateral_steps")
     return sp
+
+
+def _vias(vias, grid, ii, jj, ss, la, lo):
+    """The vias with their abreast segment, and the segments they rule out."""
+    blocked = np.zeros(grid.seg_len_m.shape, dtype=bool)
+    if not vias:
+        return (), blocked
+    c = grid.side
+    out, last = [], -1
+    for v in vias:
+        # the along-track position: the nearest orthodrome node, then the side of it the point lies on
+        d_node = geo.inverse(grid.lat[:, c], grid.lon[:, c], v.lat, v.lon, grid.earth)[0]
+        k = int(np.argmin(d_node))
+        if k == grid.n_seg or (k > 0 and d_node[k - 1] < d_node[min(k + 1, grid.n_seg)]):
+            k -= 1
+        if k < 1 or k > grid.n_seg - 2:
+            raise AirspaceError(f"via point {v.name!r} ({v.lat:.4f}, {v.lon:.4f}) is abreast of the route's first "
+                                f"or last segment; a via point must lie along the route between them")
+        if k < last:
+            raise AirspaceError(f"via point {v.name!r} comes before the previous via point along the route; list "
+                                f"them in the order flown")
+        last = k
+        sel = ii == k
+        d = geo.inverse(la[sel], lo[sel], v.lat, v.lon, grid.earth)[0].min(axis=1)
+        far = d > v.within_nm * NM
+        if far.all():
+            raise AirspaceError(f"via point {v.name!r} ({v.lat:.4f}, {v.lon:.4f}): no route of the grid passes "
+                                f"within {v.within_nm:g} NM of it (nearest {d.min() / NM:.1f} NM); it is off the grid")
+        blocked[k, jj[sel][far], ss[sel][far]] = True
+        out.append(Via(v.name, v.lat, v.lon, v.within_nm, k))
+    return tuple(out), blocked
 
 
 def _shifts(geom, lon_samples) -> list[float]:

@@ -203,11 +203,16 @@ AIRSPACE_OPTION = click.option(
     help="GeoJSON FeatureCollection of closed / avoid areas (Polygon or MultiPolygon, lon/lat; properties name, "
          "kind closed|avoid, cost_kg_per_nm, lower_fl, upper_fl, active_from, active_to in UTC) the plans must "
          "respect; replaces the scenario's [constraints] airspace. See docs/constraints.md.")
-FLIGHT_OPTIONS.append(AIRSPACE_OPTION)
+VIA_OPTION = click.option(
+    "--via", "via", multiple=True, default=None,
+    help="A point the route must pass, 'LAT,LON[:NM]' [deg; NM default 10], e.g. --via 55,-30:20; repeat in the "
+         "order flown. The distance is measured on the route's segment abreast of the point; replaces the "
+         "scenario's [constraints] via.")
+FLIGHT_OPTIONS += [AIRSPACE_OPTION, VIA_OPTION]
 flight_options = with_options(FLIGHT_OPTIONS)
-airspace_option = AIRSPACE_OPTION
+constraint_options = with_options([AIRSPACE_OPTION, VIA_OPTION])
 FLIGHT_KEYS = ("origin", "destination", "aircraft_type", "departure", "mass_kg", "fuel_kg", "weather_files", "member",
-               "airspace_file")
+               "airspace_file", "via")
 
 
 def scenario_of(o: dict, ci: float | None = None):
@@ -217,7 +222,8 @@ def scenario_of(o: dict, ci: float | None = None):
     from flightopt.errors import ScenarioError
 
     if o.get("origin") is None:
-        return with_airspace(_member(load(o["scenario_name"]), o.get("member")), o.get("airspace_file"))
+        return with_constraints(_member(load(o["scenario_name"]), o.get("member")), o.get("airspace_file"),
+                                o.get("via"))
     missing = [f"--{k.replace('_type', '').replace('_', '-')}" for k in FLIGHT_KEYS[:6] if o.get(k) is None]
     missing = ["--to" if m == "--destination" else m for m in missing]
     if missing:
@@ -228,12 +234,36 @@ def scenario_of(o: dict, ci: float | None = None):
 
     sc, _ = flight_scenario(o["aircraft_type"], o["origin"], o["destination"], o["departure"], o["mass_kg"],
                             o["fuel_kg"], 30.0 if ci is None else ci, list(o.get("weather_files") or []) or None)
-    return with_airspace(_member(sc, o.get("member")), o.get("airspace_file"))
+    return with_constraints(_member(sc, o.get("member")), o.get("airspace_file"), o.get("via"))
 
 
-def with_airspace(sc, path: str | None):
-    """The scenario with ``path`` as its airspace file (None: as it is)."""
-    return sc if path is None else sc.with_airspace(path)
+def with_constraints(sc, airspace_file: str | None, via=None):
+    """The scenario with ``airspace_file`` as its airspace file and ``via``
+    ('LAT,LON[:NM]' strings) as its via points (None / empty: as it is)."""
+    if airspace_file is not None:
+        sc = sc.with_airspace(airspace_file)
+    if via:
+        sc = sc.with_vias([parse_via(v) for v in via])
+    return sc
+
+
+def parse_via(text: str) -> tuple[float, float, float]:
+    """'LAT,LON[:NM]' -> (lat, lon, within_nm); ScenarioError naming the value otherwise."""
+    import math
+
+    from flightopt.errors import ScenarioError
+
+    where, _, nm = str(text).partition(":")
+    try:
+        lat, lon = (float(x) for x in where.split(","))
+        d = float(nm) if nm else 10.0
+    except ValueError:
+        raise ScenarioError(f"--via {text!r}: need LAT,LON[:NM] in degrees and NM, e.g. 55,-30:20") from None
+    if not (math.isfinite(lat) and math.isfinite(lon) and -90 <= lat <= 90 and -180 <= lon <= 180):
+        raise ScenarioError(f"--via {text!r}: latitude must be in [-90, 90] and longitude in [-180, 180]")
+    if not (math.isfinite(d) and 0 < d <= 500):
+        raise ScenarioError(f"--via {text!r}: the distance {d:g} NM must be in (0, 500]")
+    return lat, lon, d
 
 
 def _member(sc, member: int | None):

@@ -14,18 +14,22 @@ from flightopt.cli._helpers import (
     console,
     flight_options,
     load,
+    parse_via,
     resumable,
     rich_progress,
-    airspace_option,
+    constraint_options,
     scenario_of,
-    with_airspace,
+    with_constraints,
 )
 from flightopt.units import hours_minutes
 
 
-def _areas_first(path: str | None) -> str | None:
-    """An --airspace file read and checked before anything is written; its
-    absolute path (run.json records it, for --resume from elsewhere)."""
+def _areas_first(path: str | None, via=()) -> str | None:
+    """An --airspace file and --via points read and checked before anything
+    is written; the file's absolute path (run.json records it, for --resume
+    from elsewhere)."""
+    for v in via or ():
+        parse_via(v)
     if not path:
         return None
     from flightopt import airspace
@@ -36,7 +40,7 @@ def _areas_first(path: str | None) -> str | None:
 
 def _flight(given: dict) -> dict:
     """The --from/--to flight options given on the command line (run.json records only those)."""
-    out = {k: (list(given[k]) or None) if k == "weather_files" else given[k] for k in FLIGHT_KEYS}
+    out = {k: (list(given[k] or ()) or None) if k in ("weather_files", "via") else given[k] for k in FLIGHT_KEYS}
     return {k: v for k, v in out.items() if v is not None}
 
 
@@ -66,7 +70,7 @@ def _flight(given: dict) -> dict:
 @resumable
 def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybrid, no_polish, certify,
                  no_closure_cost, origin, destination, aircraft_type,
-                 departure, mass_kg, fuel_kg, weather_files, member, airspace_file, out_dir, checkpoint_every, resume,
+                 departure, mass_kg, fuel_kg, weather_files, member, airspace_file, via, out_dir, checkpoint_every, resume,
                  max_wall_s, force):
     """Find the flight plan (route through the grid and altitude/speed profile)
     of minimum total cost = fuel [kg] + CI [kg/min] x time [min] with the
@@ -91,7 +95,7 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybri
     from flightopt.workflows.common import run_options
     from flightopt.workflows.optimize import OptimizeSettings, optimize
 
-    airspace_file = _areas_first(airspace_file)
+    airspace_file = _areas_first(airspace_file, via)
     o = run_options(out_dir, resume, {"scenario_name": scenario_name, "ci": ci, "seed": seed,
                                        "population": population, "generations": generations, "policy": policy,
                                        "hybrid": hybrid, "no_polish": no_polish, "certify": certify,
@@ -176,7 +180,7 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybri
 @resumable
 def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, population, generations, hybrid,
             polish, certify, origin, destination, aircraft_type, departure, mass_kg, fuel_kg, weather_files, member,
-            airspace_file, out_dir, checkpoint_every,
+            airspace_file, via, out_dir, checkpoint_every,
             resume, max_wall_s, force):
     """One minimum-fuel plan per Required-Time-of-Arrival window at WPT_final
     (the thesis' NSGA-II variant): a dispatcher can pick the next window's plan
@@ -201,7 +205,7 @@ def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, 
         parse_window_list(window_list)
     if rta0 is not None and rta0 != "auto":
         utc_arg(rta0, "--rta0")
-    airspace_file = _areas_first(airspace_file)
+    airspace_file = _areas_first(airspace_file, via)
     o = run_options(out_dir, resume, {"scenario_name": scenario_name, "windows": windows, "window_s": window_s,
                                        "rta0": rta0, "window_list": window_list, "variant": variant, "seed": seed,
                                        "population": population, "generations": generations, "hybrid": hybrid,
@@ -296,9 +300,9 @@ def _print_rta(summary, rows, variant, seed, out_dir):
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Output folder.")
 @click.option("--force", is_flag=True, help="Replace the flightopt outputs of an earlier run in OUT (a folder "
               "holding files is refused otherwise).")
-@airspace_option
+@constraint_options
 def dp_cmd(scenario_name, plan_path, ci, rta_mode, windows, window_s, rta0, window_list, bucket_s, label_cap, full,
-           alt_levels, mach_step, mach_steps, out_dir, force, airspace_file):
+           alt_levels, mach_step, mach_steps, out_dir, force, airspace_file, via):
     """The optimal route through the routing grid for a fixed vertical plan
     (altitudes and Machs of PLAN), by dynamic programming over every lateral
     plan with the simulator's physics: certified minimum total cost = fuel
@@ -318,7 +322,7 @@ def dp_cmd(scenario_name, plan_path, ci, rta_mode, windows, window_s, rta0, wind
 
     from flightopt.workflows.common import prepare_out_dir
 
-    sc = with_airspace(load(scenario_name), airspace_file)
+    sc = with_constraints(load(scenario_name), airspace_file, via)
     prepare_out_dir(out_dir, force)
     st = DPSettings(ci=ci, rta=rta_mode, windows=windows, window_s=window_s, rta0=rta0, window_list=window_list,
                     bucket_s=bucket_s, label_cap=label_cap, full=full, alt_levels=alt_levels, mach_step=mach_step,

@@ -7,7 +7,7 @@ import json
 import click
 from rich.table import Table
 
-from flightopt.cli._helpers import FiniteFloatRange, Group, airspace_option, console, load, rich_progress
+from flightopt.cli._helpers import FiniteFloatRange, Group, console, constraint_options, load, parse_via, rich_progress
 
 
 @click.group(cls=Group)
@@ -75,8 +75,8 @@ def track_info(file, as_json):
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Output folder.")
 @click.option("--force", is_flag=True, help="Replace the flightopt outputs of an earlier run in OUT (a folder "
               "holding files is refused otherwise).")
-@airspace_option
-def reference_cmd(track_file, aircraft, scenario_name, ci, seed, generations, out_dir, force, airspace_file):
+@constraint_options
+def reference_cmd(track_file, aircraft, scenario_name, ci, seed, generations, out_dir, force, airspace_file, via):
     """How much would the optimum have saved? Builds the reference plan of a
     recorded flight (cut at its 10,000 ft points; route within 5 NM of the
     track; the recorded cruise levels; speeds optimised: population 30, 300
@@ -91,7 +91,8 @@ def reference_cmd(track_file, aircraft, scenario_name, ci, seed, generations, ou
     from flightopt.workflows.reference import ReferenceSettings, compare
 
     st = ReferenceSettings(aircraft=aircraft, scenario=load(scenario_name) if scenario_name else None, ci=ci,
-                           seed=seed, generations=generations, airspace=airspace_file)
+                           seed=seed, generations=generations, airspace=airspace_file,
+                           via=tuple(parse_via(v) for v in via or ()))
     from flightopt.workflows.common import prepare_out_dir
 
     prepare_out_dir(out_dir, force)

@@ -122,12 +122,14 @@ class Reference:
 
 
 def reference_context(sc, route: tracks.ReferenceRoute):
-    """Simulation context on the reference route with its vertical template."""
+    """Simulation context on the reference route with its vertical template.
+    The recorded flight is flown as it was: without the scenario's airspace
+    constraints and via points (they bind the optimum only)."""
     alts = route.cruise_alt_ft
     v = sc.vertical.model_copy(update={"initial_cruise_node": route.initial_cruise_node,
                                        "change_nodes": tuple(route.change_nodes), "eoc_node": route.eoc_node,
                                        "cruise_alt_ft": (float(min(alts)), float(max(alts)))})
-    sc_ref = sc.model_copy(update={"vertical": v})
+    sc_ref = sc.model_copy(update={"vertical": v, "constraints": type(sc.constraints)()})
     g = gridmod.from_waypoints(route.lat, route.lon, sc.grid.earth)
     return simulate.context(sc_ref, grid=g, max_ds_nm=MAX_DS_NM)
 

@@ -68,6 +68,9 @@ def evaluate(sp, lat, vert, out, run, record):
 
 def describe(sp, area: int, where_m: float, trajectory) -> str:
     """'enters closed area NAME at D NM (FLxxx, time)' for a plan's reason."""
+    if area >= len(sp.areas):
+        v = sp.vias[area - len(sp.areas)]
+        return f"does not pass within {v.within_nm:g} NM of via point {v.name} (segment {v.segment})"
     ar = sp.areas[area]
     text = f"enters closed area {ar.label()} at {where_m / NM:.1f} NM"
     if trajectory is not None and len(trajectory[0]):
@@ -138,5 +141,12 @@ def plan_summary(ctx, plan, sim) -> dict | None:
     areas = margins(sp, row, la, lo, ctx.grid.earth)
     for d, a in zip(areas, sp.areas):
         d.update(a.summary())
-    return {"areas": areas, "avoid_cost_kg": round(float(sim.airspace_kg or 0.0), 3),
+    vias = []
+    for v in sp.vias:
+        from flightopt import geo
+
+        sla, slo = _sample_legs(la[v.segment:v.segment + 2], lo[v.segment:v.segment + 2], ctx.grid.earth)
+        d = float(geo.inverse(sla, slo, v.lat, v.lon, ctx.grid.earth)[0].min()) / NM
+        vias.append(dict(v.summary(), distance_nm=round(d, 1)))
+    return {"areas": areas, "vias": vias, "avoid_cost_kg": round(float(sim.airspace_kg or 0.0), 3),
             "valid": bool(sim.valid), "reason": sim.reason}

@@ -123,7 +123,7 @@ def write_windows(out_dir: str, ctx: SimContext, W: Windows, plans: list, fuel: 
             if ctx.airspace is not None:        # the least margin to any area and the avoid areas' cost
                 la, lo = plans[k].lateral.latlon(ctx.grid)
                 m = AS.margins(ctx.airspace, np.asarray(plans[k].lateral.offsets), la, lo, ctx.grid.earth)
-                row.update(airspace_margin_nm=min(a["margin_nm"] for a in m),
+                row.update(airspace_margin_nm=min((a["margin_nm"] for a in m), default=""),
                            airspace_kg=round(float(sim.airspace_kg or 0.0), 1))
         else:
             row.update(status=status[k], fuel_kg="", flight_time_s="", arrival_utc="", total_cost_kg="",

@@ -40,6 +40,7 @@ class ReferenceSettings:
     runs: int | None = None
     generations: int | None = None
     airspace: str | None = None         # GeoJSON areas both plans must respect (docs/constraints.md)
+    via: tuple = ()                     # (lat, lon, within_nm) points the optimum's route must pass
 
 
 def compare(track_file: str, settings: ReferenceSettings = ReferenceSettings(), *, out_dir: str,
@@ -64,6 +65,8 @@ def compare(track_file: str, settings: ReferenceSettings = ReferenceSettings(), 
     sc, mass = R.track_scenario(tr, i0, i1, s.scenario, s.aircraft)
     if s.airspace:
         sc = sc.with_airspace(s.airspace)
+    if s.via:
+        sc = sc.with_vias(list(s.via))
     ci = sc.cost.ci if s.ci is None else s.ci
     os.makedirs(out_dir, exist_ok=True)
     with progress("count", R.REFERENCE_RUNS * ((generations or R.REFERENCE_GA["generations"]) + 1),
