@@ -330,3 +330,24 @@ def test_via_off_the_grid_or_out_of_order_is_refused(tmp_path, jet_grib):
         simulate.context(sc.with_vias([(55.0, -16.0, 10.0)]))
     with pytest.raises(AirspaceError, match="order flown"):
         simulate.context(sc.with_vias([(50.0, -18.0, 10.0), (50.0, -14.0, 10.0)]))
+
+
+def test_batch_flights_follow_the_template_constraints(tmp_path):
+    from flightopt.scenario import bundled_path
+    from flightopt.workflows import batch
+
+    write(tmp_path, fc(box("Biscay", -4.5, 44.5, -1.0, 47.5)))
+    tpl = tmp_path / "tpl.toml"
+    tpl.write_text(bundled_path("demo").read_text() + '\n[constraints]\nairspace = "areas.geojson"\n')
+    flights = tmp_path / "f.csv"
+    flights.write_text("id,aircraft,origin,destination,departure_utc,mass_kg,fuel_kg,ci\n"
+                       "B1,A320,EGLL,LEMD,2011-01-15T10:00:00Z,66000,9000,20\n")
+    poly = shapely.box(-4.5, 44.5, -1.0, 47.5)
+    crossed = {}
+    for name, template in (("free", "demo"), ("closed", str(tpl))):
+        s = batch.run(str(flights), str(tmp_path / name), workers=1, generations=40, template=template)
+        assert s["ok"] == 1
+        route = json.loads((tmp_path / name / "plans" / "B1" / "route.geojson").read_text())
+        # the file draws the legs straight in lon/lat, the plan flies geodesics: 3 NM of slack at the edges
+        crossed[name] = bool(shapely.intersects(poly.buffer(-0.05), shapely.geometry.shape(route["geometry"])))
+    assert crossed == {"free": True, "closed": False}
