@@ -351,3 +351,18 @@ def test_batch_flights_follow_the_template_constraints(tmp_path):
         # the file draws the legs straight in lon/lat, the plan flies geodesics: 3 NM of slack at the edges
         crossed[name] = bool(shapely.intersects(poly.buffer(-0.05), shapely.geometry.shape(route["geometry"])))
     assert crossed == {"free": True, "closed": False}
+
+
+def test_optimize_outputs_show_the_areas(tmp_path):
+    """demo_closed through the workflow: summary, route.geojson and the page carry the area."""
+    from flightopt.scenario import load_scenario
+    from flightopt.workflows.optimize import OptimizeSettings, optimize
+
+    s = optimize(load_scenario("demo_closed"), OptimizeSettings(generations=30, polish=False, closure_cost=False),
+                 out_dir=str(tmp_path)).summary
+    assert s["valid"] and s["airspace"]["areas"][0]["name"] == "NAT exercise area"
+    assert s["airspace"]["areas"][0]["inside_route_nm"] == 0.0
+    feats = json.loads((tmp_path / "route.geojson").read_text())["features"]
+    assert any(f["geometry"]["type"] == "Polygon" and f["properties"]["name"] == "NAT exercise area" for f in feats)
+    page = (tmp_path / "report.html").read_text()
+    assert page.count('class="area closed"') == 1 and "NAT exercise area (closed)" in page

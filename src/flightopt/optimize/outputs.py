@@ -84,5 +84,6 @@ def write_optimum(out_dir: str, ctx: SimContext, result: object, summary: dict, 
             sim.write_csv(os.path.join(out_dir, "trajectory.csv"), ctx.start_time_s)
         # the interactive page reads the files just written; the map worker has cartopy and the coastlines loaded
         pt.submit(0, plan_page, os.path.join(out_dir, "report.html"), out_dir, g,
-                  f"{ctx.scenario.name}: optimum at CI {summary['ci']:g}", (*wind, f"wind at FL{main_alt // 100}"))
+                  f"{ctx.scenario.name}: optimum at CI {summary['ci']:g}", (*wind, f"wind at FL{main_alt // 100}"),
+                  areas=AS.map_areas(ctx.airspace))
     return summary

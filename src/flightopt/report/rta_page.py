@@ -77,7 +77,7 @@ def _read_csv(path):
         return list(csv.DictReader(fh))
 
 
-def rta_page(path: str, out_dir: str, grid, title: str, wind=None) -> str:
+def rta_page(path: str, out_dir: str, grid, title: str, wind=None, areas=()) -> str:
     """Write the page from an RTA output folder (rta_options.csv, plans/):
     ``grid`` the routing grid, ``title`` the heading. Returns ``path``."""
     rows = _read_csv(os.path.join(out_dir, "rta_options.csv"))
@@ -93,11 +93,12 @@ def rta_page(path: str, out_dir: str, grid, title: str, wind=None) -> str:
                         "delta": "" if r["fuel_kg"] == "" else f"{float(r['fuel_kg']) - best:+,.1f}",
                         "atc": r.get("atc_route", ""),
                         "files": (base + ".route.geojson", base + ".navlog.csv") if r["fuel_kg"] != "" else None})
-    return options_page(path, grid, title, entries, next_label="refused: next window", wind=wind)
+    return options_page(path, grid, title, entries, next_label="refused: next window", wind=wind, areas=areas)
 
 
 def plan_page(path: str, out_dir: str, grid, title: str, wind=None, names=("summary.json", "route.geojson",
-                                                                           "navlog.csv"), summary: dict | None = None) -> str:
+                                                                           "navlog.csv"), summary: dict | None = None,
+              areas=()) -> str:
     """The same page for one plan (``optimize``, ``dp``, ``reference``): its
     route, profile, navigation log and ATC route, from the summary (with
     fuel_kg, total_cost_kg, atc_route; ``summary`` or the file names[0]),
@@ -115,7 +116,21 @@ def plan_page(path: str, out_dir: str, grid, title: str, wind=None, names=("summ
     if ok and entries[0]["files"]:
         nav = _read_csv(entries[0]["files"][1])
         entries[0]["arrival"] = nav[-1]["eto_utc"][11:19] if nav else arrival[11:19]
-    return options_page(path, grid, title, entries, next_label=None, wind=wind)
+    return options_page(path, grid, title, entries, next_label=None, wind=wind, areas=areas)
+
+
+def _area_layer(f, areas) -> str:
+    """Airspace areas as SVG polygons (closed: red, avoid: orange), each with
+    its label (levels, active period) as text and tooltip."""
+    out = []
+    for label, kind, rings in areas:
+        for lon, lat in rings:
+            lon = f["lon_mid"] + (np.asarray(lon, dtype=float) - f["lon_mid"] + 180.0) % 360.0 - 180.0
+            out.append(f'<polygon class="area {_e(kind)}" points="{_points(f, lon, lat)}"><title>{_e(label)}</title>'
+                       f'</polygon>')
+        x, y = _xy(f, np.mean(rings[0][0]), np.mean(rings[0][1]))
+        out.append(f'<text class="arealabel" x="{float(x):.1f}" y="{float(y):.1f}">{_e(label)}</text>')
+    return f'<g id="areas">{"".join(out)}</g>' if out else ""
 
 
 def _wind_layer(f, wind) -> str:
@@ -139,11 +154,13 @@ def _wind_layer(f, wind) -> str:
         f'<text x="8" y="{H_PX - 8}" font-size="11">{_e(label)}</text></g>'
 
 
-def options_page(path: str, grid, title: str, entries: list[dict], next_label: str | None, wind=None) -> str:
+def options_page(path: str, grid, title: str, entries: list[dict], next_label: str | None, wind=None,
+                 areas=()) -> str:
     """Write the page for ``entries`` (per option: k, window, status, arrival,
     fuel, tc, delta, atc and ``files`` = (route GeoJSON, navlog CSV) or None);
     ``next_label``: the text of the next-option button (None: no button);
-    ``wind``: (lat2d, lon2d, u, v [m/s], label) drawn as arrows, or None."""
+    ``wind``: (lat2d, lon2d, u, v [m/s], label) drawn as arrows, or None;
+    ``areas``: airspace areas [(label, kind, [(lon, lat), ...])] drawn and labelled."""
     i = np.arange(grid.n_seg + 1)
     jm = grid.max_offset(i)
     out_lat = np.concatenate([grid.lat[i, grid.side + jm], grid.lat[i[::-1], grid.side - jm[::-1]]])
@@ -182,6 +199,7 @@ def options_page(path: str, grid, title: str, entries: list[dict], next_label: s
     button = (f'<button id="next" type="button">{_e(next_label)}</button>' if next_label else "")
     if wind is not None:
         coast += _wind_layer(f, wind)
+    coast += _area_layer(f, areas)
     doc = PAGE.format(title=_e(title), w=W_PX, h=H_PX, coast=coast, outline=outline, ortho=ortho,
                       routes="".join(routes), rows=body_rows, button=button,
                       hint=("Click a window (or use the arrow keys); \"refused: next window\" takes the next "
@@ -203,6 +221,8 @@ svg { border: 1px solid #ccc; background: #f7fbff; }
 .coast { fill: none; stroke: #555; stroke-width: .6; } .wind { stroke: #6a8fb5; stroke-width: .8; }
 .grid { fill: none; stroke: #888; stroke-dasharray: 4 3; }
 .ortho { fill: none; stroke: #000; stroke-width: 1; }
+.area.closed { fill: rgba(220, 20, 60, .15); stroke: crimson; } .area.avoid { fill: rgba(255, 140, 0, .15); stroke: darkorange; }
+.arealabel { font-size: 10px; text-anchor: middle; }
 .route { fill: none; stroke: #e8a33c; stroke-width: 1; opacity: .6; cursor: pointer; }
 .route.sel { stroke: #c00; stroke-width: 3; opacity: 1; }
 table { border-collapse: collapse; font-size: .85em; margin: .6em 0; }

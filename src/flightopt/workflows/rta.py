@@ -144,6 +144,7 @@ def rta_options(scenario: Scenario, settings: RTARunSettings = RTARunSettings(),
                          res.ts_fuel, res.ts_time, _status(res))
     rta_plots(res, ft0, os.path.join(out_dir, "objective_space.png"), os.path.join(out_dir, "evolution.png"))
     from flightopt.report.rta_page import rta_page
+    from flightopt.simulate.constraints import map_areas
 
     from flightopt.optimize.outputs import cruise_wind
 
@@ -154,7 +155,8 @@ def rta_options(scenario: Scenario, settings: RTARunSettings = RTARunSettings(),
         main_alt = max(set(alts), key=alts.count)
         wind = (*cruise_wind(ctx, main_alt), f"wind at FL{main_alt // 100}")
     rta_page(os.path.join(out_dir, "report.html"), out_dir, ctx.grid,
-             f"{sc.name}: RTA options (RTA0 {utc_iso(t0 + ft0)}, {W.n} windows)", wind)
+             f"{sc.name}: RTA options (RTA0 {utc_iso(t0 + ft0)}, {W.n} windows)", wind,
+             areas=map_areas(ctx.airspace))
     summary = {"scenario": sc.name, "windows": W.n, "filled": int(res.filled.sum()),
                "unreachable": int((~res.reachable).sum()), "not_found": int((res.reachable & ~res.filled).sum()),
                "reachable_flight_time_s": [round(res.reach_range[0], 1), round(res.reach_range[1], 1)],
