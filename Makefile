@@ -32,7 +32,9 @@ check: $(TSTAMP)
 	@out=$$($(BIN)/python $(STRUCTURE) src flightopt); if [ -n "$$out" ]; then echo "$$out"; exit 1; fi
 	$(BIN)/ruff check src tests fuzz
 
+# the kernels are compiled once into numba's cache first (a build step), so the test workers load them
 test: check
+	$(BIN)/python -m flightopt._warm
 	$(BIN)/python -m pytest -q -n 2 --dist loadfile
 
 # the developer loop: everything but the end-to-end runs of whole commands (marker `slow`)
