@@ -181,6 +181,12 @@ def load(name_or_path: str, **kw):
     return load_scenario(name_or_path, **kw)
 
 
+MEMBER_OPTION = click.option(
+    "--member", type=click.IntRange(0, 10000), default=None,
+    help="Ensemble member of the forecast to fly in (ECMWF ENS / GEFS 'number'; a scenario's [weather] member "
+         "otherwise).")
+member_option = MEMBER_OPTION
+
 FLIGHT_OPTIONS = [
     click.option("--from", "origin", default=None, help="Instead of --scenario: origin ICAO code or 'lat,lon' [deg] "
                  "(the first 10,000 ft point)."),
@@ -194,9 +200,7 @@ FLIGHT_OPTIONS = [
                  help="Fuel on board [kg] (with --from)."),
     click.option("--weather", "weather_files", multiple=True, type=click.Path(), default=None,
                  help="Forecast file(s) (with --from; default: the embedded GFS forecast)."),
-    click.option("--member", type=click.IntRange(0, 10000), default=None,
-                 help="Ensemble member of the forecast to fly in (ECMWF ENS / GEFS 'number'; with --scenario or "
-                      "--from; a scenario's [weather] member otherwise)."),
+    MEMBER_OPTION,
 ]
 AIRSPACE_OPTION = click.option(
     "--airspace", "airspace_file", type=click.Path(), default=None,
@@ -222,8 +226,7 @@ def scenario_of(o: dict, ci: float | None = None):
     from flightopt.errors import ScenarioError
 
     if o.get("origin") is None:
-        return with_constraints(_member(load(o["scenario_name"]), o.get("member")), o.get("airspace_file"),
-                                o.get("via"))
+        return scenario_named(o["scenario_name"], o.get("member"), o.get("airspace_file"), o.get("via"))
     missing = [f"--{k.replace('_type', '').replace('_', '-')}" for k in FLIGHT_KEYS[:6] if o.get(k) is None]
     missing = ["--to" if m == "--destination" else m for m in missing]
     if missing:
@@ -235,6 +238,14 @@ def scenario_of(o: dict, ci: float | None = None):
     sc, _ = flight_scenario(o["aircraft_type"], o["origin"], o["destination"], o["departure"], o["mass_kg"],
                             o["fuel_kg"], 30.0 if ci is None else ci, list(o.get("weather_files") or []) or None)
     return with_constraints(_member(sc, o.get("member")), o.get("airspace_file"), o.get("via"))
+
+
+def scenario_named(name: str, member: int | None = None, airspace_file: str | None = None, via=None):
+    """A bundled or TOML scenario with the command line's --member, --airspace
+    and --via applied, then checked (an ensemble file is read in that member)."""
+    sc = with_constraints(_member(load(name, check=False), member), airspace_file, via)
+    sc.check()
+    return sc
 
 
 def with_constraints(sc, airspace_file: str | None, via=None):

@@ -19,7 +19,8 @@ from flightopt.cli._helpers import (
     rich_progress,
     constraint_options,
     scenario_of,
-    with_constraints,
+    member_option,
+    scenario_named,
 )
 from flightopt.units import hours_minutes
 
@@ -176,10 +177,15 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybri
                    "bound on fuel [kg] for the window (least fuel of the space arriving by its end) and the "
                    "space's best plan inside it (taken when it burns less); summary.json 'certificate' per window "
                    "(lower_bound_kg, best_kg, gap_pct). About 20 s and 1-2 GB per window on demo.")
+@click.option("--ensemble", is_flag=True, default=None,
+              help="The forecast is an ensemble (ECMWF ENS, GEFS): plan the windows in --member (default the "
+                   "first, ECMWF's control 0), then fly every window's plan through every member: rta_options.csv "
+                   "gains confidence (0-1: the share of members arriving inside the window), arrival_spread_s and "
+                   "fuel_spread_kg (max - min over the members), ensemble.csv one row per window and member.")
 @flight_options
 @resumable
 def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, population, generations, hybrid,
-            polish, certify, origin, destination, aircraft_type, departure, mass_kg, fuel_kg, weather_files, member,
+            polish, certify, ensemble, origin, destination, aircraft_type, departure, mass_kg, fuel_kg, weather_files, member,
             airspace_file, via, out_dir, checkpoint_every,
             resume, max_wall_s, force):
     """One minimum-fuel plan per Required-Time-of-Arrival window at WPT_final
@@ -209,19 +215,37 @@ def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, 
     o = run_options(out_dir, resume, {"scenario_name": scenario_name, "windows": windows, "window_s": window_s,
                                        "rta0": rta0, "window_list": window_list, "variant": variant, "seed": seed,
                                        "population": population, "generations": generations, "hybrid": hybrid,
-                                       "polish": polish, "certify": certify, "out_dir": out_dir, **_flight(locals())},
-                     {"variant": 1, "seed": 1, "population": 62, "hybrid": False, "polish": False, "certify": False},
+                                       "polish": polish, "certify": certify, "ensemble": ensemble, "out_dir": out_dir,
+                                       **_flight(locals())},
+                     {"variant": 1, "seed": 1, "population": 62, "hybrid": False, "polish": False, "certify": False,
+                      "ensemble": False},
                      "rta",
                      force=force)
     st = RTARunSettings(windows=o["windows"], window_s=o["window_s"], rta0=o["rta0"], window_list=o["window_list"],
                         variant=o["variant"], seed=o["seed"], population=o["population"],
                         generations=o["generations"], hybrid=o.get("hybrid", False),
                         polish=bool(o.get("polish", False)), certify=bool(o.get("certify", False)),
+                        ensemble=bool(o.get("ensemble", False)),
                         checkpoint_every=checkpoint_every,
                         resume=resume is not None, max_wall_s=max_wall_s)
+    if st.ensemble and o.get("member") is None:     # plan in the first member (ECMWF's control, 0)
+        o = dict(o, member=_first_member(o))
     rr = rta_options(scenario_of(o), st, out_dir=o["out_dir"], progress=rich_progress())
     summary, rows = rr.summary, rr.rows
     _print_rta(summary, rows, o["variant"], o["seed"], o["out_dir"])
+
+
+def _first_member(o: dict) -> int:
+    """The first ensemble member of the run's forecast files (WeatherError unless an ensemble)."""
+    from flightopt import weather
+    from flightopt.errors import WeatherError
+
+    files = list(o.get("weather_files") or []) if o.get("origin") else load(o["scenario_name"], check=False).weather_paths()
+    members = weather.members(files)
+    if len(members) < 2:
+        raise WeatherError(f"--ensemble needs a forecast of several ensemble members; "
+                           f"{', '.join(files or ['the embedded forecast'])} holds {len(members) or 'none'}")
+    return members[0]
 
 
 def _print_rta(summary, rows, variant, seed, out_dir):
@@ -229,7 +253,9 @@ def _print_rta(summary, rows, variant, seed, out_dir):
     utc_lo, utc_hi = summary.get("reachable_utc", ("", ""))
     table = Table(title=f"{sc_name}: RTA options (RTA0 {summary['rta0_utc']}, variant {variant}, seed {seed})")
     cert = {w["k"]: w for w in summary["certificate"]["windows"]} if summary.get("certificate") else None
-    for col in ("k", "window (UTC)", "status", "arrival", "fuel kg", "TC kg") + (("bound kg", "gap %") if cert else ()):
+    ens = bool(summary.get("ensemble"))
+    for col in (("k", "window (UTC)", "status", "arrival", "fuel kg", "TC kg") + (("bound kg", "gap %") if cert else ())
+                + (("confidence", "arr. spread s", "fuel spread kg") if ens else ())):
         table.add_column(col, justify="right")
     for r_ in rows:
         extra = ()
@@ -237,6 +263,9 @@ def _print_rta(summary, rows, variant, seed, out_dir):
             w = cert[r_["k"]]
             extra = (f"{w['lower_bound_kg']:,.1f}" if w["certified"] and w["lower_bound_kg"] is not None else "-",
                      f"{w['gap_pct']:.3f}" if w["certified"] and w["gap_pct"] is not None else "-")
+        if ens:
+            extra += tuple("" if r_[c] == "" else f"{r_[c]:,.{d}f}" for c, d in
+                           (("confidence", 2), ("arrival_spread_s", 0), ("fuel_spread_kg", 0)))
         table.add_row(str(r_["k"]), f"{r_['window_start_utc'][11:19]}-{r_['window_end_utc'][11:19]}", r_["status"],
                       r_["arrival_utc"][11:19] if r_["arrival_utc"] else "",
                       f"{r_['fuel_kg']:,.0f}" if r_["fuel_kg"] != "" else "",
@@ -260,6 +289,11 @@ def _print_rta(summary, rows, variant, seed, out_dir):
         console.print(f"certified: {c['windows_certified']}/{summary['filled']} windows (each against every plan of "
                       f"the space around its plan){gap}; {c['windows_improved']} window(s) took the space's better "
                       f"plan ({c['wall_s']:.0f} s)")
+    if ens:
+        e = summary["ensemble"]
+        console.print(f"ensemble: planned in member {e['planned_in_member']}, flown in {len(e['members'])} members; "
+                      f"confidence (share of members arriving inside the window) mean {e['confidence_mean']:.2f}, "
+                      f"lowest {e['confidence_min']:.2f}; per member: ensemble.csv")
     console.print(f"{summary['filled']}/{W_n} windows filled; {summary['evaluations']:,} plans in "
                   f"{summary['wall_s']:.1f} s" + (" (interrupted: the TS so far is written)" if summary["interrupted"]
                                                  else ""))
@@ -301,8 +335,9 @@ def _print_rta(summary, rows, variant, seed, out_dir):
 @click.option("--force", is_flag=True, help="Replace the flightopt outputs of an earlier run in OUT (a folder "
               "holding files is refused otherwise).")
 @constraint_options
+@member_option
 def dp_cmd(scenario_name, plan_path, ci, rta_mode, windows, window_s, rta0, window_list, bucket_s, label_cap, full,
-           alt_levels, mach_step, mach_steps, out_dir, force, airspace_file, via):
+           alt_levels, mach_step, mach_steps, out_dir, force, airspace_file, via, member):
     """The optimal route through the routing grid for a fixed vertical plan
     (altitudes and Machs of PLAN), by dynamic programming over every lateral
     plan with the simulator's physics: certified minimum total cost = fuel
@@ -322,7 +357,7 @@ def dp_cmd(scenario_name, plan_path, ci, rta_mode, windows, window_s, rta0, wind
 
     from flightopt.workflows.common import prepare_out_dir
 
-    sc = with_constraints(load(scenario_name), airspace_file, via)
+    sc = scenario_named(scenario_name, member, airspace_file, via)
     prepare_out_dir(out_dir, force)
     st = DPSettings(ci=ci, rta=rta_mode, windows=windows, window_s=window_s, rta0=rta0, window_list=window_list,
                     bucket_s=bucket_s, label_cap=label_cap, full=full, alt_levels=alt_levels, mach_step=mach_step,

@@ -13,7 +13,8 @@ from flightopt.cli._helpers import (
     constraint_options,
     console,
     load,
-    with_constraints,
+    member_option,
+    scenario_named,
 )
 from flightopt.units import hours_minutes
 
@@ -57,7 +58,8 @@ def plan_ort(scenario_name, alt_ft, mach, climb_cas_kt, descent_cas_kt, out):
 @click.option("--force", is_flag=True, help="Replace the flightopt outputs of an earlier run in OUT (a folder "
               "holding files is refused otherwise).")
 @constraint_options
-def simulate_cmd(scenario_name, plan_path, policy, ci, out_dir, force, airspace_file, via):
+@member_option
+def simulate_cmd(scenario_name, plan_path, policy, ci, out_dir, force, airspace_file, via, member):
     """Fly one plan in the scenario's weather and write summary.json (fuel kg,
     time s, total cost kg, validity, TOC/EOC/TOD), trajectory.csv (one row per
     integration point: time, distance NM, lat, lon, ft, kt, Mach, kg, kg/h,
@@ -72,7 +74,7 @@ def simulate_cmd(scenario_name, plan_path, policy, ci, out_dir, force, airspace_
     from flightopt.workflows.common import prepare_out_dir
 
     with Painter(workers=1, maps=(False,)) as painter:    # matplotlib imported while the plan is flown
-        sc = with_constraints(load(scenario_name), airspace_file, via)
+        sc = scenario_named(scenario_name, member, airspace_file, via)
         p = FlightPlan.load(plan_path)
         prepare_out_dir(out_dir, force)
         s = fly(sc, p, policy=policy, ci=ci)

@@ -87,8 +87,11 @@ def rta_page(path: str, out_dir: str, grid, title: str, wind=None, areas=()) -> 
     for r in rows:
         k = int(r["k"])
         base = os.path.join(out_dir, "plans", f"window_{k:03d}")
+        status = r["status"]
+        if r.get("confidence", "") != "":        # rta --ensemble: how many members arrive inside
+            status += f" ({float(r['confidence']):.0%} of members inside)"
         entries.append({"k": k, "window": f"{r['window_start_utc'][11:19]}-{r['window_end_utc'][11:19]}",
-                        "status": r["status"], "arrival": r["arrival_utc"][11:19], "fuel": r["fuel_kg"],
+                        "status": status, "arrival": r["arrival_utc"][11:19], "fuel": r["fuel_kg"],
                         "tc": r["total_cost_kg"],
                         "delta": "" if r["fuel_kg"] == "" else f"{float(r['fuel_kg']) - best:+,.1f}",
                         "atc": r.get("atc_route", ""),

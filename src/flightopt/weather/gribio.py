@@ -72,6 +72,35 @@ def read(path: str, bbox=None, levels_pa=None, time_window=None, member: int | N
                        pressure_range=pressure_range)
 
 
+def members(path: str) -> list[int]:
+    """The ensemble members of one file (GRIB ``perturbationNumber`` from the
+    headers, or the values of a NetCDF/zarr ``number`` / ``realization`` /
+    ``member`` dimension); [] when it is not an ensemble."""
+    kind = sniff(path)
+    if kind == "grib":
+        import eccodes as ec
+
+        with _eccodes_messages():
+            try:
+                return sorted({int(ec.codes_get(h, "perturbationNumber")) for h in _messages(ec, path)
+                               if ec.codes_is_defined(h, "perturbationNumber")})
+            except ec.CodesInternalError as e:
+                raise WeatherError(f"{path}: unreadable GRIB message ({e})") from None
+    import xarray as xr
+
+    try:
+        ds = (xr.open_zarr(path, consolidated=os.path.exists(os.path.join(path, ".zmetadata"))) if kind == "zarr"
+              else xr.open_dataset(path, engine="netcdf4"))
+    except Exception as e:  # xarray raises many types on a corrupt file
+        raise WeatherError(f"{path}: cannot open as {kind} ({type(e).__name__})") from None
+    with ds:
+        for dim in ENSEMBLE_DIMS:
+            if dim in ds.dims and ds.sizes[dim] > 1:
+                return ([int(x) for x in np.asarray(ds[dim].values)] if dim in ds.coords
+                        else list(range(ds.sizes[dim])))
+    return []
+
+
 def bracket_levels(levels_pa, pressure_range) -> list[float]:
     """The levels [Pa] needed to interpolate anywhere in ``pressure_range`` =
     (lowest, highest) [Pa]: those inside it and the nearest one beyond each

@@ -185,6 +185,20 @@ def _step(x):
     return _g(d[0]) if np.allclose(d, d[0], atol=1e-6) else None
 
 
+def members(paths) -> list[int]:
+    """The ensemble members common to ``paths`` (None: the embedded forecast,
+    which is not an ensemble: []); files of different members are refused."""
+    from flightopt.weather import gribio
+
+    if paths is None:
+        return []
+    paths = [os.fspath(p) for p in ([paths] if isinstance(paths, (str, os.PathLike)) else paths)]
+    sets = [gribio.members(p) for p in paths]
+    if any(m != sets[0] for m in sets[1:]):
+        raise WeatherError(f"{paths[0]} and the other forecast files hold different ensemble members")
+    return sets[0]
+
+
 def load(paths: str | os.PathLike | list | None = None, *, bbox: tuple[float, float, float, float] | None = None,
          levels_hpa: list[float] | None = None, time_window: tuple | None = None,
          member: int | None = None, pressure_range: tuple | None = None) -> WeatherGrid:

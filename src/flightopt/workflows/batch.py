@@ -3,7 +3,8 @@ failure-isolated, resumable.
 
 ``FLIGHTS.csv`` columns: id, aircraft, origin, destination (ICAO codes or
 "lat,lon"), departure_utc, mass_kg, fuel_kg, ci, and optionally weather
-(forecast path(s), ";"-separated; default the embedded forecast), rta0_utc,
+(forecast path(s), ";"-separated; default the embedded forecast), member
+(the ensemble member of those files to fly in), rta0_utc,
 windows, window_s (mode rta). The grid, aircraft backend and vertical
 template come from a template scenario; the template's special places are
 given in distance and mapped onto each route's nodes (:func:`flightopt.scenario.route_template`),
@@ -40,7 +41,7 @@ if TYPE_CHECKING:
     from flightopt.scenario import Scenario
 
 REQUIRED = ("id", "aircraft", "origin", "destination", "departure_utc", "mass_kg", "fuel_kg", "ci")
-OPTIONAL = ("weather", "rta0_utc", "windows", "window_s")
+OPTIONAL = ("weather", "member", "rta0_utc", "windows", "window_s")
 RESULT_COLUMNS = ("id", "status", "error", "fuel_kg", "time_s", "total_cost_kg", "route", "backend", "seed",
                   "wall_s", "windows_filled", "fingerprint")
 SAFE_ID = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")
@@ -109,8 +110,16 @@ def flight_scenario(row: dict, template: Scenario, **places) -> tuple[Scenario, 
     upd = {"name": row["id"], "description": f"batch flight {row['id']}", "start": start, "end": end,
            "aircraft": template.aircraft.model_copy(update={"type": row["aircraft"]}),
            "cost": template.cost.model_copy(update={"ci": ci})}
+    wx = {}
     if row.get("weather"):
-        upd["weather"] = template.weather.model_copy(update={"files": [w for w in row["weather"].split(";") if w]})
+        wx["files"] = [w for w in row["weather"].split(";") if w]
+    if row.get("member", "") != "":
+        try:
+            wx["member"] = int(row["member"])
+        except ValueError:
+            raise ScenarioError(f"flight {row['id']}: member {row['member']!r} must be a whole number") from None
+    if wx:
+        upd["weather"] = template.weather.model_copy(update=wx)
     from flightopt.scenario import route_template
 
     sc = template.derive(f"flight {row['id']}", **upd)
@@ -120,11 +129,12 @@ def flight_scenario(row: dict, template: Scenario, **places) -> tuple[Scenario, 
 
 
 @lru_cache(maxsize=4)
-def _weather(paths: tuple):
-    """A forecast, loaded once per worker process (whole files: every flight cuts its own view)."""
+def _weather(paths: tuple, member: int | None = None):
+    """A forecast (one ensemble member of it), loaded once per worker process
+    (whole files: every flight cuts its own view)."""
     from flightopt import weather
 
-    return weather.load(list(paths) if paths else None)
+    return weather.load(list(paths) if paths else None, member=member)
 
 
 def warm() -> bool:
@@ -170,7 +180,7 @@ def plan_row(row: dict, template_name: str, mode: str, seed: int, out_dir: str, 
            "windows_filled": -1}
     try:
         sc, g = flight_scenario(row, load_scenario(template_name, check=False), **places)
-        wx = _weather(tuple(sc.weather_paths() or ()))
+        wx = _weather(tuple(sc.weather_paths() or ()), sc.weather.member)
         la, lo = g.node_latlon()                 # the forecast must cover the flight: a clear error row if not
         for p in sc.pressure_range_pa():
             wx.check_coverage(la, lo, np.full(la.size, p), np.full(la.size, sc.start.time_s))

@@ -142,7 +142,7 @@ OUTPUT_NAMES = frozenset({"run.json", "checkpoint.npz", "summary.json", "plan.js
                           "navlog.csv", "navlog.txt", "report.html", "objective_space.png", "evolution.png", "dp.json",
                           "plans", "reference_plan.json", "optimized_plan.json", "optimized_navlog.csv",
                           "optimized_navlog.txt", "optimized_route.geojson", "reference_navlog.csv", "reference_navlog.txt",
-                          "reference_route.geojson", "comparison.json", "comparison.md"})
+                          "reference_route.geojson", "comparison.json", "comparison.md", "ensemble.csv"})
 
 
 def prepare_out_dir(out_dir: str, force: bool = False) -> None:

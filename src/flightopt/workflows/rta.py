@@ -14,7 +14,15 @@ import numpy as np
 from flightopt.optimize import rta
 from flightopt.optimize.windows import Windows
 from flightopt.units import utc_iso
-from flightopt.workflows.common import ProgressFactory, build_windows, no_progress, rta0_setting, utc_arg, write_windows
+from flightopt.workflows.common import (
+    ProgressFactory,
+    build_windows,
+    no_progress,
+    rta0_setting,
+    utc_arg,
+    write_csv,
+    write_windows,
+)
 
 if TYPE_CHECKING:
     from flightopt.plan import FlightPlan
@@ -29,7 +37,9 @@ class RTARunSettings:
     variant's; polish: a local search per window after the search
     (optimize.polish.polish_windows); certify: a certificate per window over the space around its
     plan (optimize.certify_rta); ft0: ft_RTA0 [s] when already known (skips rta0 = auto's GA
-    run); checkpoint_every/resume/max_wall_s as for the optimisation."""
+    run); ensemble: fly each window's plan through every ensemble member
+    (workflows.ensemble; rta_options.csv's confidence and spreads, ensemble.csv);
+    checkpoint_every/resume/max_wall_s as for the optimisation."""
 
     windows: int | None = None
     window_s: float | None = None
@@ -42,6 +52,7 @@ class RTARunSettings:
     hybrid: bool = False
     polish: bool = False
     certify: bool = False
+    ensemble: bool = False          # each window's plan flown through every member of the ensemble forecast
     ft0: float | None = None
     checkpoint_every: int | None = None
     resume: bool = False
@@ -63,6 +74,14 @@ class RTARunResult:
         return self.result.plan(k) if self.result.filled[k] else None
 
 
+def _ensemble_summary(ens: dict) -> dict:
+    c = ens["confidence"][np.isfinite(ens["confidence"])]
+    return {"members": ens["members"], "windows_flown": int(c.size),
+            "confidence_min": round(float(c.min()), 3) if c.size else None,
+            "confidence_mean": round(float(c.mean()), 3) if c.size else None,
+            "note": "confidence: the share of members whose arrival falls inside the window (invalid: outside)"}
+
+
 def _status(res) -> list[str]:
     return ["filled" if res.filled[k] else ("unreachable" if not res.reachable[k] else "not found")
             for k in range(res.windows.n)]
@@ -82,6 +101,13 @@ def rta_options(scenario: Scenario, settings: RTARunSettings = RTARunSettings(),
     s = settings
     t_wall = time.perf_counter()
     sc = scenario
+    members = None
+    if s.ensemble:                      # refused before any work unless the forecast is an ensemble
+        from flightopt.workflows.ensemble import members_of
+
+        members = members_of(sc)
+        if sc.weather.member is None:   # the windows are planned in the first member (ECMWF's control: 0)
+            sc = sc.derive(weather=sc.weather.model_copy(update={"member": members[0]}))
     ctx = sim.context(sc, weather=weather)
     t0 = sc.start.time_s
     n_win = s.windows or sc.rta.windows
@@ -140,8 +166,17 @@ def rta_options(scenario: Scenario, settings: RTARunSettings = RTARunSettings(),
             cert = certify_windows(ctx, res, on_window=lambda k: (done.append(k), update(completed=len(done))),
                                    deadline=None if s.max_wall_s is None else t_wall + s.max_wall_s)
         res.interrupted = cert["interrupted"]
-    rows = write_windows(out_dir, ctx, W, [res.plan(k) if res.filled[k] else None for k in range(W.n)],
-                         res.ts_fuel, res.ts_time, _status(res))
+    plans = [res.plan(k) if res.filled[k] else None for k in range(W.n)]
+    rows = write_windows(out_dir, ctx, W, plans, res.ts_fuel, res.ts_time, _status(res))
+    ens = None
+    if s.ensemble and not res.interrupted:
+        from flightopt.workflows import ensemble
+
+        with progress("ensemble", len(members)) as update:
+            ens = ensemble.fly_members(sc, ctx, W, plans, members, progress=lambda i: update(completed=i))
+        rows = ensemble.add_columns(rows, ens)
+        write_csv(os.path.join(out_dir, "rta_options.csv"), rows)
+        write_csv(os.path.join(out_dir, "ensemble.csv"), ens["rows"])
     rta_plots(res, ft0, os.path.join(out_dir, "objective_space.png"), os.path.join(out_dir, "evolution.png"))
     from flightopt.report.rta_page import rta_page
     from flightopt.simulate.constraints import map_areas
@@ -168,7 +203,9 @@ def rta_options(scenario: Scenario, settings: RTARunSettings = RTARunSettings(),
                "reachable_utc": [utc_iso(t0 + res.reach_range[0]), utc_iso(t0 + res.reach_range[1])],
                "hybrid": dp_gain, **({"polish": pol} if s.polish else {}),
                **({"certificate": cert} if s.certify else {}),
-               **({"airspace": [a.summary() for a in ctx.airspace.areas]} if ctx.airspace is not None else {})}
+               **({"airspace": [a.summary() for a in ctx.airspace.areas]} if ctx.airspace is not None else {}),
+               **({"ensemble": dict(_ensemble_summary(ens), planned_in_member=sc.weather.member)}
+                  if ens is not None else {})}
     with open(os.path.join(out_dir, "summary.json"), "w") as fh:
         json.dump(summary, fh, indent=2)
     if s.checkpoint_every and not res.interrupted:
