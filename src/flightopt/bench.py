@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from flightopt import weather
+from flightopt.errors import FlightoptError
 from flightopt.weather.interp import interp_many
 
 if TYPE_CHECKING:
@@ -192,23 +193,34 @@ def bench_aircraft(type_: str = "B77W", backend: str | None = None, points: int 
 
 
 def bench_simulate(scenario: str = "demo", plans: int = 10_000, seed: int = 0, reference_plans: int = 3,
-                   repeats: int = 3) -> dict:
-    """Simulate ``plans`` random template plans drawn inside the envelope in one
-    compiled batch (one core, and all of numba's threads, checking the results
-    are the same bytes; after warm-up, best of ``repeats`` timings: the
-    machine's other load only ever slows a pass down); time the pure-Python reference on
-    a few of them; and the ratio of simulation time via 4D interpolation only
-    to the ADM path."""
+                   repeats: int = 3, draw: str = "envelope", policy: str = "ncfp") -> dict:
+    """Simulate ``plans`` random template plans in one compiled batch (one
+    core, and all of numba's threads, checking the results are the same bytes;
+    after warm-up, best of ``repeats`` timings: the machine's other load only
+    ever slows a pass down); time the pure-Python reference on a few of them;
+    and the ratio of simulation time via 4D interpolation only to the ADM
+    path. ``draw``: 'envelope' (the tuned draws, inside the envelope) or
+    'uniform' (the published draws, optimize.published); ``policy``: 'ncfp'
+    (invalid plans stay invalid) or 'cfp' (corrected)."""
     from flightopt import simulate
     from flightopt.optimize import operators as op
+    from flightopt.optimize import published as pub
     from flightopt.plan import encode
     from flightopt.scenario import load_scenario
+    from flightopt.simulate.layout import reason_text
 
+    if draw not in ("envelope", "uniform"):
+        raise FlightoptError(f"draw {draw!r}: choose envelope or uniform")
     sc = load_scenario(scenario)
-    ctx = simulate.context(sc)
+    ctx = simulate.context(sc).with_policy(policy)
     rng = np.random.default_rng(seed)
     env = op.envelope_for(ctx)
-    lat, vert = encode(op.random_plans(rng, ctx, plans, env))
+    if draw == "envelope":
+        lat, vert = encode(op.random_plans(rng, ctx, plans, env))
+    else:
+        ops, tab, bounds = pub.OperatorSet("published"), op.section_table(ctx, env), op.bounds_for(ctx)
+        lat = np.array([ops.random_lateral_row(rng, ctx.grid) for _ in range(plans)], dtype=np.int64)
+        vert = np.array([ops.random_vertical_row(rng, tab, bounds) for _ in range(plans)], dtype=np.int64)
     import numba
 
     from flightopt.simulate import reference
@@ -221,15 +233,17 @@ def bench_simulate(scenario: str = "demo", plans: int = 10_000, seed: int = 0, r
     try:
         r1 = simulate.simulate_many(lat, vert, ctx)
         wall = _best_of(lambda: simulate.simulate_many(lat, vert, ctx), repeats)
-        ctx4 = simulate.context(sc, use_adm=False)
+        ctx4 = simulate.context(sc, use_adm=False).with_policy(policy)
         simulate.simulate_many(lat[:4], vert[:4], ctx4)
         wall4 = _best_of(lambda: simulate.simulate_many(lat, vert, ctx4), repeats)
     finally:
         numba.set_num_threads(threads)
     same = bool(np.array_equal(r["raw"], r1["raw"]))
     ref = reference.run(lat[:reference_plans], vert[:reference_plans], ctx)[1]
-    return {"scenario": scenario, "plans": plans, "plans_per_s": plans / wall,
+    why = np.bincount(r["reason"][~r["valid"]], minlength=1)
+    return {"scenario": scenario, "plans": plans, "draw": draw, "policy": policy, "plans_per_s": plans / wall,
             "valid_share": float(r["valid"].mean()), "us_per_plan": wall / plans * 1e6,
+            "invalid_reasons": {reason_text(k): int(c) for k, c in enumerate(why) if c},
             "reference_us_per_plan": ref * 1e6, "adm_speedup": wall4 / wall, "threads": threads,
             "plans_per_s_all_cores": plans / wall_n, "speedup_all_cores": wall / wall_n,
             "same_as_one_core": same, "backend": f"{ctx.aircraft.backend} ({ctx.aircraft.backend_version})"}

@@ -93,17 +93,28 @@ def bench_aircraft(type_, backend, bada_path, bada_version, points, seed):
 @click.option("--plans", default=10_000, show_default=True, type=click.IntRange(10, 1_000_000),
               help="Random template plans drawn inside the envelope.")
 @click.option("--seed", default=0, show_default=True, type=int, help="Random seed for the plans.")
-def bench_simulate(scenario_name, plans, seed):
+@click.option("--draw", type=click.Choice(["envelope", "uniform"]), default="envelope", show_default=True,
+              help="envelope: plans drawn inside the envelope (the tuned operators); uniform: as published "
+                   "(later sections' levels and Machs uniform over the scenario's ranges, no envelope filter).")
+@click.option("--policy", type=click.Choice(["ncfp", "cfp"]), default="ncfp", show_default=True,
+              help="ncfp: an invalid plan stays invalid (with its reason); cfp: the simulator corrects it.")
+def bench_simulate(scenario_name, plans, seed, draw, policy):
     """Simulate random template plans in one compiled batch (one core, then all
     of numba's threads, results checked identical; after warm-up); also times
-    the pure-Python reference path and the 4D-only path.
+    the pure-Python reference path and the 4D-only path, and reports the valid
+    share and why the others are invalid.
 
     Example: flightopt bench simulate --scenario demo
+
+    Example: flightopt bench simulate --draw uniform --policy cfp --plans 2000
     """
     from flightopt.bench import bench_simulate as run
 
-    d = run(scenario_name, plans=plans, seed=seed)
-    console.print(f"{d['scenario']}, {d['backend']}: {d['plans']:,} plans, {d['valid_share']:.1%} valid")
+    d = run(scenario_name, plans=plans, seed=seed, draw=draw, policy=policy)
+    console.print(f"{d['scenario']}, {d['backend']}: {d['plans']:,} plans ({d['draw']} draws, {d['policy']}), "
+                  f"{d['valid_share']:.1%} valid")
+    for why, n in d["invalid_reasons"].items():
+        console.print(f"  invalid: {why}: {n:,}")
     console.print(f"compiled : {d['us_per_plan']:.1f} us/plan ({d['plans_per_s']:,.0f} plans/s)")
     console.print(f"reference: {d['reference_us_per_plan']:,.0f} us/plan (pure Python)")
     console.print(f"4D-only weather path / ADM path time: {d['adm_speedup']:.2f}")

@@ -18,9 +18,11 @@ def experiment():
 @click.option("--cis", default="0,10,30,50,100,999", show_default=True, help="Cost indices [kg/min], comma-separated.")
 @click.option("--runs", type=click.IntRange(1, 1000), default=10, show_default=True, help="Runs (seeds 1..N) per CI.")
 @click.option("--policies", default="ncfp", show_default=True, help="Policies, comma-separated (ncfp,cfp).")
+@click.option("--operators", default="tuned", show_default=True,
+              help="Operator sets, comma-separated (tuned,published: METHOD.md section 10).")
 @click.option("--generations", type=click.IntRange(1, 100_000), default=500, show_default=True, help="GA generations.")
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Output folder.")
-def experiment_ga(scenario_name, cis, runs, policies, generations, out_dir):
+def experiment_ga(scenario_name, cis, runs, policies, operators, generations, out_dir):
     """The thesis' GA experiment: for each CI and policy, RUNS optimisations
     with seeds 1..RUNS; per CI the optimum total costs, their spread
     (max - min, % of min) and the mean wall time. Writes ga_experiment.csv and
@@ -34,14 +36,18 @@ def experiment_ga(scenario_name, cis, runs, policies, generations, out_dir):
     ci_list = parse_cis(cis)
     pols = [p.strip() for p in policies.split(",") if p.strip()]
     sc = load(scenario_name)
-    res = ga_experiment(sc, ci_list, runs, tuple(pols), generations, out_dir=out_dir, progress=rich_progress())
+    ops = tuple(o.strip() for o in operators.split(",") if o.strip())
+    res = ga_experiment(sc, ci_list, runs, tuple(pols), generations, out_dir=out_dir, operators=ops,
+                        progress=rich_progress())
     summary, stopped = res.rows, res.stopped
     table = Table(title=f"GA experiment: {sc.name}")
-    for col in ("policy", "CI", "runs", "best TC kg", "worst TC kg", "spread %", "mean wall s"):
+    for col in ("operators", "policy", "CI", "runs (valid)", "best TC kg", "worst TC kg", "spread %", "valid share",
+                "mean wall s"):
         table.add_column(col, justify="right")
     for s_ in summary:
-        table.add_row(s_["policy"], f"{s_['ci']:g}", str(s_["runs"]), f"{s_['best_tc_kg']:,.0f}",
-                      f"{s_['worst_tc_kg']:,.0f}", f"{s_['spread_pct']:.3f}", f"{s_['mean_wall_s']:.1f}")
+        table.add_row(s_["operators"], s_["policy"], f"{s_['ci']:g}", f"{s_['runs']} ({s_['valid_runs']})",
+                      f"{s_['best_tc_kg']:,.0f}", f"{s_['worst_tc_kg']:,.0f}", f"{s_['spread_pct']:.3f}",
+                      f"{s_['valid_share_initial']:.2f} -> {s_['valid_share_final']:.2f}", f"{s_['mean_wall_s']:.1f}")
     console.print(table)
     console.print(f"wrote {out_dir}/ga_experiment.md, ga_experiment.csv, ga_runs.csv"
                   + (" (interrupted: the runs done so far)" if stopped else ""))

@@ -25,6 +25,14 @@ from flightopt.cli._helpers import (
 from flightopt.units import hours_minutes
 
 
+OPERATORS_OPTION = click.option(
+    "--operators", type=click.Choice(["tuned", "published"]), default=None,
+    help="tuned (default): today's operators; published: the method as written (METHOD.md section 10: uniform "
+         "random vertical plans, roulette proportional to 1 / total cost, single-gene mutation, lateral segments "
+         "within the grid, Chapter 5's vertical crossover for RTA; no local search). See "
+         "docs/thesis_reproduction.md.")
+
+
 def _areas_first(path: str | None, via=()) -> str | None:
     """An --airspace file and --via points read and checked before anything
     is written; the file's absolute path (run.json records it, for --resume
@@ -64,13 +72,14 @@ def _flight(given: dict) -> dict:
                    "route x each section's altitude +-1,000 ft and Mach +-0.002 x the final Mach +-0.002 (when "
                    "that search passes the label limit: with the levels fixed); summary.json 'certificate' gives "
                    "lower_bound_kg, gap_pct and the space. About 20-40 s and 1-2 GB on demo, 100 s on swr40.")
+@OPERATORS_OPTION
 @click.option("--no-closure-cost", "no_closure_cost", is_flag=True, default=None,
               help="With airspace constraints: skip the second, unconstrained search that gives the constraints' "
                    "cost (summary.json 'closure_cost': kg and % over the unconstrained optimum).")
 @flight_options
 @resumable
 def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybrid, no_polish, certify,
-                 no_closure_cost, origin, destination, aircraft_type,
+                 operators, no_closure_cost, origin, destination, aircraft_type,
                  departure, mass_kg, fuel_kg, weather_files, member, airspace_file, via, out_dir, checkpoint_every, resume,
                  max_wall_s, force):
     """Find the flight plan (route through the grid and altitude/speed profile)
@@ -100,15 +109,17 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybri
     o = run_options(out_dir, resume, {"scenario_name": scenario_name, "ci": ci, "seed": seed,
                                        "population": population, "generations": generations, "policy": policy,
                                        "hybrid": hybrid, "no_polish": no_polish, "certify": certify,
-                                       "no_closure_cost": no_closure_cost,
+                                       "no_closure_cost": no_closure_cost, "operators": operators,
                                        "out_dir": out_dir,
                                        **_flight(locals())},
                      {"seed": 1, "population": 30, "generations": 500, "policy": "ncfp", "hybrid": False,
-                      "no_polish": False, "certify": False, "no_closure_cost": False}, "optimize",
+                      "no_polish": False, "certify": False, "no_closure_cost": False, "operators": "tuned"},
+                     "optimize",
                      force=force)
     st = OptimizeSettings(ci=o["ci"], seed=o["seed"], population=o["population"], generations=o["generations"],
                           policy=o["policy"], hybrid=o.get("hybrid", False), polish=not o.get("no_polish", False),
                           certify=bool(o.get("certify", False)), closure_cost=not o.get("no_closure_cost", False),
+                          operators=o.get("operators") or "tuned",
                           checkpoint_every=checkpoint_every,
                           resume=resume is not None, max_wall_s=max_wall_s)
     s = optimize(scenario_of(o, o["ci"]), st, out_dir=o["out_dir"], progress=rich_progress()).summary
@@ -118,7 +129,10 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybri
     for col in ("plan", "fuel kg", "time", "total cost kg"):
         table.add_column(col, justify="right")
     fmt_t = hours_minutes
-    table.add_row("optimum", f"{s['fuel_kg']:,.0f}", fmt_t(s["time_s"]), f"{s['total_cost_kg']:,.0f}")
+    if s["valid"]:
+        table.add_row("optimum", f"{s['fuel_kg']:,.0f}", fmt_t(s["time_s"]), f"{s['total_cost_kg']:,.0f}")
+    else:
+        table.add_row("no valid plan found", "-", "-", "-")
     if s["baseline"]:
         b = s["baseline"]
         table.add_row(f"great circle FL{b['alt_ft'] // 100} M{b['mach']:.2f}", f"{b['fuel_kg']:,.0f}",
@@ -177,6 +191,7 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybri
                    "bound on fuel [kg] for the window (least fuel of the space arriving by its end) and the "
                    "space's best plan inside it (taken when it burns less); summary.json 'certificate' per window "
                    "(lower_bound_kg, best_kg, gap_pct). About 20 s and 1-2 GB per window on demo.")
+@OPERATORS_OPTION
 @click.option("--ensemble", is_flag=True, default=None,
               help="The forecast is an ensemble (ECMWF ENS, GEFS): plan the windows in --member (default the "
                    "first, ECMWF's control 0), then fly every window's plan through every member: rta_options.csv "
@@ -185,7 +200,7 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybri
 @flight_options
 @resumable
 def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, population, generations, hybrid,
-            polish, certify, ensemble, origin, destination, aircraft_type, departure, mass_kg, fuel_kg, weather_files, member,
+            polish, certify, operators, ensemble, origin, destination, aircraft_type, departure, mass_kg, fuel_kg, weather_files, member,
             airspace_file, via, out_dir, checkpoint_every,
             resume, max_wall_s, force):
     """One minimum-fuel plan per Required-Time-of-Arrival window at WPT_final
@@ -215,17 +230,18 @@ def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, 
     o = run_options(out_dir, resume, {"scenario_name": scenario_name, "windows": windows, "window_s": window_s,
                                        "rta0": rta0, "window_list": window_list, "variant": variant, "seed": seed,
                                        "population": population, "generations": generations, "hybrid": hybrid,
-                                       "polish": polish, "certify": certify, "ensemble": ensemble, "out_dir": out_dir,
+                                       "polish": polish, "certify": certify, "ensemble": ensemble,
+                                       "operators": operators, "out_dir": out_dir,
                                        **_flight(locals())},
                      {"variant": 1, "seed": 1, "population": 62, "hybrid": False, "polish": False, "certify": False,
-                      "ensemble": False},
+                      "ensemble": False, "operators": "tuned"},
                      "rta",
                      force=force)
     st = RTARunSettings(windows=o["windows"], window_s=o["window_s"], rta0=o["rta0"], window_list=o["window_list"],
                         variant=o["variant"], seed=o["seed"], population=o["population"],
                         generations=o["generations"], hybrid=o.get("hybrid", False),
                         polish=bool(o.get("polish", False)), certify=bool(o.get("certify", False)),
-                        ensemble=bool(o.get("ensemble", False)),
+                        ensemble=bool(o.get("ensemble", False)), operators=o.get("operators") or "tuned",
                         checkpoint_every=checkpoint_every,
                         resume=resume is not None, max_wall_s=max_wall_s)
     if st.ensemble and o.get("member") is None:     # plan in the first member (ECMWF's control, 0)

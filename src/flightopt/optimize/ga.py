@@ -20,6 +20,7 @@ from flightopt.errors import FlightoptError
 from flightopt.objective import GA_PENALTY_FUEL_FACTOR, GA_PENALTY_TIME_H, ga_penalty
 from flightopt.optimize import hybrid
 from flightopt.optimize import operators as op
+from flightopt.optimize import published as pub
 from flightopt.plan import decode, encode
 
 if TYPE_CHECKING:
@@ -42,10 +43,12 @@ class GASettings:
     penalty_time_h: float = GA_PENALTY_TIME_H
     fixed_alts: tuple | None = None         # speeds only: the cruise altitudes (thousands of ft) stay these
     hybrid: bool = False                    # GA + DP: optimal routes for the best vertical plans (optimize.hybrid)
+    operators: str = "tuned"                # or "published": METHOD.md section 10 (optimize.published)
 
     def __post_init__(self):
         if self.population < 4 or self.generations < 0:
             raise FlightoptError(f"population {self.population} must be >= 4 and generations {self.generations} >= 0")
+        pub.check(self.operators)
         if self.elites + self.children + self.mutants + self.randoms != self.population:
             raise FlightoptError(f"elites + children + mutants + randoms = "
                                  f"{self.elites + self.children + self.mutants + self.randoms} must equal the "
@@ -89,18 +92,22 @@ class Problem:
         return cost, r["valid"], r["vert"]
 
 
-def _random_vertical(rng, tab, bounds, fixed_alts=None):
+def _random_vertical(rng, tab, bounds, fixed_alts=None, ops: pub.OperatorSet | None = None):
     if fixed_alts is None:
-        return op.random_vertical_row(rng, tab, bounds)
+        return (ops or TUNED).random_vertical_row(rng, tab, bounds)
     return op.random_speeds_row(rng, tab, bounds, fixed_alts)
 
 
+TUNED = pub.OperatorSet("tuned")
+
+
 def initial_population(rng: np.random.Generator, ctx: SimContext, env: op.Envelope, bounds: op.Bounds, n: int,
-                       fixed_alts: tuple | None = None) -> tuple[np.ndarray, np.ndarray]:
+                       fixed_alts: tuple | None = None,
+                       ops: pub.OperatorSet = TUNED) -> tuple[np.ndarray, np.ndarray]:
     """The orthodrome, the two maximum-offset routes, routes parallel to the
     orthodrome at multiples of 3 lateral steps on both sides, then random
     routes; vertical plans drawn inside the envelope (at ``fixed_alts`` if
-    given: the speed-only search)."""
+    given: the speed-only search), or as published (``ops``)."""
     g = ctx.grid
     lats = [op.parallel_lateral(g, 0), op.parallel_lateral(g, g.side), op.parallel_lateral(g, -g.side)]
     k = 3
@@ -110,12 +117,12 @@ def initial_population(rng: np.random.Generator, ctx: SimContext, env: op.Envelo
             lats.append(op.parallel_lateral(g, -k))
         k += 3
     while len(lats) < n:
-        lats.append(op.random_lateral_row(rng, g))
+        lats.append(ops.random_lateral_row(rng, g))
     tab = op.section_table(ctx, env)
-    verts = [_random_vertical(rng, tab, bounds, fixed_alts) for _ in range(n)]
+    verts = [_random_vertical(rng, tab, bounds, fixed_alts, ops) for _ in range(n)]
     # a third of the members fly their levels at the fastest valid speeds, so that
     # time-dominated costs (high CI) start near their optimum as low CI starts near its own
-    for k in range(1, n, 3):
+    for k in range(1, n, 3) if ops.seeds_fastest else ():
         verts[k] = op.fastest_row(verts[k], tab, bounds)
     return op.legal_routes(ctx, np.array(lats[:n], dtype=np.int64)), np.array(verts, dtype=np.int64)
 
@@ -175,6 +182,8 @@ def run(ctx: SimContext, ci: float, settings: GASettings = GASettings(), seed: i
     prob = Problem(ctx, ci, settings)
     tab = op.section_table(ctx, env)
     fixed = settings.fixed_alts
+    ops = pub.OperatorSet(settings.operators)
+    roulette = pub.roulette if ops.published else _roulette
     fp = fingerprint(ctx, ci, settings, seed) if checkpoint_dir else None
     start = 0
     if resume and ckpt.exists(checkpoint_dir):   # without one (killed before the first): from the start, same result
@@ -188,7 +197,7 @@ def run(ctx: SimContext, ci: float, settings: GASettings = GASettings(), seed: i
         start = int(meta["next_gen"])
         t0 -= float(meta["wall_s"])
     else:
-        lat, vert = initial_population(rng, ctx, env, bounds, settings.population, fixed)
+        lat, vert = initial_population(rng, ctx, env, bounds, settings.population, fixed, ops)
         cost, valid, vert = prob.evaluate(lat, vert)
         res = GAResult(best_lat=lat[0], best_vert=vert[0], best_cost=np.inf, best_valid=False)
     interrupted = False
@@ -227,7 +236,7 @@ def run(ctx: SimContext, ci: float, settings: GASettings = GASettings(), seed: i
                 break
             new_lat, new_vert = [], []
             for _ in range(settings.children // 2):
-                i, j = _roulette(rng, cost, 2, prob.penalty)
+                i, j = roulette(rng, cost, 2, prob.penalty)
                 if fixed is None and rng.integers(0, 2):          # lateral crossover
                     new_lat += [op.lateral_crossover(rng, lat[i], lat[j], g), op.lateral_crossover(rng, lat[j], lat[i], g)]
                     new_vert += [vert[i].copy(), vert[j].copy()]
@@ -245,10 +254,10 @@ def run(ctx: SimContext, ci: float, settings: GASettings = GASettings(), seed: i
                     new_vert.append(vert[i].copy())
                 else:
                     new_lat.append(lat[i].copy())
-                    new_vert.append(op.vertical_mutation(rng, vert[i], K, env, bounds, ctx.scenario.vertical))
+                    new_vert.append(ops.vertical_mutation(rng, vert[i], K, env, bounds, ctx.scenario.vertical, tab))
             for _ in range(settings.randoms):
-                new_lat.append(op.random_lateral_row(rng, g))
-                new_vert.append(_random_vertical(rng, tab, bounds, fixed))
+                new_lat.append(ops.random_lateral_row(rng, g))
+                new_vert.append(_random_vertical(rng, tab, bounds, fixed, ops))
             nl, nv = op.legal_routes(ctx, np.array(new_lat, dtype=np.int64)), np.array(new_vert, dtype=np.int64)
             c_new, v_new, nv = prob.evaluate(nl, nv)
             e = settings.elites

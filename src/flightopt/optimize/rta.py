@@ -22,6 +22,7 @@ from flightopt.errors import FlightoptError
 from flightopt.objective import RTA_PENALTY_FUEL_FACTOR, RTA_PENALTY_TIME_FACTOR, rta_penalty
 from flightopt.optimize import ga
 from flightopt.optimize import operators as op
+from flightopt.optimize import published as pub
 from flightopt.optimize.windows import Windows
 from flightopt.plan import decode, v_width
 
@@ -55,6 +56,7 @@ class RTASettings:
     local_lateral_uniform_share: float = 0.5   # the same for the lateral offset (creep = +-1 step)
     penalty_time_factor: float = RTA_PENALTY_TIME_FACTOR    # x ft_RTA0
     penalty_fuel_factor: float = RTA_PENALTY_FUEL_FACTOR    # x fuel on board
+    operators: str = "tuned"            # or "published": METHOD.md section 10 (optimize.published)
 
     @classmethod
     def variant(cls, v: int, **overrides) -> "RTASettings":
@@ -207,6 +209,7 @@ def run(ctx: SimContext, windows: Windows, ft0: float, settings: RTASettings = R
     env = op.envelope_for(ctx)
     bounds = op.bounds_for(ctx)
     tab = op.section_table(ctx, env)
+    ops = pub.OperatorSet(settings.operators)
     K = 1 + len(ctx.scenario.vertical.change_nodes)
     g = ctx.grid
     ev = _Evaluator(ctx, settings, ft0)
@@ -243,8 +246,8 @@ def run(ctx: SimContext, windows: Windows, ft0: float, settings: RTASettings = R
         start = int(meta["next_gen"])
         t0 -= float(meta["wall_s"])
     else:
-        lat = op.legal_routes(ctx, np.array([op.random_lateral_row(rng, g) for _ in range(n)], dtype=np.int64))
-        vert = np.array([op.random_vertical_row(rng, tab, bounds) for _ in range(n)], dtype=np.int64)
+        lat = op.legal_routes(ctx, np.array([ops.random_lateral_row(rng, g) for _ in range(n)], dtype=np.int64))
+        vert = np.array([ops.random_vertical_row(rng, tab, bounds) for _ in range(n)], dtype=np.int64)
         fuel, ft, valid, vert = ev(lat, vert, cfp=settings.correct_initial)
         win = update_ts(lat, vert, fuel, ft, valid, 0)
     gen = start - 1
@@ -279,13 +282,14 @@ def run(ctx: SimContext, windows: Windows, ft0: float, settings: RTASettings = R
                 if lat_cross:
                     la1, la2 = op.lateral_crossover(rng, lat[i], lat[j], g), op.lateral_crossover(rng, lat[j], lat[i], g)
                 if vert_cross:
-                    ve1, ve2 = op.vertical_crossover(rng, vert[i], vert[j], K), op.vertical_crossover(rng, vert[j], vert[i], K)
+                    ve1 = ops.rta_vertical_crossover(rng, vert[i], vert[j], K)
+                    ve2 = ops.rta_vertical_crossover(rng, vert[j], vert[i], K)
                 for la, ve in ((la1, ve1), (la2, ve2)):
                     if rng.random() < settings.mutation_rate:
                         if rng.random() < 0.5:
                             la = op.lateral_mutation(rng, la, g)
                         else:
-                            ve = op.vertical_mutation(rng, ve, K, env, bounds, ctx.scenario.vertical)
+                            ve = ops.vertical_mutation(rng, ve, K, env, bounds, ctx.scenario.vertical, tab)
                     kids_l.append(la)
                     kids_v.append(ve)
             if settings.local_search:
@@ -295,8 +299,8 @@ def run(ctx: SimContext, windows: Windows, ft0: float, settings: RTASettings = R
                         kids_v.append(ts_vert[k].copy())
                     else:
                         kids_l.append(ts_lat[k].copy())
-                        kids_v.append(op.vertical_mutation(rng, ts_vert[k], K, env, bounds, ctx.scenario.vertical,
-                                                           uniform_share=settings.local_uniform_share))
+                        kids_v.append(ops.vertical_mutation(rng, ts_vert[k], K, env, bounds, ctx.scenario.vertical, tab,
+                                                            uniform_share=settings.local_uniform_share))
             kl, kv = op.legal_routes(ctx, np.array(kids_l, dtype=np.int64)), np.array(kids_v, dtype=np.int64)
             kf, kt, kval, kv = ev(kl, kv)
             kwin = update_ts(kl, kv, kf, kt, kval, gen)

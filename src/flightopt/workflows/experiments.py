@@ -55,11 +55,18 @@ class ExperimentResult:
 
 
 def ga_experiment(scenario: Scenario, cis: list[float], runs: int = 10, policies: tuple = ("ncfp",),
-                  generations: int = 500, *, out_dir: str,
+                  generations: int = 500, *, out_dir: str, operators: tuple = ("tuned",),
                   progress: ProgressFactory = no_progress) -> ExperimentResult:
-    """For each CI and policy, ``runs`` GA optimisations with seeds 1..runs;
-    per CI the best/worst/mean total cost, its spread [%] and the mean wall
-    time. Writes ga_runs.csv, ga_experiment.csv and ga_experiment.md."""
+    """For each operator set, policy and CI, ``runs`` GA optimisations with
+    seeds 1..runs (the GA alone: no local search); per case the best/worst/mean
+    total cost, its spread [%], the valid share of the initial and of the final
+    population, the first generation whose best member is valid and the mean
+    wall time (the analogue of the thesis' Tables 4.1-4.4). Writes
+    ga_runs.csv, ga_experiment.csv and ga_experiment.md."""
+    from flightopt.optimize import published
+
+    for o in operators:
+        published.check(o)
     from flightopt import checkpoint as ckpt
     from flightopt import simulate as sim
     from flightopt.optimize import ga
@@ -73,18 +80,25 @@ def ga_experiment(scenario: Scenario, cis: list[float], runs: int = 10, policies
                                                      generations=generations))
     rows = []
     stopped = False
-    with progress("count", len(cis) * len(policies) * runs, description="experiment") as update:
-        for pol in policies:
+    cases = [(o, pol) for o in operators for pol in policies]
+    with progress("count", len(cis) * len(cases) * runs, description="experiment") as update:
+        for ops, pol in cases:
             ctx = None
             for ci in cis:
                 for seed in range(1, runs + 1):
-                    key = f"{pol}|{ci:g}|{seed}"
+                    key = f"{pol}|{ci:g}|{seed}" if ops == "tuned" else f"{ops}|{pol}|{ci:g}|{seed}"
                     row = journal.get(key)
-                    if row is None:
+                    if row is None or "valid_share_initial" not in row:
                         ctx = ctx or sim.context(sc, policy=pol)
-                        r = ga.run(ctx, ci, ga.GASettings(generations=generations, policy=pol), seed=seed)
-                        row = {"policy": pol, "ci": ci, "seed": seed, "total_cost_kg": r.best_cost,
+                        r = ga.run(ctx, ci, ga.GASettings(generations=generations, policy=pol, operators=ops),
+                                   seed=seed)
+                        h = np.array(r.history, dtype=float).reshape(-1, 4)
+                        ok = np.flatnonzero(h[:, 1] < ga.Problem(ctx, ci, ga.GASettings()).penalty)
+                        row = {"operators": ops, "policy": pol, "ci": ci, "seed": seed, "total_cost_kg": r.best_cost,
                                "valid": r.best_valid, "wall_s": r.wall_s, "route": r.plan().route_string(ctx.grid),
+                               "valid_share_initial": float(h[0, 3]) if h.size else float("nan"),
+                               "valid_share_final": float(h[-1, 3]) if h.size else float("nan"),
+                               "first_valid_generation": int(h[ok[0], 0]) if ok.size else -1,
                                "interrupted": r.interrupted}
                         if not r.interrupted:
                             journal.add(key, row)
@@ -99,21 +113,29 @@ def ga_experiment(scenario: Scenario, cis: list[float], runs: int = 10, policies
                 break
     write_csv(os.path.join(out_dir, "ga_runs.csv"), rows)
     summary = []
-    for pol in policies:
+    for ops, pol in cases:
         for ci in cis:
-            tc = np.array([r["total_cost_kg"] for r in rows if r["policy"] == pol and r["ci"] == ci])
-            wall = np.array([r["wall_s"] for r in rows if r["policy"] == pol and r["ci"] == ci])
-            if tc.size == 0:
+            mine = [r for r in rows if r.get("operators", "tuned") == ops and r["policy"] == pol and r["ci"] == ci]
+            if not mine:
                 continue
-            summary.append({"policy": pol, "ci": ci, "runs": tc.size, "best_tc_kg": tc.min(), "worst_tc_kg": tc.max(),
-                            "mean_tc_kg": tc.mean(), "spread_pct": (tc.max() - tc.min()) / tc.min() * 100.0,
-                            "mean_wall_s": wall.mean()})
+            valid = [r for r in mine if r["valid"]]
+            tc = np.array([r["total_cost_kg"] for r in valid]) if valid else np.array([np.nan])
+            summary.append({"operators": ops, "policy": pol, "ci": ci, "runs": len(mine), "valid_runs": len(valid),
+                            "best_tc_kg": tc.min(), "worst_tc_kg": tc.max(), "mean_tc_kg": tc.mean(),
+                            "spread_pct": (tc.max() - tc.min()) / tc.min() * 100.0,
+                            "valid_share_initial": float(np.mean([r["valid_share_initial"] for r in mine])),
+                            "valid_share_final": float(np.mean([r["valid_share_final"] for r in mine])),
+                            "first_valid_generation_max": max(r["first_valid_generation"] for r in mine),
+                            "mean_wall_s": float(np.mean([r["wall_s"] for r in mine]))})
     write_csv(os.path.join(out_dir, "ga_experiment.csv"), summary)
-    md = ["| policy | CI | runs | best TC (kg) | worst TC (kg) | spread (%) | mean wall (s) |",
-          "| --- | ---: | ---: | ---: | ---: | ---: | ---: |"]
+    md = ["| operators | policy | CI | runs (valid) | best TC (kg) | worst TC (kg) | spread (%) | valid share: "
+          "initial / final | first valid generation (worst run) | mean wall (s) |",
+          "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
     for s_ in summary:
-        md.append(f"| {s_['policy']} | {s_['ci']:g} | {s_['runs']} | {s_['best_tc_kg']:,.0f} | {s_['worst_tc_kg']:,.0f} "
-                  f"| {s_['spread_pct']:.3f} | {s_['mean_wall_s']:.1f} |")
+        md.append(f"| {s_['operators']} | {s_['policy']} | {s_['ci']:g} | {s_['runs']} ({s_['valid_runs']}) | "
+                  f"{s_['best_tc_kg']:,.0f} | {s_['worst_tc_kg']:,.0f} | {s_['spread_pct']:.3f} | "
+                  f"{s_['valid_share_initial']:.2f} / {s_['valid_share_final']:.2f} | "
+                  f"{s_['first_valid_generation_max']} | {s_['mean_wall_s']:.1f} |")
     with open(os.path.join(out_dir, "ga_experiment.md"), "w") as fh:
         fh.write("\n".join(md) + "\n")
     return ExperimentResult(summary, rows, stopped)

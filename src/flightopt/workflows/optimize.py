@@ -25,10 +25,10 @@ def population_split(population: int) -> dict:
 
 
 def ga_settings(population: int = 30, generations: int = 500, policy: str = "ncfp",
-                hybrid: bool = False) -> ga.GASettings:
+                hybrid: bool = False, operators: str = "tuned") -> ga.GASettings:
     """GA settings for a population size by :func:`population_split`."""
     return ga.GASettings(population=population, generations=generations, policy=policy, hybrid=bool(hybrid),
-                         **population_split(population))
+                         operators=operators, **population_split(population))
 
 
 @dataclass(frozen=True)
@@ -48,6 +48,7 @@ class OptimizeSettings:
     polish: bool = True
     certify: bool = False
     closure_cost: bool = True       # with airspace: also the unconstrained optimum, for the constraints' cost
+    operators: str = "tuned"        # "published": the GA's operators as the method states them (no local search)
     checkpoint_every: int | None = None
     resume: bool = False
     max_wall_s: float | None = None
@@ -103,14 +104,14 @@ def optimize(scenario: Scenario, settings: OptimizeSettings = OptimizeSettings()
 def _search(ctx, ci: float, s: OptimizeSettings, deadline, progress, out_dir, label: str = "ga"):
     """The GA, then the local search from its best plan: (GA result with the
     best plan, polish result or None)."""
-    gs = ga_settings(s.population, s.generations, s.policy, s.hybrid)
+    gs = ga_settings(s.population, s.generations, s.policy, s.hybrid, s.operators)
     with progress(label, s.generations, best=float("nan"), valid=0.0) as update:
         res = ga.run(ctx, ci, gs, seed=s.seed,
                      progress=lambda g, b, v: update(completed=g, best=b, valid=v),
                      checkpoint_dir=out_dir if s.checkpoint_every else None, checkpoint_every=s.checkpoint_every or 25,
                      resume=s.resume, deadline=deadline)
     pol = None
-    if s.polish and not res.interrupted and res.best_valid:
+    if s.polish and s.operators == "tuned" and not res.interrupted and res.best_valid:
         with progress("polish", 1, best=res.best_cost, valid=1.0) as update:
             pol = polish.polish(ctx, ci, res.best_lat, res.best_vert, res.best_cost, deadline=deadline)
             update(completed=1, best=pol.cost, valid=1.0)
@@ -160,6 +161,7 @@ def _optimize(sc, s: OptimizeSettings, ctx, deadline, out_dir, progress, painter
     summary = {"scenario": sc.name, "aircraft": ctx.aircraft.type, "backend": ctx.aircraft.backend,
                "backend_version": ctx.aircraft.backend_version, "ci": ci, "seed": s.seed, "policy": s.policy,
                "population": s.population, "generations": res.generations_done, "evaluations": res.evaluations,
+               **({"operators": s.operators} if s.operators != "tuned" else {}),
                "hybrid": bool(s.hybrid), "polish": pol.summary() if pol is not None else None,
                **({"certificate": cert} if s.certify else {}),
                "wall_s": round(res.wall_s, 3), "interrupted": res.interrupted, "valid": res.best_valid,
@@ -167,12 +169,10 @@ def _optimize(sc, s: OptimizeSettings, ctx, deadline, out_dir, progress, painter
     plan = res.plan()
     best = sim.simulate(plan, ctx, ci=ci)
     summary.update({"fuel_kg": best.fuel_kg, "time_s": best.time_s, "total_cost_kg": best.total_cost_kg})
-    if base is not None:
-        summary["baseline"] = {k: base[k] for k in ("alt_ft", "mach", "fuel_kg", "time_s", "total_cost_kg")}
-        summary["improvement_pct"] = (1.0 - best.total_cost_kg / base["total_cost_kg"]) * 100.0
-    else:
-        summary["baseline"] = None
-        summary["improvement_pct"] = None
+    summary["baseline"] = (None if base is None
+                           else {k: base[k] for k in ("alt_ft", "mach", "fuel_kg", "time_s", "total_cost_kg")})
+    summary["improvement_pct"] = ((1.0 - best.total_cost_kg / base["total_cost_kg"]) * 100.0
+                                  if base is not None and best.valid else None)
     if ctx.airspace is not None and s.closure_cost and best.valid and not res.interrupted:
         summary["closure_cost"] = closure_cost(ctx, ci, s, best.total_cost_kg, deadline, progress)
     out = OptimizeResult(summary, plan, ctx, res)

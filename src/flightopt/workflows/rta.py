@@ -53,6 +53,7 @@ class RTARunSettings:
     polish: bool = False
     certify: bool = False
     ensemble: bool = False          # each window's plan flown through every member of the ensemble forecast
+    operators: str = "tuned"        # "published": the NSGA operators as the method states them
     ft0: float | None = None
     checkpoint_every: int | None = None
     resume: bool = False
@@ -126,7 +127,7 @@ def rta_options(scenario: Scenario, settings: RTARunSettings = RTARunSettings(),
     elif ft0 is None:
         ft0 = (utc_arg(rta0_s, "--rta0") if isinstance(rta0_s, str) else float(rta0_s)) - t0
     W = build_windows(s.window_list, t0, ft0, n_win, width)
-    st = rta.RTASettings.variant(s.variant, population=s.population,
+    st = rta.RTASettings.variant(s.variant, population=s.population, operators=s.operators,
                                  **({"generations": s.generations} if s.generations else {}))
     if stored is not None:
         W = Windows(np.array(stored["windows_lo"]), np.array(stored["windows_hi"]),
@@ -199,6 +200,7 @@ def rta_options(scenario: Scenario, settings: RTARunSettings = RTARunSettings(),
                "wall_s": round(time.perf_counter() - t_wall, 3),
                "search_wall_s": round(res.wall_s, 3), "evaluations": res.evaluations, "seed": s.seed,
                "variant": s.variant, "interrupted": res.interrupted, "aircraft": ctx.aircraft.type,
+               **({"operators": s.operators} if s.operators != "tuned" else {}),
                "backend": ctx.aircraft.backend, "backend_version": ctx.aircraft.backend_version,
                "reachable_utc": [utc_iso(t0 + res.reach_range[0]), utc_iso(t0 + res.reach_range[1])],
                "hybrid": dp_gain, **({"polish": pol} if s.polish else {}),
