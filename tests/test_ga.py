@@ -131,7 +131,9 @@ def test_experiment_cli(tmp_path):
                                  "--generations", "3", "--out", str(tmp_path)])
     assert r.exit_code == 0, r.output
     md = (tmp_path / "ga_experiment.md").read_text()
-    assert md.startswith("| policy | CI |") and len(md.strip().splitlines()) == 4
+    assert md.startswith("| operators | policy | CI |") and len(md.strip().splitlines()) == 4
+    rows = (tmp_path / "ga_experiment.csv").read_text().splitlines()
+    assert "valid_share_initial" in rows[0] and "first_valid_generation_max" in rows[0]
     r = CliRunner().invoke(cli, ["experiment", "ga", "--scenario", "demo", "--cis", "zero", "--out", str(tmp_path)])
     assert r.exit_code == 2 and "--cis" in r.stderr
 

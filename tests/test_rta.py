@@ -91,5 +91,10 @@ def test_experiment_rta_cli(tmp_path):
     assert r.exit_code == 0, r.output
     md = (tmp_path / "rta_experiment.md").read_text().strip().splitlines()
     assert md[0].startswith("| variant |") and len(md) == 4
+    runs = list(csv.DictReader((tmp_path / "rta_runs.csv").read_text().splitlines()))
+    exp = list(csv.DictReader((tmp_path / "rta_experiment.csv").read_text().splitlines()))
+    for e in exp:          # the worst run's generation at which every window held a plan (-1: some never did)
+        mine = [int(x["first_all_filled_generation"]) for x in runs if x["variant"] == e["variant"]]
+        assert int(e["first_all_filled_generation"]) == (-1 if -1 in mine else max(mine))
     bad = CliRunner().invoke(cli, ["experiment", "rta", "--scenario", "demo", "--variants", "8", "--out", str(tmp_path)])
     assert bad.exit_code == 2 and "not one of 1..7" in bad.stderr

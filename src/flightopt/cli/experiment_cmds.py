@@ -58,8 +58,11 @@ def experiment_ga(scenario_name, cis, runs, policies, operators, generations, ou
 @click.option("--variants", default="1-7", show_default=True, help="Variants: a range 1-7 or a list 1,3.")
 @click.option("--runs", type=click.IntRange(1, 1000), default=10, show_default=True, help="Runs (seeds 1..N) per variant.")
 @click.option("--generations", type=click.IntRange(1, 100_000), default=None, help="Generations (default: the variant's).")
+@click.option("--operators", type=click.Choice(["tuned", "published"]), default="tuned", show_default=True,
+              help="The RTA operators (published: METHOD.md section 10; variant 6's uncorrected initial "
+                   "population only differs from variant 1 with the published, uniform draws).")
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Output folder.")
-def experiment_rta(scenario_name, variants, runs, generations, out_dir):
+def experiment_rta(scenario_name, variants, runs, generations, operators, out_dir):
     """The thesis' RTA experiment: for each variant, RUNS runs (seeds 1..RUNS)
     on the scenario's windows around the CI-optimal arrival; per variant the
     generation of the first solution per window, the fuel gap of the final
@@ -75,7 +78,7 @@ def experiment_rta(scenario_name, variants, runs, generations, out_dir):
 
     vlist = parse_variants(variants)
     sc = load(scenario_name)
-    res = rta_experiment(sc, vlist, runs, generations, out_dir=out_dir, progress=rich_progress())
+    res = rta_experiment(sc, vlist, runs, generations, out_dir=out_dir, operators=operators, progress=rich_progress())
     rows, stopped = res.rows, res.stopped
     table = Table(title=f"RTA experiment: {sc.name}, {res.windows} windows")
     for col in ("variant", "runs", "first gen max", "gap max kg", "gap max %", "gap mean kg", "wall s"):

@@ -147,13 +147,13 @@ def _mean_pos(a) -> float:
     return float(a.mean()) if a.size else float("nan")
 
 
-def _run_rta_variants(sc, ctx, W, ft0, reach, vlist, runs, generations, journal, update):
+def _run_rta_variants(sc, ctx, W, ft0, reach, vlist, runs, generations, journal, update, operators="tuned"):
     """{variant: [run results]} and whether Ctrl-C stopped it."""
     from flightopt.optimize import rta
 
     results = {}
     for v in vlist:
-        st = rta.RTASettings.variant(v, **({"generations": generations} if generations else {}))
+        st = rta.RTASettings.variant(v, operators=operators, **({"generations": generations} if generations else {}))
         results[v] = []
         for seed in range(1, runs + 1):
             key = f"{v}|{seed}"
@@ -190,25 +190,29 @@ def _variant_stats(v, rs, best, W, run_rows):
             with np.errstate(invalid="ignore"):
                 ok = (h <= (final + thr(final))[None, :]) & np.isfinite(final)[None, :]
             acc.append(np.where(ok.any(axis=0), np.argmax(ok, axis=0) + 1, -1))
-        run_rows.append({"variant": v, "seed": seed, "filled": int(r.filled.sum()), "wall_s": round(r.wall_s, 3),
+        ff = np.asarray(r.first_found)
+        all_filled = int(ff.max()) if ff.size and (ff >= 0).all() else -1      # every window holds a plan
+        run_rows.append({"variant": v, "seed": seed, "filled": int(r.filled.sum()),
+                         "first_all_filled_generation": all_filled, "wall_s": round(r.wall_s, 3),
                          "max_gap_kg": float(np.nanmax(np.where(np.isfinite(gap), gap, np.nan))),
                          "mean_fuel_kg": float(np.mean(r.ts_fuel[r.filled]))})
     gaps = np.array(gaps)
-    finite = np.isfinite(gaps)
-    if not finite.any():
-        finite = np.zeros_like(finite)
-        gaps = np.zeros_like(gaps)
-        finite[...] = True
     with np.errstate(invalid="ignore"):
         gpct = gaps / best * 100.0
+    finite = np.isfinite(gaps)
+    if finite.any():
+        g, gp = gaps[finite], gpct[finite]
+    else:                               # no window ever filled: no gap to speak of (NaN, not 0)
+        g = gp = np.array([np.nan])
     fr = np.array(firsts, dtype=float)
     fr[fr < 0] = np.nan
     stat = lambda a: (float(np.nanmin(a)), float(np.nanmax(a)), float(np.nanmean(a)))  # noqa: E731
+    aff = [row["first_all_filled_generation"] for row in run_rows if row["variant"] == v]
     return {"variant": v, "runs": len(rs), "filled_min": int(min(r.filled.sum() for r in rs)),
+            "first_all_filled_generation": -1 if -1 in aff else max(aff),
             "first_gen_min": stat(fr)[0], "first_gen_max": stat(fr)[1], "first_gen_mean": stat(fr)[2],
-            "gap_kg_min": float(gaps[finite].min()), "gap_kg_max": float(gaps[finite].max()),
-            "gap_kg_mean": float(gaps[finite].mean()), "gap_pct_max": float(gpct[finite].max()),
-            "gap_pct_mean": float(gpct[finite].mean()),
+            "gap_kg_min": float(g.min()), "gap_kg_max": float(g.max()), "gap_kg_mean": float(g.mean()),
+            "gap_pct_max": float(gp.max()), "gap_pct_mean": float(gp.mean()),
             "gen_1pct_mean": _mean_pos(g1), "gen_0p1pct_mean": _mean_pos(g01),
             "gen_100kg_mean": _mean_pos(g100), "gen_50kg_mean": _mean_pos(g50),
             "wall_s_mean": float(np.mean(walls))}
@@ -220,11 +224,13 @@ class RTAExperimentResult(ExperimentResult):
 
 
 def rta_experiment(scenario: Scenario, variants: list[int], runs: int = 10, generations: int | None = None, *,
-                   out_dir: str, progress: ProgressFactory = no_progress) -> RTAExperimentResult:
+                   out_dir: str, operators: str = "tuned",
+                   progress: ProgressFactory = no_progress) -> RTAExperimentResult:
     """For each variant, ``runs`` RTA runs (seeds 1..runs) on the scenario's
     windows around the CI-optimal arrival; per variant the generation of the
     first solution per window, the fuel gap to the best plan of the window
-    over all runs [kg, %], the generations to come within 1 %, 0.1 %, 100 kg
+    over all runs of all variants [kg, %], the first generation at which every
+    window holds a plan (the worst run), the generations to come within 1 %, 0.1 %, 100 kg
     and 50 kg of the final fuel, and the wall time. Writes rta_runs.csv,
     rta_experiment.csv and rta_experiment.md."""
     from flightopt import checkpoint as ckpt
@@ -238,20 +244,23 @@ def rta_experiment(scenario: Scenario, variants: list[int], runs: int = 10, gene
     reach = rta.reachable_range(ctx, 1)
     os.makedirs(out_dir, exist_ok=True)
     journal = ckpt.Journal(out_dir, ckpt.fingerprint(kind="experiment rta", scenario=sc.model_dump(mode="json"),
-                                                     generations=generations, ft0=ft0, reach=list(reach)))
+                                                     generations=generations, ft0=ft0, reach=list(reach),
+                                                     **({"operators": operators} if operators != "tuned" else {})))
     with progress("count", len(variants) * runs, description="experiment") as update:
-        results, stopped = _run_rta_variants(sc, ctx, W, ft0, reach, variants, runs, generations, journal, update)
+        results, stopped = _run_rta_variants(sc, ctx, W, ft0, reach, variants, runs, generations, journal, update,
+                                             operators)
     allf = np.array([r.ts_fuel for rs in results.values() for r in rs])
     best = np.min(allf, axis=0)
     run_rows: list = []
     rows = [_variant_stats(v, rs, best, W, run_rows) for v, rs in results.items()]
     write_csv(os.path.join(out_dir, "rta_runs.csv"), run_rows)
     write_csv(os.path.join(out_dir, "rta_experiment.csv"), rows)
-    md = ["| variant | runs | min filled | first solution gen (min/max/mean) | gap to best kg (min/max/mean) "
-          "| gap max % | gen to 1 % / 0.1 % / +100 kg / +50 kg | wall s |",
-          "| ---: | ---: | ---: | --- | --- | ---: | --- | ---: |"]
+    md = ["| variant | runs | min filled | every window filled by gen (worst run) | first solution gen "
+          "(min/max/mean) | gap to best kg (min/max/mean) | gap max % | gen to 1 % / 0.1 % / +100 kg / +50 kg | wall s |",
+          "| ---: | ---: | ---: | ---: | --- | --- | ---: | --- | ---: |"]
     for r_ in rows:
-        md.append(f"| {r_['variant']} | {r_['runs']} | {r_['filled_min']} | {r_['first_gen_min']:.0f} / "
+        md.append(f"| {r_['variant']} | {r_['runs']} | {r_['filled_min']} | {r_['first_all_filled_generation']} | "
+                  f"{r_['first_gen_min']:.0f} / "
                   f"{r_['first_gen_max']:.0f} / {r_['first_gen_mean']:.1f} | {r_['gap_kg_min']:.0f} / "
                   f"{r_['gap_kg_max']:.0f} / {r_['gap_kg_mean']:.1f} | {r_['gap_pct_max']:.3f} | "
                   f"{r_['gen_1pct_mean']:.0f} / {r_['gen_0p1pct_mean']:.0f} / {r_['gen_100kg_mean']:.0f} / "
