@@ -61,7 +61,7 @@ BAD = [
     (fc({"type": "Feature", "properties": {"name": "p"}, "geometry": {"type": "Point", "coordinates": [0, 0]}}),
      "Polygon or MultiPolygon"),
     (fc(box("a", 0, 0, 200, 1)), "outside lon"),
-    ("{not json", "not JSON"),
+    ("{not json", "not valid JSON"),
 ]
 
 

@@ -82,19 +82,9 @@ class Area:
 def load(path: str) -> tuple[Area, ...]:
     """The areas of a GeoJSON file; :class:`AirspaceError` naming the file,
     feature and field for anything that is not a valid area."""
-    try:
-        with open(path, "rb") as fh:
-            raw = fh.read()
-    except OSError as e:
-        raise AirspaceError(f"{path}: cannot read ({e.strerror})") from None
-    try:
-        doc = json.loads(raw.decode("utf-8"))
-    except UnicodeDecodeError as e:
-        raise AirspaceError(f"{path}: not UTF-8 text (byte {e.start}: {e.reason})") from None
-    except json.JSONDecodeError as e:
-        raise AirspaceError(f"{path}: not JSON ({e.msg} at line {e.lineno}, column {e.colno})") from None
-    except RecursionError:
-        raise AirspaceError(f"{path}: JSON nested too deeply") from None
+    from flightopt.jsonio import read_json
+
+    doc = read_json(path, AirspaceError, "an area file")
     return parse(doc, path)
 
 

@@ -14,7 +14,15 @@ from flightopt.cli._helpers import FiniteFloatRange, console, load, rich_progres
               help="optimize: the CI-optimal plan; rta: also one minimum-fuel plan per arrival window.")
 @click.option("--workers", type=click.IntRange(1, 512), default=2, show_default=True,
               help="Worker processes of the local Dask cluster.")
-@click.option("--scheduler", default=None, help="Address of a running Dask scheduler (tcp://HOST:PORT) instead.")
+@click.option("--scheduler", default=None,
+              help="Address of a running Dask scheduler instead: tls://HOST:PORT (mutual TLS, with --tls-*) or "
+                   "tcp://HOST:PORT (unencrypted, unauthenticated: trusted networks only, see README).")
+@click.option("--tls-ca-file", type=click.Path(dir_okay=False), default=None,
+              help="With a tls:// scheduler: the CA certificate (PEM) the cluster's certificates are signed by.")
+@click.option("--tls-cert", type=click.Path(dir_okay=False), default=None,
+              help="With a tls:// scheduler: this client's certificate (PEM).")
+@click.option("--tls-key", type=click.Path(dir_okay=False), default=None,
+              help="With a tls:// scheduler: this client's private key (PEM).")
 @click.option("--seed", type=int, default=1, show_default=True, help="Random seed of every flight's search.")
 @click.option("--template", default="demo", show_default=True,
               help="Scenario giving the grid, aircraft backend, levels and speed ranges.")
@@ -26,8 +34,8 @@ from flightopt.cli._helpers import FiniteFloatRange, console, load, rich_progres
               help="Distance between cruise change points [NM].")
 @click.option("--eoc-before-nm", type=FiniteFloatRange(1, 5000), default=400.0, show_default=True,
               help="End of cruise [NM before the end].")
-def batch_cmd(flights_csv, out_dir, mode, workers, scheduler, seed, template, generations, initial_cruise_nm,
-              change_every_nm, eoc_before_nm):
+def batch_cmd(flights_csv, out_dir, mode, workers, scheduler, tls_ca_file, tls_cert, tls_key, seed, template,
+              generations, initial_cruise_nm, change_every_nm, eoc_before_nm):
     """Plan many flights on Dask: one task per row of FLIGHTS_CSV (columns id,
     aircraft, origin, destination as ICAO code or "lat,lon", departure_utc,
     mass_kg, fuel_kg, ci [kg/min], optional weather, rta0_utc, windows,
@@ -38,9 +46,14 @@ def batch_cmd(flights_csv, out_dir, mode, workers, scheduler, seed, template, ge
     flights in flight.
 
     Example: flightopt batch flights.csv --out batch/ --workers 2
+
+    Example: flightopt batch flights.csv --out batch/ --scheduler tls://10.0.0.1:8786 --tls-ca-file ca.pem
+    --tls-cert client.pem --tls-key client.key
     """
     from flightopt.workflows import batch
 
+    tls = {"ca_file": tls_ca_file, "cert": tls_cert, "key": tls_key}
+    batch.security(scheduler, tls)             # certificates checked before any work
     batch.read_flights(flights_csv)            # bad input: one line before any progress bar or cluster
     load(template, check=False)
     with rich_progress()("batch", None, failed=0, running=0) as update:
@@ -48,7 +61,7 @@ def batch_cmd(flights_csv, out_dir, mode, workers, scheduler, seed, template, ge
             update(completed=done, total=total, failed=failed, running=min(left, workers))
 
         s = batch.run(flights_csv, out_dir, mode=mode, workers=workers, scheduler=scheduler, seed=seed,
-                      template=template, generations=generations, progress=progress,
+                      template=template, generations=generations, progress=progress, tls=tls,
                       places={"initial_nm": initial_cruise_nm, "every_nm": change_every_nm,
                               "eoc_before_nm": eoc_before_nm})
     if s["changed"]:

@@ -254,11 +254,42 @@ def write_results(out_dir: str, rows: list[dict]) -> None:
     os.replace(tmp, os.path.join(out_dir, "results.parquet"))
 
 
+def security(scheduler: str | None, tls: dict | None):
+    """The Dask security of a connection to ``scheduler``: None for a local
+    cluster or a tcp:// scheduler; for tls://, mutual TLS with ``tls`` =
+    {"ca_file", "cert", "key"} (PEM paths) or, without them, Dask's own
+    ``distributed.comm.tls`` configuration."""
+    from distributed.security import Security
+
+    tls = {k: v for k, v in (tls or {}).items() if v}
+    if not scheduler:
+        if tls:
+            raise FlightoptError("--tls-ca-file / --tls-cert / --tls-key are for a --scheduler tls://... address")
+        return None
+    if not scheduler.startswith("tls://"):
+        if tls:
+            raise FlightoptError(f"--scheduler {scheduler}: certificates given for an unencrypted address; use "
+                                 f"tls://HOST:PORT")
+        return None
+    for k, v in tls.items():
+        if not os.path.isfile(v):
+            raise FlightoptError(f"--tls-{k.replace('_', '-')} {v}: no such file")
+    if tls and set(tls) != {"ca_file", "cert", "key"}:
+        raise FlightoptError("a tls:// scheduler needs all of --tls-ca-file, --tls-cert and --tls-key")
+    sec = (Security(tls_ca_file=tls["ca_file"], tls_client_cert=tls["cert"], tls_client_key=tls["key"],
+                    require_encryption=True) if tls else Security())
+    if not sec.tls_ca_file or not sec.tls_client_cert:
+        raise FlightoptError(f"--scheduler {scheduler}: a tls:// scheduler needs --tls-ca-file, --tls-cert and "
+                             f"--tls-key (or Dask's distributed.comm.tls configuration)")
+    return sec
+
+
 def run(flights_csv: str, out_dir: str, *, mode: str = "optimize", workers: int = 2, scheduler: str | None = None,
         seed: int = 1, template: str = "demo", generations: int = 500, places: dict | None = None,
-        progress: Callable[[int, int, int, int], None] | None = None) -> dict:
+        progress: Callable[[int, int, int, int], None] | None = None, tls: dict | None = None) -> dict:
     """Plan every flight not yet in OUT/results.parquet on a Dask cluster
-    (a LocalCluster of ``workers`` processes, or the scheduler at ``scheduler``).
+    (a LocalCluster of ``workers`` processes, or the scheduler at ``scheduler``,
+    over mutual TLS for a tls:// address: :func:`security`).
     ``progress(done, failed, running, total)`` after every finished flight."""
     from dask.distributed import Client, LocalCluster, as_completed
 
@@ -266,6 +297,7 @@ def run(flights_csv: str, out_dir: str, *, mode: str = "optimize", workers: int 
 
     if mode not in ("optimize", "rta"):
         raise ScenarioError(f"--mode {mode!r}: one of optimize, rta")
+    sec = security(scheduler, tls)
     tpl = load_scenario(template, check=False)    # a bad template fails before any cluster starts
     rows = read_flights(flights_csv)
     os.makedirs(out_dir, exist_ok=True)
@@ -279,7 +311,7 @@ def run(flights_csv: str, out_dir: str, *, mode: str = "optimize", workers: int 
         cluster = None
         if scheduler:
             try:
-                client = Client(scheduler, timeout=15)
+                client = Client(scheduler, timeout=15, **({"security": sec} if sec is not None else {}))
             except (OSError, TimeoutError, ValueError) as e:
                 raise FlightoptError(f"--scheduler {scheduler}: cannot connect to a Dask scheduler there "
                                      f"({type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''})") from None

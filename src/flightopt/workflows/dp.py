@@ -3,7 +3,6 @@ vertical plan (total cost, or minimum fuel per arrival window)."""
 
 from __future__ import annotations
 
-import json
 import os
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -20,17 +19,9 @@ def load_vertical(path: str, n_nodes: int) -> tuple[VerticalPlan, LateralPlan | 
     """The vertical plan of a plan file: a flightopt plan (its lateral part is
     ignored) or the same JSON with only 'format' and 'vertical'. Returns
     (vertical plan, the file's lateral plan or None)."""
-    try:
-        with open(path, encoding="utf-8") as fh:
-            d = json.loads(fh.read())
-    except UnicodeDecodeError as e:
-        raise PlanError(f"{path}: not UTF-8 text (byte {e.start}: {e.reason})") from None
-    except OSError as e:
-        raise PlanError(f"{path}: cannot read ({e.strerror})") from None
-    except json.JSONDecodeError as e:
-        raise PlanError(f"{path}: not valid JSON ({e.msg} at line {e.lineno})") from None
-    except RecursionError:
-        raise PlanError(f"{path}: JSON nested too deeply to be a plan") from None
+    from flightopt.jsonio import read_json
+
+    d = read_json(path, PlanError, "a plan")
     if isinstance(d, dict) and d.get("format") == PLAN_FORMAT and "lateral" not in d:
         d = dict(d, lateral={"offsets": [0] * n_nodes})
         return FlightPlan.from_dict(d, path).vertical, None
