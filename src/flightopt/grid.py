@@ -28,6 +28,9 @@ from flightopt.errors import GridError
 from flightopt.units import NM
 
 
+MAX_ROUTE_NM = 10_000.0     # longer routes are refused: beyond any airliner, and the antipode is 10,800 NM away
+
+
 class GridArrays(NamedTuple):
     """The routing grid as the compiled kernels read it (NaN-free): node
     positions [deg] and ids (n + 1, 2 side + 1), and per segment start node
@@ -152,6 +155,10 @@ def build(start, end, *, step_nm: float = 50.0, max_dev_nm: float = 500.0,
     nw = int(max_lateral_steps)
     length, az0, _ = geo.inverse(lat0, lon0, lat1, lon1, earth)
     length = float(length)
+    if length > MAX_ROUTE_NM * NM:
+        raise GridError(f"route of {length / NM:,.0f} NM: longer than any airliner flies (the longest scheduled "
+                        f"flights are under 9,600 NM), and near the antipode the great circle is not defined; "
+                        f"plan it in two legs (at most {MAX_ROUTE_NM:,.0f} NM)")
     n = math.ceil(length / (step_nm * NM) - 1e-9)
     if n < 2:
         raise GridError(f"route of {length / NM:.1f} NM is shorter than two segments of "

@@ -136,6 +136,9 @@ def _lon_windows(lon0: float, lon1: float) -> list[tuple[float, float]]:
     return [(x0, min(x1, 180.0))] + ([(-180.0, x1 - 360.0)] if x1 > 180.0 else [])
 
 
+POLAR_LAT = 70.0         # a grid reaching this latitude [deg] is drawn on a polar stereographic map
+
+
 def route_map(grid, routes, path: str, *, wind=None, title: str = "", areas=()) -> None:
     """Map of the routing grid's outline, the orthodrome and ``routes``
     ([(label, lat array, lon array, style dict)]), with coastlines and borders
@@ -147,31 +150,50 @@ def route_map(grid, routes, path: str, *, wind=None, title: str = "", areas=()) 
     ccrs, cfeature = _cartopy()
     c = grid.side
     lon_c = float(np.mean(grid.lon[:, c]))
-    proj = ccrs.LambertConformal(central_longitude=lon_c, central_latitude=float(np.mean(grid.lat[:, c])))
     pc = ccrs.PlateCarree()
-    fig = plt.figure(figsize=(10, 6.2), dpi=110)
-    ax = fig.add_subplot(1, 1, 1, projection=proj)
     i = np.arange(grid.n_seg + 1)
     jmax = grid.max_offset(i)
     out_lat = np.concatenate([grid.lat[i, c + jmax], grid.lat[i[::-1], c - jmax[::-1]], grid.lat[:1, c]])
     out_lon = np.concatenate([grid.lon[i, c + jmax], grid.lon[i[::-1], c - jmax[::-1]], grid.lon[:1, c]])
     pad = 4.0
-    ax.set_extent([out_lon.min() - pad, out_lon.max() + pad, out_lat.min() - pad, out_lat.max() + pad], crs=pc)
+    polar = POLAR_LAT if float(np.abs(out_lat).max()) >= POLAR_LAT else 0.0
+    if polar:           # a route near a pole: a polar stereographic map around it (Lambert cannot hold it)
+        north = float(out_lat.max()) >= POLAR_LAT
+        proj = (ccrs.NorthPolarStereo if north else ccrs.SouthPolarStereo)(central_longitude=lon_c)
+    else:
+        proj = ccrs.LambertConformal(central_longitude=lon_c, central_latitude=float(np.mean(grid.lat[:, c])))
+    fig = plt.figure(figsize=(10, 6.2), dpi=110)
+    ax = fig.add_subplot(1, 1, 1, projection=proj)
+    if polar:           # the grid's outline in map coordinates, with a margin (set_extent degenerates here)
+        edge = float(out_lat.min()) - pad if north else float(out_lat.max()) + pad
+        xy = proj.transform_points(pc, out_lon, out_lat)[:, :2]
+        lo_xy, hi_xy = xy.min(axis=0), xy.max(axis=0)
+        m = 0.08 * (hi_xy - lo_xy).max()
+        ax.set_xlim(lo_xy[0] - m, hi_xy[0] + m)
+        ax.set_ylim(lo_xy[1] - m, hi_xy[1] + m)
+    else:
+        ax.set_extent([out_lon.min() - pad, out_lon.max() + pad, out_lat.min() - pad, out_lat.max() + pad], crs=pc)
     if wind is not None:
         la, lo, u, v = wind
         spd = np.hypot(u, v) / KT_4DP
         cs = ax.contourf(lo, la, spd, levels=np.arange(0, 221, 20), cmap="Blues", alpha=0.75, transform=pc)
         fig.colorbar(cs, ax=ax, shrink=0.7, label="wind speed at cruise level (kt)")
         step = max(1, la.shape[0] // 12)
-        ax.quiver(lo[::step, ::step], la[::step, ::step], u[::step, ::step], v[::step, ::step], transform=pc,
-                  color="0.3", width=0.0025, scale=2500)
+        if polar:       # the vectors regridded onto the map (east/north components turn with the meridians)
+            ax.quiver(lo, la, u, v, transform=pc, regrid_shape=18, color="0.3", width=0.0025, scale=2500)
+        else:
+            ax.quiver(lo[::step, ::step], la[::step, ::step], u[::step, ::step], v[::step, ::step], transform=pc,
+                      color="0.3", width=0.0025, scale=2500)
     extent = (out_lon.min() - pad - 5.0, out_lon.max() + pad + 5.0, out_lat.min() - pad - 5.0, out_lat.max() + pad + 5.0)
+    if polar:
+        extent = (-180.0, 180.0, edge - 5.0, 90.0) if north else (-180.0, 180.0, -90.0, edge + 5.0)
     for category, name, color, lw in (("physical", "coastline", "0.2", 0.6),
                                       ("cultural", "admin_0_boundary_lines_land", "0.5", 0.4)):
         ax.add_feature(_simplified(cfeature, ccrs, category, name, extent), facecolor="none", edgecolor=color,
                        linewidth=lw)
-    ax.plot(out_lon, out_lat, color="0.4", lw=0.8, ls="--", transform=pc, label="routing grid")
-    ax.plot(grid.lon[:, c], grid.lat[:, c], color="k", lw=1.2, transform=pc, label="orthodrome")
+    line = ccrs.Geodetic() if polar else pc     # near a pole: lines as geodesics, whatever their longitudes
+    ax.plot(out_lon, out_lat, color="0.4", lw=0.8, ls="--", transform=line, label="routing grid")
+    ax.plot(grid.lon[:, c], grid.lat[:, c], color="k", lw=1.2, transform=line, label="orthodrome")
     for label, kind, rings in areas:
         color = "crimson" if kind == "closed" else "darkorange"
         for lo, la in rings:
@@ -181,7 +203,7 @@ def route_map(grid, routes, path: str, *, wind=None, title: str = "", areas=()) 
         ax.text(float(np.mean(lo)), float(np.mean(la)), label, transform=pc, fontsize=7, color=color, ha="center",
                 va="center", wrap=True)
     for label, la, lo, style in routes:
-        ax.plot(lo, la, transform=pc, label=label, **({"color": "tab:red", "lw": 2.0} | (style or {})))
+        ax.plot(lo, la, transform=line, label=label, **({"color": "tab:red", "lw": 2.0} | (style or {})))
     ax.gridlines(draw_labels=True, linewidth=0.3, alpha=0.5)
     ax.legend(loc="lower left", fontsize=8)
     if title:
