@@ -49,16 +49,96 @@ def test_cfgrib_output_with_a_step_dimension(base, tmp_path):
     _same(base, weather.load(str(p)))
 
 
-def test_era5_new_cds_netcdf(base, tmp_path):
-    vt = base.times.astype("datetime64[ns]")
-    ds = xr.Dataset(_vars(base, ("valid_time", "pressure_level", "latitude", "longitude")),
-                    coords={"valid_time": vt, "pressure_level": ("pressure_level", base.levels_pa / 100.0,
+def _era5_new(wx, p):
+    """``wx`` written as ERA5 from the new CDS writes it (valid_time, pressure_level, number/expver coordinates)."""
+    vt = wx.times.astype("datetime64[ns]")
+    ds = xr.Dataset(_vars(wx, ("valid_time", "pressure_level", "latitude", "longitude")),
+                    coords={"valid_time": vt, "pressure_level": ("pressure_level", wx.levels_pa / 100.0,
                                                                  {"units": "hPa"}),
-                            "latitude": base.lat, "longitude": base.lon_axis, "number": 0,
+                            "latitude": wx.lat, "longitude": wx.lon_axis, "number": 0,
                             "expver": ("valid_time", np.array(["0001"] * vt.size))})
-    p = tmp_path / "era5_new.nc"
     ds.to_netcdf(p)
-    _same(base, weather.load(str(p)))
+    return p
+
+
+def test_era5_new_cds_netcdf(base, tmp_path):
+    _same(base, weather.load(str(_era5_new(base, tmp_path / "era5_new.nc"))))
+
+
+def ecmwf_open_data(path, first_lon=180.0):
+    """The embedded field as ECMWF open data holds it: centre ecmf, CCSDS packing (32 bits: the values of the
+    file), longitudes from ``first_lon`` (GRIB2 stores -180 as 180), and a parameter flightopt does not read
+    (relative humidity) beside each temperature."""
+    import eccodes as ec
+
+    from flightopt.weather.grid import embedded_forecast_path
+
+    ec.codes_grib_multi_support_on()
+    try:
+        with open(embedded_forecast_path(), "rb") as fh, open(path, "wb") as out:
+            while (h := ec.codes_grib_new_from_file(fh)) is not None:
+                ni = ec.codes_get(h, "Ni")
+                vals = ec.codes_get_values(h).reshape(-1, ni)
+                c = ec.codes_clone(h)
+                ec.codes_set(c, "centre", "ecmf")
+                ec.codes_set(c, "packingType", "grid_ccsds")
+                ec.codes_set(c, "bitsPerValue", 32)
+                ec.codes_set(c, "longitudeOfFirstGridPointInDegrees", first_lon % 360.0)
+                ec.codes_set(c, "longitudeOfLastGridPointInDegrees", (first_lon - 360.0 / ni) % 360.0)
+                ec.codes_set_values(c, np.roll(vals, -int(round(first_lon / 360.0 * ni)) % ni, axis=1).ravel())
+                ec.codes_write(c, out)
+                if ec.codes_get(h, "shortName") == "t":
+                    g = ec.codes_clone(c)
+                    ec.codes_set(g, "paramId", 157)
+                    ec.codes_write(g, out)
+                    ec.codes_release(g)
+                ec.codes_release(c)
+                ec.codes_release(h)
+    finally:
+        ec.codes_grib_multi_support_off()
+    return path
+
+
+@pytest.mark.parametrize("first_lon", [180.0, -180.0])
+def test_ecmwf_open_data_ccsds_from_180(tmp_path, first_lon):
+    import eccodes as ec
+
+    p = ecmwf_open_data(tmp_path / "ecmwf.grib2", first_lon)
+    with open(p, "rb") as fh:
+        h = ec.codes_grib_new_from_file(fh)
+        assert ec.codes_get(h, "packingType") == "grid_ccsds" and ec.codes_get(h, "centre") == "ecmf"
+        ec.codes_release(h)
+    wx, emb = weather.load(str(p)), weather.load(None)
+    assert wx.levels_pa.size == emb.levels_pa.size
+    _same(emb, wx)
+    t = emb.time_s[0]
+    for lat, lon in ((-33.9, 151.2), (21.3, -157.9), (64.0, 179.9), (0.0, -180.0)):    # both sides of 180
+        for a, b in zip(emb.interp(lat, lon, 25000.0, t), wx.interp(lat, lon, 25000.0, t)):
+            assert abs(float(a) - float(b)) < 1e-6
+
+
+def test_the_same_optimum_in_every_layout(tmp_path):
+    """The demo flight optimised (GA, seed 1) in the embedded GRIB, the same field as ECMWF open data (CCSDS,
+    from 180 E) and as ERA5 NetCDF: the same plan and total cost."""
+    from pathlib import Path
+
+    from flightopt import simulate
+    from flightopt.optimize import ga
+    from flightopt.scenario import load_scenario
+
+    files = {"ecmwf": ecmwf_open_data(tmp_path / "ecmwf.grib2"),
+             "era5": _era5_new(weather.load(None), tmp_path / "era5.nc")}
+    text = Path(load_scenario("demo").source).read_text()
+    out = {}
+    for name, f in [("embedded", None), *files.items()]:
+        toml = text if f is None else text.replace('files = ["embedded"]', f'files = ["{f}"]')
+        (tmp_path / f"{name}.toml").write_text(toml)
+        ctx = simulate.context(load_scenario(str(tmp_path / f"{name}.toml")))
+        r = ga.run(ctx, 30.0, ga.GASettings(generations=40), seed=1)
+        out[name] = (r.best_cost, tuple(r.best_lat), tuple(r.best_vert))
+    assert out["era5"] == out["embedded"]                                      # the same values: the same bits
+    assert out["ecmwf"][1:] == out["embedded"][1:]                             # the same plan
+    assert abs(out["ecmwf"][0] - out["embedded"][0]) < 1e-6                    # values equal to 5e-14
 
 
 def test_era5_legacy_netcdf_with_expver_and_millibars(base, tmp_path):
