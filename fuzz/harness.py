@@ -1,6 +1,6 @@
 """atheris harness: ``python fuzz/harness.py TARGET [libFuzzer options] CORPUS_DIR``.
 
-TARGET is one of grib, scenario, tracks, plan (fuzz/targets.py). Only
+TARGET is one of grib, scenario, tracks, plan, airspace, flights (fuzz/targets.py). Only
 flightopt.errors exceptions may escape a target; any other exception makes
 atheris stop and write the crashing input (crash-*)."""
 

@@ -31,7 +31,7 @@ def build_corpora(root: str) -> dict:
     from flightopt.scenario import load_scenario
     from flightopt.weather.grid import embedded_forecast_path
 
-    dirs = {k: os.path.join(root, k) for k in ("grib", "scenario", "tracks", "plan")}
+    dirs = {k: os.path.join(root, k) for k in ("grib", "scenario", "tracks", "plan", "airspace", "flights")}
     for d in dirs.values():
         os.makedirs(d, exist_ok=True)
     with open(embedded_forecast_path(), "rb") as fh:
@@ -67,13 +67,25 @@ def build_corpora(root: str) -> dict:
         p = operators.orthodrome_plan(g, sc.vertical, alt, mach)
         with open(os.path.join(dirs["plan"], f"plan{k}.json"), "w") as fh:
             fh.write(p.to_json())
+    shutil.copy(str(resources.files("flightopt") / "scenarios" / "demo_closed.geojson"),
+                os.path.join(dirs["airspace"], "closed.geojson"))
+    band = {"type": "FeatureCollection", "features": [
+        {"type": "Feature", "properties": {"name": "band", "kind": "avoid", "cost_kg_per_nm": 2.5, "lower_fl": 300,
+                                           "upper_fl": 340, "active_from": "2011-01-15T13:00:00Z"},
+         "geometry": {"type": "MultiPolygon", "coordinates": [[[[-20, 48], [-10, 48], [-10, 52], [-20, 48]]]]}}]}
+    with open(os.path.join(dirs["airspace"], "band.geojson"), "w") as fh:
+        json.dump(band, fh)
+    with open(os.path.join(dirs["flights"], "flights.csv"), "w") as fh:
+        fh.write("id,aircraft,origin,destination,departure_utc,mass_kg,fuel_kg,ci,weather,member\n"
+                 "F1,A320,EGLL,LEMD,2011-01-15T10:00:00Z,66000,9000,20,,\n"
+                 'F2,B77W,"51.47,-0.45",KJFK,2011-01-15T12:00:00Z,300000,100000,30,,\n')
     return dirs
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--runs", type=int, default=100_000, help="inputs per harness")
-    ap.add_argument("--targets", default="grib,scenario,tracks,plan")
+    ap.add_argument("--targets", default="grib,scenario,tracks,plan,airspace,flights")
     ap.add_argument("--seed", type=int, default=1)
     a = ap.parse_args(argv)
     work = tempfile.mkdtemp(prefix="flightopt-fuzz-corpus-")

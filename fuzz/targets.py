@@ -28,10 +28,11 @@ def grib(data: bytes) -> None:
 
 
 def scenario(data: bytes) -> None:
-    from flightopt.scenario import parse_scenario
+    """The real entry point: a TOML file on disk, its bytes as they are."""
+    from flightopt.scenario import load_scenario
 
     try:
-        sc = parse_scenario(data.decode("utf-8", errors="replace"), "fuzz.toml")
+        sc = load_scenario(_file(data, ".toml"), check=False)
         sc.endpoints()
         sc.vertical.cruise_levels_ft()
     except FlightoptError:
@@ -51,12 +52,49 @@ def tracks(data: bytes) -> None:
 
 
 def plan(data: bytes) -> None:
+    """A plan JSON file on disk, its bytes as they are."""
     from flightopt.plan import FlightPlan
 
     try:
-        FlightPlan.from_json(data.decode("utf-8", errors="replace"), "fuzz")
+        FlightPlan.load(_file(data, ".json"))
     except FlightoptError:
         pass
 
 
-TARGETS = {"grib": grib, "scenario": scenario, "tracks": tracks, "plan": plan}
+def airspace(data: bytes) -> None:
+    """An airspace GeoJSON file on disk, then its table on a small grid."""
+    from flightopt import airspace as A
+
+    try:
+        areas = A.load(_file(data, ".geojson"))
+        A.build(areas, _small_grid())
+    except FlightoptError:
+        pass
+
+
+def flights(data: bytes) -> None:
+    """A batch FLIGHTS.csv on disk, every row made a scenario on the demo template."""
+    from flightopt.scenario import load_scenario
+    from flightopt.workflows import batch
+
+    try:
+        tpl = load_scenario("demo", check=False)
+        for row in batch.read_flights(_file(data, ".csv"))[:3]:
+            batch.flight_scenario(row, tpl)
+    except FlightoptError:
+        pass
+
+
+_GRID = []
+
+
+def _small_grid():
+    from flightopt import grid
+
+    if not _GRID:
+        _GRID.append(grid.build((51.5, -1.0), (45.0, -30.0), step_nm=100, max_dev_nm=200, lateral_step_nm=20))
+    return _GRID[0]
+
+
+TARGETS = {"grib": grib, "scenario": scenario, "tracks": tracks, "plan": plan, "airspace": airspace,
+           "flights": flights}

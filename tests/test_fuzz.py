@@ -19,7 +19,7 @@ def test_short_fuzz_pass_finds_nothing(tmp_path):
     assert p.returncode == 0, p.stdout + p.stderr[-3000:]
     last = p.stdout.strip().splitlines()[-1]
     assert last.startswith("RESULT ") and "crashes=0" in last
-    for name in ("grib", "scenario", "tracks", "plan"):
+    for name in ("grib", "scenario", "tracks", "plan", "airspace", "flights"):
         assert f"{name}=2000" in last
 
 
