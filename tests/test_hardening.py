@@ -34,9 +34,9 @@ def _next_gen(d: Path) -> int:
         return -1
 
 
-def _kill_at(args, out: Path, at_gen: int, timeout=120.0) -> int:
-    """Start `flightopt ARGS --out OUT` and SIGKILL it once its checkpoint has
-    reached generation ``at_gen``; returns the checkpoint's generation."""
+def _kill_at(args, out: Path, at_gen: int, timeout=120.0, delay=0.0) -> int:
+    """Start `flightopt ARGS --out OUT` and SIGKILL it ``delay`` s after its checkpoint
+    has reached generation ``at_gen``; returns the checkpoint's generation."""
     p = subprocess.Popen([EXE, *map(str, args), "--out", str(out)], stdout=subprocess.DEVNULL,
                          stderr=subprocess.DEVNULL)
     t0 = time.time()
@@ -45,6 +45,7 @@ def _kill_at(args, out: Path, at_gen: int, timeout=120.0) -> int:
             if p.poll() is not None:
                 pytest.fail(f"the run finished before generation {at_gen}: make it longer")
             if _next_gen(out) >= at_gen:
+                time.sleep(delay)
                 p.send_signal(signal.SIGKILL)
                 p.wait()
                 return _next_gen(out)
@@ -76,6 +77,20 @@ def test_optimize_killed_and_resumed_is_byte_identical(tmp_path, seed):
     for k in ("wall_s",):
         a.pop(k), b.pop(k)
     assert a == b
+
+
+def test_optimize_killed_in_its_local_search_resumes_byte_identical(tmp_path):
+    """SIGKILL after the GA's last checkpoint, while the local search (not checkpointed) runs: --resume redoes
+    that phase and ends as an uninterrupted run."""
+    args = ["optimize", "--scenario", "demo", "--generations", 60, "--seed", 2, "--checkpoint-every", 10]
+    full, cut = tmp_path / "full", tmp_path / "cut"
+    assert run(*args, "--out", full).exit_code == 0
+    assert json.loads((full / "summary.json").read_text())["polish"]["evaluations"] > 10_000    # ~1 s to land in
+    assert _kill_at(args, cut, 60, delay=0.3) == 60
+    assert not (cut / "summary.json").exists()          # killed before the outputs: in the local search
+    r = run("optimize", "--resume", cut)
+    assert r.exit_code == 0, r.output
+    _same_files(full, cut, ["plan.json", "convergence.csv", "trajectory.csv", "navlog.csv"])
 
 
 def test_rta_killed_and_resumed_is_byte_identical(tmp_path):
