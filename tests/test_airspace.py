@@ -366,3 +366,4 @@ def test_optimize_outputs_show_the_areas(tmp_path):
     assert any(f["geometry"]["type"] == "Polygon" and f["properties"]["name"] == "NAT exercise area" for f in feats)
     page = (tmp_path / "report.html").read_text()
     assert page.count('class="area closed"') == 1 and "NAT exercise area (closed)" in page
+    assert "AIRSPACE\nNAT exercise area (closed): clear by" in (tmp_path / "navlog.txt").read_text()

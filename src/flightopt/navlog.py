@@ -114,15 +114,21 @@ def navlog(sim: SimResult, plan: FlightPlan, ctx: SimContext) -> list[dict]:
     return rows
 
 
-def write_csv(path: str, rows: list[dict]) -> None:
+def write_csv(path: str, rows: list[dict], airspace: list[dict] | None = None) -> None:
     """navlog.csv with the :data:`COLUMNS`, and beside it navlog.txt, the
-    same as a fixed-width table (:func:`text_table`)."""
+    same as a fixed-width table (:func:`text_table`), followed by the
+    airspace areas the plan respects (``airspace``: summary.json's
+    ``airspace.areas``) with the NM inside and the margin to each."""
     with open(path, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=COLUMNS)
         w.writeheader()
         w.writerows(rows)
     with open(path[:-4] + ".txt" if path.endswith(".csv") else path + ".txt", "w") as fh:
         fh.write(text_table(rows))
+        if airspace:
+            fh.write("\nAIRSPACE" + "".join(
+                f"\n{a['label']}: " + (f"{a['inside_route_nm']:.1f} NM inside" if a["inside_route_nm"]
+                                       else f"clear by {a['margin_nm']:.1f} NM") for a in airspace) + "\n")
 
 
 _TEXT = [("WAYPOINT", "waypoint", "{:<11}"), ("FL", "fl", "{:>3}"), ("WIND", "wind", "{:>7}"),

@@ -74,7 +74,8 @@ def write_optimum(out_dir: str, ctx: SimContext, result: object, summary: dict, 
                  "geometry": geo.line_geometry(g.lat[:, g.side], g.lon[:, g.side])}]
                 + ([a.to_feature() for a in ctx.airspace.areas] if ctx.airspace is not None else [])}, fh)
         if rows:
-            navlog.write_csv(os.path.join(out_dir, "navlog.csv"), rows)
+            navlog.write_csv(os.path.join(out_dir, "navlog.csv"), rows,
+                             (summary.get("airspace") or {}).get("areas"))
         with open(os.path.join(out_dir, "convergence.csv"), "w", newline="") as fh:
             w = csv.writer(fh)
             w.writerow(["generation", "best_total_cost_kg", "median_total_cost_kg", "valid_share"])
