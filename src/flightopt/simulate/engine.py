@@ -126,7 +126,7 @@ def run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
     # ------------------------------------------------ cruise sections up to EOC
     cur_mach = climb_mach
     cur_alt_ft = vert[v_alt(K, 0)] * 1000.0
-    level = -1
+    level = as_int(cf, -1)          # a typed int, not a literal: finish and its phases compile once
     for sec in range(K):
         alt_ft = vert[v_alt(K, sec)] * 1000.0
         mach = vert[v_mach(K, sec)] / 1000.0

@@ -66,8 +66,9 @@ def as_int(a, x):
 
 @njit(cache=True, inline='always', error_model='numpy')
 def as_flag(a, x):
-    """``x`` as a plain boolean rather than a literal (see :func:`as_int`)."""
-    return x or a.size < 0
+    """``x`` as a plain boolean rather than a literal (see :func:`as_int`; a
+    comparison, which numba does not fold as it folds ``True or ...``)."""
+    return x == (a.size >= 0)
 
 
 @njit(cache=True, error_model='numpy', fastmath=FAST)
@@ -215,7 +216,7 @@ def envelope_code(b, P, cf, m, h, p, tas, T, mach, d1=-1.0):
     code = limits_code(cf, h, p, mach)
     if code:
         return code
-    code = margin_code(b, P, m, h, p, tas, T)
+    code = margin_code(b, P, m, h, p, tas, T, -1.0)     # the default given: one compiled version
     if code:
         return code
     if d1 < 0.0:
