@@ -147,9 +147,9 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
     lab = np.empty((4096, N_L))
     n_lab = 0
     fin = np.empty((1024, N_G))
-    n_fin = 0
+    n_fin = E.as_int(cf, 0)           # typed counters, not literals: _finish_all compiles once
     fpath = np.empty(8192, dtype=np.int64)
-    n_fp = 0
+    n_fp = E.as_int(cf, 0)
     # local path arrays (a path of at most n + 1 nodes)
     cols = np.empty(n + 1, dtype=np.int64)
     cur = np.empty(n + 1, dtype=np.int64)
@@ -268,14 +268,15 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
                             if cs + 1 < K:
                                 m, t, s, code, hs, mq, lv = _open_section(b, P, w4, adm, cf, c1, la, lo, ad, aa, ni,
                                                                           m, t, s, st_alt[st], st_mach[st],
-                                                                          st_level[st], False, st_alt[nxt],
+                                                                          st_level[st], E.as_flag(cf, False), st_alt[nxt],
                                                                           st_mach[nxt], st_level[nxt], 0.0, buf,
                                                                           nr0, rec0)
                                 st = nxt
                             else:
                                 m, t, s, code, hs, mq, lv = _open_section(b, P, w4, adm, cf, c1, la, lo, ad, aa, ni,
                                                                           m, t, s, st_alt[st], st_mach[st],
-                                                                          st_level[st], True, 0.0, 0.0, 0,
+                                                                          st_level[st], E.as_flag(cf, True), 0.0, 0.0,
+                                                                          E.as_int(cf, 0),
                                                                           finals[0] / 1000.0, buf, nr0, rec0)
                                 fm = 0
                             cs += 1
