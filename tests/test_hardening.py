@@ -456,3 +456,11 @@ def test_simulate_dp_and_reference_never_mix_two_runs_in_one_folder(tmp_path):
     (out / "mine.txt").write_text("a user's file")
     r = run("dp", "--scenario", "demo", "--plan", plan, "--out", out, "--force")
     assert r.exit_code == 2 and "mine.txt" in r.output and (out / "mine.txt").exists()
+
+
+def test_kill_anywhere_check(tmp_path):
+    """`flightopt bench kill` (10 kills of optimize and of rta: docs/hardening.md) on two moments here."""
+    from flightopt.killtest import kill_anywhere
+
+    d = kill_anywhere("rta", kills=2, seed=3, generations=40, out_root=str(tmp_path))
+    assert d["identical"] == d["kills"] == 2, d["runs"]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import click
 from rich.table import Table
 
-from flightopt.cli._helpers import SCENARIO_HELP, Group, backend_options, console, result_line
+from flightopt.cli._helpers import SCENARIO_HELP, Group, backend_options, console, result_line, rich_progress
 
 
 @click.group(cls=Group)
@@ -208,3 +208,30 @@ def bench_rta(scenario_name, seed, repeats):
                   f"{d['plans']:,} plans, {d['sim_share']:.0%} of it simulating")
     result_line(d, ["rta_s", "plans", "sim_share"])
 
+
+
+@bench.command("kill")
+@click.option("--command", "command", type=click.Choice(["optimize", "rta"]), default="optimize", show_default=True,
+              help="The command to kill (on demo; rta with 11 windows).")
+@click.option("--kills", default=10, show_default=True, type=click.IntRange(1, 200), help="Random kill moments.")
+@click.option("--seed", default=1, show_default=True, type=int, help="Seed of the runs and of the kill moments.")
+@click.option("--generations", default=150, show_default=True, type=click.IntRange(10, 10_000),
+              help="Generations of the killed runs.")
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Scratch folder for the runs.")
+def bench_kill(command, kills, seed, generations, out_dir):
+    """Kill anywhere: SIGKILL the command at KILLS moments drawn uniformly over
+    an uninterrupted run's wall time, continue each (--resume when run.json
+    exists, else the same command again) and compare its outputs with the
+    uninterrupted run's, byte for byte (summary.json without wall times).
+
+    Example: flightopt bench kill --command rta --kills 10 --out /tmp/kill
+    """
+    from flightopt.killtest import kill_anywhere
+
+    with rich_progress()("count", kills, description=f"kill {command}") as update:
+        d = kill_anywhere(command, kills, seed, generations, out_root=out_dir,
+                          progress=lambda k: update(completed=k))
+    for r in d["runs"]:
+        console.print(f"kill {r['kill']}: after {r['delay_s']:.2f} s, {r['continued']}, "
+                      f"{'identical' if r['identical'] else 'DIFFERENT'}")
+    result_line(d, ["kills", "identical", "resumed", "started_again", "finished_before_kill", "full_wall_s"])
