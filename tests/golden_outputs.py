@@ -14,8 +14,7 @@ import sys
 from pathlib import Path
 
 GOLDEN = Path(__file__).resolve().parent / "golden" / "manifest.json"
-# keys that hold wall-clock times (they differ between runs by nature)
-TIMING_KEYS = {"wall_s", "search_wall_s", "dp_wall_s"}
+from flightopt.killtest import strip_timing as _strip  # noqa: E402  (JSON without its wall-clock keys)
 
 # (name, CLI arguments with {out} for the output folder and {tmp} for the run's scratch folder)
 COMMANDS = [
@@ -32,14 +31,6 @@ COMMANDS = [
                    "--aircraft", "A343", "--scenario", "wk24", "--generations", "15", "--out", "{out}"]),
 ]
 BINARY = (".png", ".html")          # images and the report embed fonts/metadata: not pinned
-
-
-def _strip(obj):
-    if isinstance(obj, dict):
-        return {k: _strip(v) for k, v in obj.items() if k not in TIMING_KEYS}
-    if isinstance(obj, list):
-        return [_strip(v) for v in obj]
-    return obj
 
 
 def digest(folder: Path) -> dict:

@@ -24,7 +24,7 @@ COMMANDS = {
     "optimize": ["optimize", "--scenario", "demo", "--checkpoint-every", "10"],
     "rta": ["rta", "--scenario", "demo", "--windows", "11", "--checkpoint-every", "10"],
 }
-TIMING_KEYS = {"wall_s", "search_wall_s", "dp_wall_s"}
+TIMING_KEYS = {"wall_s", "search_wall_s", "dp_wall_s"}     # wall-clock times: they differ between runs by nature
 
 
 def _run(args: list[str], **kw) -> subprocess.Popen:
@@ -43,16 +43,17 @@ def _result_files(folder: str) -> dict:
             with open(os.path.join(root, f), "rb") as fh:
                 data = fh.read()
             if f == "summary.json":
-                data = json.dumps(_strip(json.loads(data)), sort_keys=True).encode()
+                data = json.dumps(strip_timing(json.loads(data)), sort_keys=True).encode()
             out[rel] = data
     return out
 
 
-def _strip(obj):
+def strip_timing(obj):
+    """A decoded JSON document without its wall-clock keys (:data:`TIMING_KEYS`)."""
     if isinstance(obj, dict):
-        return {k: _strip(v) for k, v in obj.items() if k not in TIMING_KEYS}
+        return {k: strip_timing(v) for k, v in obj.items() if k not in TIMING_KEYS}
     if isinstance(obj, list):
-        return [_strip(v) for v in obj]
+        return [strip_timing(v) for v in obj]
     return obj
 
 
