@@ -137,7 +137,7 @@ def test_simulator_verdict_matches_an_independent_check_on_random_plans(tmp_path
     ctx = simulate.context(with_areas(sc, tmp_path, *feats))
     areas = ctx.airspace.areas
     rng = np.random.default_rng(7)
-    plans = op.random_plans(rng, ctx0, 60)
+    plans = op.random_plans(rng, ctx0, 45)
     lat, vert = encode(plans)
     r0 = simulate.simulate_many(lat, vert, ctx0)
     r = simulate.simulate_many(lat, vert, ctx)

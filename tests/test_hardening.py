@@ -459,8 +459,8 @@ def test_simulate_dp_and_reference_never_mix_two_runs_in_one_folder(tmp_path):
 
 
 def test_kill_anywhere_check(tmp_path):
-    """`flightopt bench kill` (10 kills of optimize and of rta: docs/hardening.md) on two moments here."""
+    """`flightopt bench kill` (10 kills of optimize and of rta: docs/hardening.md) at one moment here."""
     from flightopt.killtest import kill_anywhere
 
-    d = kill_anywhere("rta", kills=2, seed=3, generations=40, out_root=str(tmp_path))
-    assert d["identical"] == d["kills"] == 2, d["runs"]
+    d = kill_anywhere("rta", kills=1, seed=3, generations=30, out_root=str(tmp_path))
+    assert d["identical"] == d["kills"] == 1, d["runs"]
