@@ -3,6 +3,8 @@ and draw; (near-)antipodal endpoints are refused with one line."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -29,3 +31,25 @@ def test_polar_and_antimeridian_grids_draw(tmp_path):
         c = g.side
         route_map(g, [("orthodrome copy", g.lat[:, c], g.lon[:, c], {})], str(tmp_path / f"{name}.png"), title=name)
         assert (tmp_path / f"{name}.png").stat().st_size > 10_000
+
+
+def test_the_page_of_a_polar_route_is_polar_and_turned(tmp_path):
+    import json
+    import re
+
+    from flightopt.report.rta_page import W_PX, options_page
+
+    g = grid.build((40.64, -73.78), (22.31, 113.91), step_nm=100, max_dev_nm=300, lateral_step_nm=30)
+    c = g.side
+    route = tmp_path / "route.geojson"
+    route.write_text(json.dumps({"type": "FeatureCollection", "features": [{"type": "Feature", "properties": {},
+        "geometry": {"type": "LineString", "coordinates": [[float(a), float(b)] for a, b in
+                                                            zip(g.lon[:, c], g.lat[:, c])]}}]}))
+    entry = {"k": 0, "window": "optimum", "status": "valid", "arrival": "", "fuel": "1", "tc": "1", "delta": "",
+             "atc": "", "files": (str(route), str(tmp_path / "none.csv"))}
+    page = options_page(str(tmp_path / "p.html"), g, "polar", [entry], None)
+    pts = re.search(r'class="route"[^>]*points="([^"]+)"', Path(page).read_text()).group(1)
+    xy = np.array([[float(v) for v in p.split(",")] for p in pts.split()])
+    assert xy[:, 0].min() >= 0 and xy[:, 0].max() <= W_PX          # inside the map
+    assert xy[-1, 0] - xy[0, 0] > 0.8 * W_PX * 0.8                  # turned: start at the left, end at the right
+    assert abs(xy[-1, 1] - xy[0, 1]) < 5.0

@@ -27,19 +27,57 @@ import numpy as np
 W_PX, H_PX = 900, 520
 
 
+POLAR_LAT = 70.0        # a grid reaching this latitude [deg] is drawn on a polar stereographic map, as map.png
+
+
 def _frame(lon, lat):
+    """The map frame of the grid outline (lon, lat): equirectangular scaled by
+    cos(mid latitude), or polar stereographic around the pole it reaches."""
     lon = np.asarray(lon, dtype=float)
     lat = np.asarray(lat, dtype=float)
-    lat0 = float(np.radians(0.5 * (lat.min() + lat.max())))
-    x = lon * np.cos(lat0)
-    pad = 0.08 * max(x.max() - x.min(), lat.max() - lat.min(), 1.0)
-    x0, x1, y0, y1 = x.min() - pad, x.max() + pad, lat.min() - pad, lat.max() + pad
-    s = min(W_PX / (x1 - x0), H_PX / (y1 - y0))
-    return {"lat0": lat0, "x0": x0, "y1": y1, "s": s, "lon_mid": float(0.5 * (lon.min() + lon.max()))}
+    f = {"lat0": float(np.radians(0.5 * (lat.min() + lat.max()))), "lon_mid": float(0.5 * (lon.min() + lon.max())),
+         "polar": 1 if lat.max() >= POLAR_LAT else (-1 if lat.min() <= -POLAR_LAT else 0), "rot": 0.0}
+    if f["polar"]:              # turned so that the route (start: outline[0], end: outline[n]) runs left to right
+        x, y = _project(f, lon[[0, lon.size // 2 - 1]], lat[[0, lat.size // 2 - 1]])
+        f["rot"] = float(-np.arctan2(y[1] - y[0], x[1] - x[0]))
+    x, y = _project(f, lon, lat)
+    pad = 0.08 * max(x.max() - x.min(), y.max() - y.min(), 1.0 if not f["polar"] else 0.05)
+    x0, x1, y0, y1 = x.min() - pad, x.max() + pad, y.min() - pad, y.max() + pad
+    return dict(f, x0=x0, y1=y1, s=min(W_PX / (x1 - x0), H_PX / (y1 - y0)))
+
+
+def _project(f, lon, lat):
+    """Map coordinates (x east, y up) before scaling."""
+    lon = np.asarray(lon, dtype=float)
+    lat = np.asarray(lat, dtype=float)
+    h = f["polar"]
+    if not h:
+        return lon * np.cos(f["lat0"]), lat
+    r = np.tan(np.radians(90.0 - h * lat) / 2.0)
+    a = np.radians(lon - f["lon_mid"])
+    return _turn(f, r * np.sin(a), -h * r * np.cos(a))
+
+
+def _turn(f, x, y):
+    c, s = np.cos(f["rot"]), np.sin(f["rot"])
+    return x * c - y * s, x * s + y * c
 
 
 def _xy(f, lon, lat):
-    return ((np.asarray(lon) * np.cos(f["lat0"]) - f["x0"]) * f["s"], (f["y1"] - np.asarray(lat)) * f["s"])
+    x, y = _project(f, lon, lat)
+    return (x - f["x0"]) * f["s"], (f["y1"] - y) * f["s"]
+
+
+def _screen_wind(f, lon, u, v):
+    """(east, north) wind [m/s] as screen (right, down) components on the map."""
+    if not f["polar"]:
+        return u, -v
+    a = np.radians(lon - f["lon_mid"])
+    if f["polar"] > 0:           # north: east = (cos a, sin a), north = (-sin a, cos a) in (x, y up)
+        x, y = _turn(f, u * np.cos(a) - v * np.sin(a), u * np.sin(a) + v * np.cos(a))
+    else:
+        x, y = _turn(f, u * np.cos(a) + v * np.sin(a), -u * np.sin(a) + v * np.cos(a))
+    return x, -y
 
 
 def _points(f, lon, lat) -> str:
@@ -150,7 +188,8 @@ def _wind_layer(f, wind) -> str:
         for j in range(0, lat.shape[1], step):
             if not ok[i, j]:
                 continue
-            dx, dy = u[i, j] * 0.35, -v[i, j] * 0.35          # 0.35 px per m/s: 100 kt about 18 px
+            ex, ey = _screen_wind(f, lon[i, j], u[i, j], v[i, j])
+            dx, dy = ex * 0.35, ey * 0.35                      # 0.35 px per m/s: 100 kt about 18 px
             out.append(f'<line class="wind" x1="{x[i, j]:.1f}" y1="{y[i, j]:.1f}" x2="{x[i, j] + dx:.1f}" '
                        f'y2="{y[i, j] + dy:.1f}"/>')
     return f'<g id="wind" aria-label="{_e(label)}">' + "".join(out) + \
@@ -192,6 +231,9 @@ def options_page(path: str, grid, title: str, entries: list[dict], next_label: s
         windows.append(w)
     ext = (float(out_lon.min()) - 10.0, float(out_lon.max()) + 10.0, float(out_lat.min()) - 8.0,
            float(out_lat.max()) + 8.0)
+    if f["polar"]:                  # every longitude around the pole
+        ext = ((-180.0, 180.0, float(out_lat.min()) - 8.0, 90.0) if f["polar"] > 0
+               else (-180.0, 180.0, -90.0, float(out_lat.max()) + 8.0))
     coast = "".join(f'<path class="coast" d="{d}"/>' for d in _coast_paths(f, ext))
     ortho = f'<polyline class="ortho" points="{_points(f, grid.lon[:, grid.side], grid.lat[:, grid.side])}"/>'
     outline = f'<polygon class="grid" points="{_points(f, out_lon, out_lat)}"/>'
