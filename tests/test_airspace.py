@@ -367,3 +367,20 @@ def test_optimize_outputs_show_the_areas(tmp_path):
     page = (tmp_path / "report.html").read_text()
     assert page.count('class="area closed"') == 1 and "NAT exercise area (closed)" in page
     assert "AIRSPACE\nNAT exercise area (closed): clear by" in (tmp_path / "navlog.txt").read_text()
+
+
+def test_compiled_band_check_equals_the_reference():
+    from flightopt.airspace.model import _band_total
+
+    rng = np.random.default_rng(11)
+    for _ in range(300):
+        s = np.sort(rng.uniform(0, 1000, 40))
+        h = np.cumsum(rng.choice([0.0, 0.0, 50.0, -20.0], 40)) + 9000.0
+        t = np.sort(rng.uniform(0, 500, 40))
+        a = np.sort(rng.uniform(-50, 1050, 6)).reshape(3, 2)
+        band = sorted(rng.uniform(8800, 9800, 2))
+        tw = sorted(rng.uniform(-100, 600, 2)) if rng.random() < 0.5 else (-np.inf, np.inf)
+        ref = [airspace.band_length(x, y, s, t, h, *band, *tw) for x, y in a]
+        total, first = _band_total(a, s, t, h, *band, *tw)
+        assert total == pytest.approx(sum(r[0] for r in ref), rel=1e-12, abs=1e-9)
+        assert first == min(r[1] for r in ref) or (np.isinf(first) and all(np.isinf(r[1]) for r in ref))

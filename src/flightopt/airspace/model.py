@@ -154,22 +154,66 @@ class Airspace:
         first, where, cost = -1, math.inf, 0.0
         for a in self.dynamic:
             ar = self.areas[a]
-            for sa, sb in self.intervals(int(a), row):
-                length, entry = band_length(sa, sb, s_m, t_s, h_m, ar.lower_m, ar.upper_m, ar.t_from, ar.t_to)
-                if length <= 0.0:
-                    continue
-                if ar.kind == "closed":
-                    if entry < where:
-                        first, where = int(a), entry
-                else:
-                    cost += ar.cost_kg_per_nm * length / NM
+            iv = self.intervals(int(a), row)
+            if iv.shape[0] == 0:
+                continue
+            length, entry = _band_total(iv, s_m, t_s, h_m, ar.lower_m, ar.upper_m, ar.t_from, ar.t_to)
+            if length <= 0.0:
+                continue
+            if ar.kind == "closed":
+                if entry < where:
+                    first, where = int(a), entry
+            else:
+                cost += ar.cost_kg_per_nm * length / NM
         return first, where, cost
+
+
+@njit(cache=True)
+def _band_total(iv, s_m, t_s, h_m, h_lo, h_hi, t_lo, t_hi):
+    """:func:`band_length` summed over the intervals ``iv`` (k, 2), compiled:
+    (total length [m], first distance inside or inf). The same pieces and
+    formulas as the reference, one interval and one piece at a time."""
+    total = 0.0
+    first = np.inf
+    for q in range(iv.shape[0]):
+        sa, sb = iv[q, 0], iv[q, 1]
+        k0 = np.searchsorted(s_m, sa, side="right")
+        k1 = np.searchsorted(s_m, sb, side="left")
+        p0 = sa
+        for k in range(k0, k1 + 1):
+            p1 = s_m[k] if k < k1 else sb
+            if k < k1 and not (p1 > sa and p1 < sb):
+                continue
+            u0, u1 = 0.0, 1.0
+            for which in range(2):
+                lo, hi = (h_lo, h_hi) if which == 0 else (t_lo, t_hi)
+                f = h_m if which == 0 else t_s
+                f0 = np.interp(p0, s_m, f)
+                df = np.interp(p1, s_m, f) - f0
+                if abs(df) < 1e-9:
+                    if f0 >= lo and f0 <= hi:
+                        a, b = 0.0, 1.0
+                    else:
+                        a, b = np.inf, -np.inf
+                else:
+                    a, b = (lo - f0) / df, (hi - f0) / df
+                    if a > b:
+                        a, b = b, a
+                u0, u1 = max(u0, a), min(u1, b)
+            span = p1 - p0
+            inside = max(u1 - u0, 0.0) * span
+            if inside > 0.0:
+                total += inside
+                first = min(first, p0 + u0 * span)
+            p0 = p1
+    return total, first
 
 
 def band_length(sa, sb, s_m, t_s, h_m, h_lo, h_hi, t_lo, t_hi) -> tuple[float, float]:
     """Length [m] of the part of [sa, sb] where the piecewise-linear altitude
     and time (through the points s_m, h_m, t_s) are inside [h_lo, h_hi] and
-    [t_lo, t_hi], and the first distance where that holds (inf if nowhere)."""
+    [t_lo, t_hi], and the first distance where that holds (inf if nowhere).
+    The readable reference of the compiled :func:`_band_total`."""
     inner = s_m[(s_m > sa) & (s_m < sb)]
     p = np.concatenate([[sa], inner, [sb]])
     h = np.interp(p, s_m, h_m)

@@ -171,7 +171,7 @@ def _buffers(record: bool):
 def _record(ctx, lat_row, vert_row, cf):
     """Fly one encoded plan as given (no CFP) recording its trajectory:
     (result row, trajectory rows)."""
-    buf, dbuf = _buffers(True)
+    buf, dbuf = np.empty((MAX_ROWS, L.N_COLS)), np.empty((MAX_ROWS // 2, L.N_COLS))     # rows written before read
     out = np.zeros((1, L.N_RESULT))
     ncf = cf.copy()
     ncf[L.POLICY] = 0.0
