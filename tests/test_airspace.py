@@ -384,3 +384,15 @@ def test_compiled_band_check_equals_the_reference():
         total, first = _band_total(a, s, t, h, *band, *tw)
         assert total == pytest.approx(sum(r[0] for r in ref), rel=1e-12, abs=1e-9)
         assert first == min(r[1] for r in ref) or (np.isinf(first) and all(np.isinf(r[1]) for r in ref))
+
+
+@pytest.mark.parametrize("cmd", [["optimize", "--certify"], ["optimize", "--hybrid"], ["rta", "--certify"]])
+def test_dp_options_with_areas_it_cannot_model_are_refused_before_the_search(tmp_path, cmd):
+    import time
+
+    p = write(tmp_path, fc(box("band", -40, 48, -25, 58, lower_fl=330, upper_fl=370)))
+    t = time.perf_counter()
+    r = subprocess.run([sys.executable, "-m", "flightopt", *cmd, "--scenario", "demo", "--airspace", p,
+                        "--out", str(tmp_path / "o")], capture_output=True, text=True)
+    assert r.returncode == 2 and "depends on level, time or has a cost" in r.stderr, r.stderr
+    assert time.perf_counter() - t < 15.0 and not (tmp_path / "o" / "summary.json").exists()

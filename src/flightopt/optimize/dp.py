@@ -221,11 +221,19 @@ def edge_table(ctx: SimContext, what: str = "dp") -> np.ndarray:
     sp = ctx.airspace
     if sp is None:
         return np.isfinite(ctx.grid.seg_len_m).astype(np.uint8)
-    other = [a for a in sp.areas if not (a.static and a.kind == "closed")]
+    check_airspace(ctx, what)
+    return sp.edge_ok()
+
+
+def check_airspace(ctx: SimContext, what: str = "dp") -> None:
+    """PlanError unless every airspace area of ``ctx`` is closed at every
+    level and always (what the label search models exactly): ``what`` names
+    the option, so a run asking for the DP is refused before any work."""
+    sp = ctx.airspace
+    other = [] if sp is None else [a for a in sp.areas if not (a.static and a.kind == "closed")]
     if other:
         raise PlanError(f"{what}: airspace area {other[0].label()} depends on level, time or has a cost; the DP "
-                        f"handles areas closed at every level and always only (use optimize / rta)")
-    return sp.edge_ok()
+                        f"handles areas closed at every level and always only (use optimize / rta without it)")
 
 
 def solve(ctx: SimContext, vertical: VerticalPlan, *, ci: float | None = None, windows: Windows | None = None,

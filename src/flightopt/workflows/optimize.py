@@ -143,6 +143,10 @@ def _optimize(sc, s: OptimizeSettings, ctx, deadline, out_dir, progress, painter
     from flightopt import simulate as sim
 
     ci = sc.cost.ci if s.ci is None else s.ci
+    if s.certify or s.hybrid:           # refused before the search, not after it
+        from flightopt.optimize.dp import check_airspace
+
+        check_airspace(ctx, "--certify" if s.certify else "--hybrid")
     res, pol = _search(ctx, ci, s, deadline, progress, out_dir)
     cert = None
     if s.certify and not res.interrupted and res.best_valid:
