@@ -286,3 +286,22 @@ def test_weather_info_shows_what_a_read_of_an_area_and_levels_decodes():
                       (["--bbox", "60,0,40,10"], "LAT_MIN < LAT_MAX"), (["--levels", "x"], "comma-separated")):
         r = CliRunner().invoke(cli, ["weather", "info", *args])
         assert r.exit_code == 2 and msg in r.output, (args, r.output)
+
+
+ECMWF = __import__("pathlib").Path(__file__).resolve().parent / "data" / "ecmwf"
+
+
+@pytest.mark.parametrize("name, times, missing, first", [
+    ("multi_param_on_multi_dims.grib", ["2018-04-04T12", "2018-04-05T00", "2018-04-05T12", "2018-04-06T00"], "V",
+     "2018-04-04T12:00:00Z"),
+    ("uv_on_different_levels.grib", ["2017-10-18T18", "2017-10-19T00"], "T", "2017-10-18T18:00:00Z"),
+])
+def test_real_ecmwf_multi_step_grib1(name, times, missing, first):
+    """The real ECMWF samples (GRIB1, 5 deg, runs at 12 UTC with steps 0-36 h / 6-12 h): their step axes decode
+    to the valid times run + step, and the variable each lacks is named with the first valid time."""
+    from flightopt.weather import gribio
+
+    vt = sorted(set(gribio.valid_times(str(ECMWF / name))))
+    assert vt == [np.datetime64(t, "s") for t in times]
+    with pytest.raises(WeatherError, match=f"variable {missing} missing at valid time {first}"):
+        weather.load(str(ECMWF / name))
