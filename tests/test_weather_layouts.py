@@ -35,18 +35,22 @@ def _same(wx, other):
         np.testing.assert_allclose(x, y, atol=1e-6, rtol=0)
 
 
-def test_cfgrib_output_with_a_step_dimension(base, tmp_path):
-    ref = base.times[0].astype("datetime64[ns]")
+def _cfgrib(wx, p):
+    """``wx`` as cfgrib's output written with to_netcdf (a ``step`` dimension, ``valid_time`` along it)."""
+    ref = wx.times[0].astype("datetime64[ns]")
     ds = xr.Dataset(
-        {k: (("step",) + v[0][1:], v[1], v[2]) for k, v in _vars(base, ("time", "isobaricInhPa", "latitude",
-                                                                             "longitude")).items()},
+        {k: (("step",) + v[0][1:], v[1], v[2]) for k, v in _vars(wx, ("time", "isobaricInhPa", "latitude",
+                                                                           "longitude")).items()},
         coords={"time": ref, "step": ("step", [np.timedelta64(0, "ns")]),
-                "valid_time": ("step", [ref]), "isobaricInhPa": ("isobaricInhPa", base.levels_pa / 100.0,
+                "valid_time": ("step", [ref]), "isobaricInhPa": ("isobaricInhPa", wx.levels_pa / 100.0,
                                                                  {"units": "hPa"}),
-                "latitude": base.lat, "longitude": base.lon_axis})
-    p = tmp_path / "cfgrib.nc"
+                "latitude": wx.lat, "longitude": wx.lon_axis})
     ds.to_netcdf(p)
-    _same(base, weather.load(str(p)))
+    return p
+
+
+def test_cfgrib_output_with_a_step_dimension(base, tmp_path):
+    _same(base, weather.load(str(_cfgrib(base, tmp_path / "cfgrib.nc"))))
 
 
 def _era5_new(wx, p):
@@ -118,16 +122,18 @@ def test_ecmwf_open_data_ccsds_from_180(tmp_path, first_lon):
 
 
 def test_the_same_optimum_in_every_layout(tmp_path):
-    """The demo flight optimised (GA, seed 1) in the embedded GRIB, the same field as ECMWF open data (CCSDS,
-    from 180 E) and as ERA5 NetCDF: the same plan and total cost."""
+    """The demo flight optimised (GA, seed 1) in the embedded GRIB and the same field as ECMWF open data (CCSDS,
+    from 180 E), ERA5 NetCDF from the new and the legacy CDS and cfgrib's output: the same plan and total cost
+    (the legacy file holds the field twice, 12 h apart, as ERA5 and ERA5T: the flight sees the same values)."""
     from pathlib import Path
 
     from flightopt import simulate
     from flightopt.optimize import ga
     from flightopt.scenario import load_scenario
 
-    files = {"ecmwf": ecmwf_open_data(tmp_path / "ecmwf.grib2"),
-             "era5": _era5_new(weather.load(None), tmp_path / "era5.nc")}
+    emb = weather.load(None)
+    files = {"ecmwf": ecmwf_open_data(tmp_path / "ecmwf.grib2"), "era5": _era5_new(emb, tmp_path / "era5.nc"),
+             "cfgrib": _cfgrib(emb, tmp_path / "cfgrib.nc"), "era5_legacy": _era5_legacy(emb, tmp_path / "legacy.nc")}
     text = Path(load_scenario("demo").source).read_text()
     out = {}
     for name, f in [("embedded", None), *files.items()]:
@@ -136,29 +142,35 @@ def test_the_same_optimum_in_every_layout(tmp_path):
         ctx = simulate.context(load_scenario(str(tmp_path / f"{name}.toml")))
         r = ga.run(ctx, 30.0, ga.GASettings(generations=40), seed=1)
         out[name] = (r.best_cost, tuple(r.best_lat), tuple(r.best_vert))
-    assert out["era5"] == out["embedded"]                                      # the same values: the same bits
+    for name in ("era5", "cfgrib", "era5_legacy"):                          # the same values: the same bits
+        assert out[name] == out["embedded"], name
     assert out["ecmwf"][1:] == out["embedded"][1:]                             # the same plan
     assert abs(out["ecmwf"][0] - out["embedded"][0]) < 1e-6                    # values equal to 5e-14
 
 
-def test_era5_legacy_netcdf_with_expver_and_millibars(base, tmp_path):
-    t0 = base.times[0].astype("datetime64[ns]")
-    times = np.array([t0, t0 + np.timedelta64(6, "h")])
+def _era5_legacy(wx, p):
+    """``wx`` (held for two times 12 h apart) as the legacy CDS's grib_to_netcdf writes it: level units millibars,
+    an expver dimension with ERA5 (1) for the first time and ERA5T (5) for the recent one."""
+    t0 = wx.times[0].astype("datetime64[ns]")
+    times = np.array([t0, t0 + np.timedelta64(12, "h")])
 
     def two_expvers(a):
-        full = np.stack([a, a])                                # (time, level, lat, lon)
+        full = np.concatenate([a, a])                          # (time, level, lat, lon)
         out = np.full((2, 2) + a.shape[1:], np.nan)
         out[0, 0] = full[0]                                    # ERA5 (expver 1): the first time
         out[1, 1] = full[1]                                    # ERA5T (expver 5): the recent one
         return out
 
-    ds = xr.Dataset(_vars(base, ("time", "expver", "level", "latitude", "longitude"), two_expvers),
+    ds = xr.Dataset(_vars(wx, ("time", "expver", "level", "latitude", "longitude"), two_expvers),
                     coords={"time": times, "expver": [1, 5],
-                            "level": ("level", (base.levels_pa / 100.0).astype(np.int32), {"units": "millibars"}),
-                            "latitude": base.lat, "longitude": base.lon_axis})
-    p = tmp_path / "era5_legacy.nc"
+                            "level": ("level", (wx.levels_pa / 100.0).astype(np.int32), {"units": "millibars"}),
+                            "latitude": wx.lat, "longitude": wx.lon_axis})
     ds.to_netcdf(p)
-    wx = weather.load(str(p))
+    return p
+
+
+def test_era5_legacy_netcdf_with_expver_and_millibars(base, tmp_path):
+    wx = weather.load(str(_era5_legacy(base, tmp_path / "era5_legacy.nc")))
     assert wx.times.size == 2 and np.isfinite(wx.data).all()
     _same(base, wx)
 
