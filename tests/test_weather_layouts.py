@@ -317,3 +317,29 @@ def test_real_ecmwf_multi_step_grib1(name, times, missing, first):
     assert vt == [np.datetime64(t, "s") for t in times]
     with pytest.raises(WeatherError, match=f"variable {missing} missing at valid time {first}"):
         weather.load(str(ECMWF / name))
+
+
+def test_netcdf_and_zarr_times_stack_within_and_across_files(base, tmp_path):
+    """Several valid times from the xarray readers: two ERA5 NetCDF files 6 h apart (the second +1 everywhere)
+    stack into one forecast, and the same two times in one zarr store read the same."""
+    t0 = base.times[0].astype("datetime64[ns]")
+
+    def era5(times, add):
+        return xr.Dataset(_vars(base, ("valid_time", "pressure_level", "latitude", "longitude"),
+                                lambda a: np.concatenate([a + add] * len(times))),
+                          coords={"valid_time": np.array(times), "latitude": base.lat, "longitude": base.lon_axis,
+                                  "pressure_level": ("pressure_level", base.levels_pa / 100.0, {"units": "hPa"})})
+
+    a, b = tmp_path / "a.nc", tmp_path / "b.nc"
+    era5([t0], 0.0).to_netcdf(a)
+    era5([t0 + np.timedelta64(6, "h")], 1.0).to_netcdf(b)
+    both = weather.load([str(a), str(b)])
+    assert both.times.size == 2
+    z = tmp_path / "both.zarr"
+    both_ds = xr.concat([era5([t0], 0.0), era5([t0 + np.timedelta64(6, "h")], 1.0)], dim="valid_time")
+    both_ds.to_zarr(z, mode="w", consolidated=False)
+    store = weather.load(str(z))
+    t_mid = float(base.times[0].astype("datetime64[s]").astype(np.int64)) + 3 * 3600.0
+    want = base.interp(50.0, -30.0, 25000.0, float(base.times[0].astype("datetime64[s]").astype(np.int64)))[0] + 0.5
+    for wx in (both, store):
+        assert float(wx.interp(50.0, -30.0, 25000.0, t_mid)[0]) == pytest.approx(float(want), abs=1e-6)
