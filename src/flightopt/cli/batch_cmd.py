@@ -55,7 +55,7 @@ def batch_cmd(flights_csv, out_dir, mode, workers, scheduler, tls_ca_file, tls_c
     tls = {"ca_file": tls_ca_file, "cert": tls_cert, "key": tls_key}
     batch.security(scheduler, tls)             # certificates checked before any work
     batch.read_flights(flights_csv)            # bad input: one line before any progress bar or cluster
-    load(template, check=False)
+    load(template, check=False).airspace_areas()
     with rich_progress()("batch", None, failed=0, running=0) as update:
         def progress(done, failed, left, total):
             update(completed=done, total=total, failed=failed, running=min(left, workers))

@@ -299,6 +299,7 @@ def run(flights_csv: str, out_dir: str, *, mode: str = "optimize", workers: int 
         raise ScenarioError(f"--mode {mode!r}: one of optimize, rta")
     sec = security(scheduler, tls)
     tpl = load_scenario(template, check=False)    # a bad template fails before any cluster starts
+    tpl.airspace_areas()                           # so does a bad airspace file of its [constraints]
     rows = read_flights(flights_csv)
     os.makedirs(out_dir, exist_ok=True)
     results = {r["id"]: r for r in load_results(out_dir)}
