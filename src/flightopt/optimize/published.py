@@ -27,18 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from flightopt.optimize import operators as op
-from flightopt.plan import (
-    V_CLIMB_CAS,
-    V_CLIMB_MACH,
-    v_alt,
-    v_alts,
-    v_descent_cas,
-    v_descent_mach,
-    v_final_mach,
-    v_mach,
-    v_machs,
-    v_width,
-)
+from flightopt import plan as pl
 
 OPERATORS = ("tuned", "published")
 
@@ -54,28 +43,28 @@ def check(name: str) -> str:
 def random_vertical_row(rng, tab: op.SectionTable, bounds: op.Bounds) -> np.ndarray:
     """A random vertical plan as published (see the module doc)."""
     K, L = tab.valid.shape
-    row = np.empty(v_width(K), dtype=np.int64)
+    row = np.empty(pl.v_width(K), dtype=np.int64)
     ok0 = tab.ok[0]
     j0 = int(op._pick(rng, ok0)) if ok0.size else int(rng.integers(0, L))
-    row[V_CLIMB_CAS] = int(rng.integers(bounds.climb_cas[0], bounds.climb_cas[1] + 1))
+    row[pl.V_CLIMB_CAS] = int(rng.integers(bounds.climb_cas[0], bounds.climb_cas[1] + 1))
     if tab.valid[0, j0]:
         m0 = int(rng.integers(tab.lo[0, j0], tab.hi[0, j0] + 1))
     else:
         m0 = int(rng.integers(bounds.cruise_mach[0], bounds.cruise_mach[1] + 1))
-    row[V_CLIMB_MACH] = m0
-    row[v_alt(K, 0)] = tab.lv0 + j0
-    row[v_mach(K, 0)] = m0
+    row[pl.V_CLIMB_MACH] = m0
+    row[pl.v_alt(K, 0)] = tab.lv0 + j0
+    row[pl.v_mach(K, 0)] = m0
     for k in range(1, K):
-        row[v_alt(K, k)] = tab.lv0 + int(rng.integers(0, L))
-        row[v_mach(K, k)] = int(rng.integers(bounds.cruise_mach[0], bounds.cruise_mach[1] + 1))
-    alts = row[v_alts(K)]
+        row[pl.v_alt(K, k)] = tab.lv0 + int(rng.integers(0, L))
+        row[pl.v_mach(K, k)] = int(rng.integers(bounds.cruise_mach[0], bounds.cruise_mach[1] + 1))
+    alts = row[pl.v_alts(K)]
     op._raise_tail(alts, 1)
-    row[v_alts(K)] = alts
-    row[v_final_mach(K)] = int(rng.integers(bounds.cruise_mach[0], bounds.cruise_mach[1] + 1))
+    row[pl.v_alts(K)] = alts
+    row[pl.v_final_mach(K)] = int(rng.integers(bounds.cruise_mach[0], bounds.cruise_mach[1] + 1))
     # the descent speeds, which section 10 leaves unsaid, as the tuned draws: Mach from 0.70 (a descent Mach far
     # below the cruise Mach is no descent law), CAS uniform
-    row[v_descent_mach(K)] = int(rng.integers(max(bounds.descent_mach[0], 700), bounds.descent_mach[1] + 1))
-    row[v_descent_cas(K)] = int(rng.integers(bounds.descent_cas[0], bounds.descent_cas[1] + 1))
+    row[pl.v_descent_mach(K)] = int(rng.integers(max(bounds.descent_mach[0], 700), bounds.descent_mach[1] + 1))
+    row[pl.v_descent_cas(K)] = int(rng.integers(bounds.descent_cas[0], bounds.descent_cas[1] + 1))
     return row
 
 
@@ -90,33 +79,33 @@ def vertical_mutation(rng, a: np.ndarray, K: int, tab: op.SectionTable, bounds: 
     if phase == 0:
         g = int(rng.integers(0, 3))
         if g == 0:
-            child[V_CLIMB_CAS] = int(rng.integers(bounds.climb_cas[0], bounds.climb_cas[1] + 1))
+            child[pl.V_CLIMB_CAS] = int(rng.integers(bounds.climb_cas[0], bounds.climb_cas[1] + 1))
         elif g == 1:
-            child[V_CLIMB_MACH] = int(rng.integers(bounds.climb_mach[0], bounds.climb_mach[1] + 1))
+            child[pl.V_CLIMB_MACH] = int(rng.integers(bounds.climb_mach[0], bounds.climb_mach[1] + 1))
         else:
-            child[v_alt(K, 0)] = tab.lv0 + int(rng.integers(0, L))
+            child[pl.v_alt(K, 0)] = tab.lv0 + int(rng.integers(0, L))
             _raise(child, K, 1)
     elif phase == 1:
         k = int(rng.integers(0, K + 1))
         if k == K:
-            child[v_final_mach(K)] = int(rng.integers(bounds.cruise_mach[0], bounds.cruise_mach[1] + 1))
+            child[pl.v_final_mach(K)] = int(rng.integers(bounds.cruise_mach[0], bounds.cruise_mach[1] + 1))
         elif rng.integers(0, 2):
-            lo = int(child[v_alt(K, k - 1)]) - tab.lv0 if k > 0 else 0      # no step descent into this section
-            child[v_alt(K, k)] = tab.lv0 + int(rng.integers(lo, L))
+            lo = int(child[pl.v_alt(K, k - 1)]) - tab.lv0 if k > 0 else 0      # no step descent into this section
+            child[pl.v_alt(K, k)] = tab.lv0 + int(rng.integers(lo, L))
             _raise(child, K, k + 1)
         else:
-            child[v_mach(K, k)] = int(rng.integers(bounds.cruise_mach[0], bounds.cruise_mach[1] + 1))
+            child[pl.v_mach(K, k)] = int(rng.integers(bounds.cruise_mach[0], bounds.cruise_mach[1] + 1))
     elif rng.integers(0, 2):
-        child[v_descent_cas(K)] = int(rng.integers(bounds.descent_cas[0], bounds.descent_cas[1] + 1))
+        child[pl.v_descent_cas(K)] = int(rng.integers(bounds.descent_cas[0], bounds.descent_cas[1] + 1))
     else:
-        child[v_descent_mach(K)] = int(rng.integers(bounds.descent_mach[0], bounds.descent_mach[1] + 1))
+        child[pl.v_descent_mach(K)] = int(rng.integers(bounds.descent_mach[0], bounds.descent_mach[1] + 1))
     return child
 
 
 def _raise(row, K, start):
-    alts = row[v_alts(K)]
+    alts = row[pl.v_alts(K)]
     op._raise_tail(alts, start)
-    row[v_alts(K)] = alts
+    row[pl.v_alts(K)] = alts
 
 
 def roulette(rng, cost, k, penalty):
@@ -168,16 +157,16 @@ def vertical_crossover(rng, a: np.ndarray, b: np.ndarray, K: int) -> np.ndarray:
     c = int(rng.integers(1, K))
     what = int(rng.integers(0, 3))          # 0 speeds, 1 altitudes, 2 both
     if what in (0, 2):
-        child[v_machs(K, c)] = b[v_machs(K, c)]
-        child[v_final_mach(K):] = b[v_final_mach(K):]
+        child[pl.v_machs(K, c)] = b[pl.v_machs(K, c)]
+        child[pl.v_final_mach(K):] = b[pl.v_final_mach(K):]
     if what in (1, 2):
-        ha, hb = int(a[v_alt(K, c)]), int(b[v_alt(K, c)])
+        ha, hb = int(a[pl.v_alt(K, c)]), int(b[pl.v_alt(K, c)])
         at = c
         if ha > hb:
-            later = [k for k in range(c + 1, K) if int(b[v_alt(K, k)]) >= ha]
+            later = [k for k in range(c + 1, K) if int(b[pl.v_alt(K, k)]) >= ha]
             at = later[0] if later else K
         if at < K:
-            child[v_alts(K, at)] = b[v_alts(K, at)]
+            child[pl.v_alts(K, at)] = b[pl.v_alts(K, at)]
         _raise(child, K, 1)
     return child
 
