@@ -69,7 +69,7 @@ def test_era5_new_cds_netcdf(base, tmp_path):
     _same(base, weather.load(str(_era5_new(base, tmp_path / "era5_new.nc"))))
 
 
-def ecmwf_open_data(path, first_lon=180.0):
+def ecmwf_open_data(path, first_lon=180.0, steps=(0,)):
     """The embedded field as ECMWF open data holds it: centre ecmf, CCSDS packing (32 bits: the values of the
     file), longitudes from ``first_lon`` (GRIB2 stores -180 as 180), and a parameter flightopt does not read
     (relative humidity) beside each temperature."""
@@ -90,7 +90,10 @@ def ecmwf_open_data(path, first_lon=180.0):
                 ec.codes_set(c, "longitudeOfFirstGridPointInDegrees", first_lon % 360.0)
                 ec.codes_set(c, "longitudeOfLastGridPointInDegrees", (first_lon - 360.0 / ni) % 360.0)
                 ec.codes_set_values(c, np.roll(vals, -int(round(first_lon / 360.0 * ni)) % ni, axis=1).ravel())
-                ec.codes_write(c, out)
+                step0 = ec.codes_get(h, "forecastTime")
+                for st in steps:                    # later forecast steps [h], the same field at each
+                    ec.codes_set(c, "forecastTime", int(step0 + st))
+                    ec.codes_write(c, out)
                 if ec.codes_get(h, "shortName") == "t":
                     g = ec.codes_clone(c)
                     ec.codes_set(g, "paramId", 157)
@@ -107,7 +110,12 @@ def ecmwf_open_data(path, first_lon=180.0):
 def test_ecmwf_open_data_ccsds_from_180(tmp_path, first_lon):
     import eccodes as ec
 
-    p = ecmwf_open_data(tmp_path / "ecmwf.grib2", first_lon)
+    from flightopt.weather import gribio
+
+    p = ecmwf_open_data(tmp_path / "ecmwf.grib2", first_lon, steps=(0, 6, 12))
+    t0 = weather.load(None).times[0].astype("datetime64[s]")
+    assert sorted(set(gribio.valid_times(str(p)))) == [t0 + np.timedelta64(h, "h") for h in (0, 6, 12)]
+    assert weather.load(str(p)).times.size == 3
     with open(p, "rb") as fh:
         h = ec.codes_grib_new_from_file(fh)
         assert ec.codes_get(h, "packingType") == "grid_ccsds" and ec.codes_get(h, "centre") == "ecmf"
