@@ -58,14 +58,15 @@ def strip_timing(obj):
 
 
 def kill_anywhere(command: str = "optimize", kills: int = 10, seed: int = 1, generations: int = 150, *,
-                  out_root: str, progress=None) -> dict:
-    """The kill-anywhere check of ``command`` (see the module doc); returns
-    the counts and, per kill, its delay and what continuing it took."""
+                  out_root: str, progress=None, extra: tuple = ()) -> dict:
+    """The kill-anywhere check of ``command`` (see the module doc; ``extra``:
+    more options of the command, e.g. ("--certify",) or ("--polish",));
+    returns the counts and, per kill, its delay and what continuing it took."""
     from flightopt.errors import FlightoptError
 
     if command not in COMMANDS:
         raise FlightoptError(f"--command {command!r}: one of {', '.join(COMMANDS)}")
-    args = COMMANDS[command] + ["--generations", str(generations), "--seed", str(seed)]
+    args = COMMANDS[command] + ["--generations", str(generations), "--seed", str(seed), *extra]
     full = os.path.join(out_root, "full")
     t0 = time.perf_counter()
     if _run(args + ["--out", full]).wait() != 0:

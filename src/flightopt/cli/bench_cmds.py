@@ -217,20 +217,25 @@ def bench_rta(scenario_name, seed, repeats):
 @click.option("--seed", default=1, show_default=True, type=int, help="Seed of the runs and of the kill moments.")
 @click.option("--generations", default=150, show_default=True, type=click.IntRange(10, 10_000),
               help="Generations of the killed runs.")
+@click.option("--with", "extra", multiple=True, type=click.Choice(["--certify", "--polish", "--hybrid"]),
+              help="Run the command with this option too (repeatable): kills then land in its phase as well "
+                   "(--polish is rta's).")
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Scratch folder for the runs.")
-def bench_kill(command, kills, seed, generations, out_dir):
+def bench_kill(command, kills, seed, generations, extra, out_dir):
     """Kill anywhere: SIGKILL the command at KILLS moments drawn uniformly over
     an uninterrupted run's wall time, continue each (--resume when run.json
     exists, else the same command again) and compare its outputs with the
     uninterrupted run's, byte for byte (summary.json without wall times).
 
     Example: flightopt bench kill --command rta --kills 10 --out /tmp/kill
+
+    Example: flightopt bench kill --command optimize --with --certify --kills 3 --out /tmp/kill
     """
     from flightopt.killtest import kill_anywhere
 
     with rich_progress()("count", kills, description=f"kill {command}") as update:
         d = kill_anywhere(command, kills, seed, generations, out_root=out_dir,
-                          progress=lambda k: update(completed=k))
+                          progress=lambda k: update(completed=k), extra=tuple(extra))
     for r in d["runs"]:
         console.print(f"kill {r['kill']}: after {r['delay_s']:.2f} s, {r['continued']}, "
                       f"{'identical' if r['identical'] else 'DIFFERENT'}")
