@@ -113,6 +113,8 @@ class Airspace:
 
     def static_cost(self, lat: np.ndarray) -> np.ndarray:
         """Per route row: the cost [kg] of the static avoid areas it passes."""
+        if not any(a.static and a.kind == "avoid" for a in self.areas):     # nothing to add: skip the lookups
+            return np.zeros(np.atleast_2d(lat).shape[0])
         i, j, s = self._edges(lat)
         cost = np.zeros(i.shape[0])
         length = np.nan_to_num(self.seg_len_m[i, j, s]) / NM
@@ -124,6 +126,8 @@ class Airspace:
     def touches_dynamic(self, lat: np.ndarray) -> np.ndarray:
         """Per route row: does it pass through the footprint of an area with a
         level band or an active period (checked on the trajectory)?"""
+        if self.dynamic.size == 0:
+            return np.zeros(np.atleast_2d(lat).shape[0], dtype=bool)
         i, j, s = self._edges(lat)
         out = np.zeros(i.shape[0], dtype=bool)
         for a in self.dynamic:
