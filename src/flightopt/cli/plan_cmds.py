@@ -81,7 +81,7 @@ def simulate_cmd(scenario_name, plan_path, policy, ci, out_dir, force, airspace_
         s.write(out_dir, painter)
     r, ctx = s.result, s.ctx
     table = Table(title=f"{sc.name}: {p.route_string(ctx.grid)[:60]}...", show_header=False)
-    table.add_row("valid", "yes" if r.valid else f"no: {r.reason}")
+    table.add_row("valid", "yes" if r.valid else f"no: {r.reason} ({r.where()})")
     if r.valid:
         table.add_row("fuel (kg)", f"{r.fuel_kg:,.0f}")
         table.add_row("time", f"{hours_minutes(r.time_s)} ({r.time_s:,.0f} s)")

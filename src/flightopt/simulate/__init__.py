@@ -23,7 +23,7 @@ from numba import njit, prange
 from flightopt.errors import SimulationError
 from flightopt.plan import FlightPlan, encode
 from flightopt.simulate import constraints as AS
-from flightopt.simulate import engine as E
+from flightopt.simulate import cfp as CF
 from flightopt.simulate import layout as L
 from flightopt.simulate.context import DEFAULTS, POLICIES, SimContext, context  # noqa: F401  (the package's API)
 from flightopt.simulate.layout import reason_text
@@ -49,12 +49,23 @@ class SimResult:
     plan: FlightPlan
     trajectory: dict | None = None
     airspace_kg: float | None = None        # cost of the avoid areas flown through (None: no airspace given)
+    violation: dict | None = None           # an invalid plan's first violation: stage, section, node, point
 
     def summary(self) -> dict:
         return {"valid": self.valid, "reason": self.reason, "fuel_kg": round(self.fuel_kg, 3),
                 "time_s": round(self.time_s, 3), "total_cost_kg": round(self.total_cost_kg, 3), "ci": self.ci,
                 "toc": self.toc, "eoc": self.eoc, "tod": self.tod, "tod_iterations": self.iterations,
-                **({} if self.airspace_kg is None else {"airspace_kg": round(self.airspace_kg, 3)})}
+                **({} if self.airspace_kg is None else {"airspace_kg": round(self.airspace_kg, 3)}),
+                **({} if self.violation is None else {"first_violation": self.violation})}
+
+    def where(self) -> str:
+        """The first violation in words ('' for a valid plan): stage, section, node, distance, FL."""
+        v = self.violation
+        if not v:
+            return ""
+        sec = f" of section {v['section']}" if v.get("section") else ""
+        return (f"{v['stage']}{sec}, near node {v['node']} ({v['dist_nm']:.0f} NM from WPT_init, "
+                f"FL{v['alt_ft'] / 100:.0f})")
 
     def write_csv(self, path: str, t0_s: float) -> None:
         """trajectory.csv: one row per integration point."""
@@ -82,6 +93,20 @@ def _point(ctx, s_m, t_s, lat_lon=None, h_m=None):
     return d
 
 
+def _violation(ctx, plan, res) -> dict:
+    """Where an invalid plan first failed (sections numbered from 1; the node is the
+    along-track grid node at or before the point)."""
+    stage, sec = int(res[L.R_STAGE]), int(res[L.R_SEC])
+    g, off = ctx.grid, np.asarray(plan.lateral.offsets)
+    i = np.arange(off.size - 1)
+    cum = np.concatenate([[0.0], np.cumsum(g.seg_len_m[i, off[:-1] + g.side, off[1:] - off[:-1] + g.nw])])
+    s = float(res[L.R_WHERE])
+    node = int(min(max(np.searchsorted(cum, s + 1e-3, side="right") - 1, 0), off.size - 1))
+    return {"stage": L.STAGES[stage] or "flight", "section": sec + 1 if sec >= 0 else None, "node": node,
+            "dist_nm": round(s / NM, 3), "alt_ft": round(float(res[L.R_FAIL_H]) / FT),
+            "time_utc": utc_iso(float(res[L.R_FAIL_T])) if res[L.R_FAIL_T] else None}
+
+
 def _result(ctx, plan, res, buf=None) -> SimResult:
     code = int(res[L.R_REASON])
     valid = bool(res[L.R_VALID] > 0.5)
@@ -102,6 +127,7 @@ def _result(ctx, plan, res, buf=None) -> SimResult:
                 "gs_kt": b[:, L.C_GS] / KT, "mass_kg": b[:, L.C_MASS], "fuel_flow_kgh": b[:, L.C_FF] * 3600.0,
                 "phase": [L.PHASES[int(x)] for x in b[:, L.C_PHASE]]}
     return SimResult(valid=valid, reason=reason_text(code) if not valid else "valid", fuel_kg=fuel,
+                     violation=None if valid else _violation(ctx, plan, res),
                      time_s=time_s, total_cost_kg=tc, ci=sc_ci,
                      toc=dict(_point(ctx, res[L.R_S_TOC], res[L.R_T_TOC], h_m=res[L.R_H_TOC]), mass_kg=round(float(res[L.R_M_TOC]), 1)),
                      eoc=_point(ctx, res[L.R_S_EOC], res[L.R_T_EOC]),
@@ -193,7 +219,7 @@ def _batch(b, P, w4, adm, grid, lat, vert, cf, ic, cn, out, buf, dbuf, record):
     plans (``record``: the trajectory of a single plan into buf/dbuf)."""
     for k in prange(lat.shape[0]):
         res = np.zeros(L.N_RESULT)
-        E.run(b, P, w4, adm, grid, lat[k], vert[k], cf, ic, cn, res, buf, dbuf, record)
+        CF.fly(b, P, w4, adm, grid, lat[k], vert[k], cf, ic, cn, res, buf, dbuf, record)
         out[k, :] = res
     return out
 

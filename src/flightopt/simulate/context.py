@@ -141,6 +141,13 @@ def context(scenario: Scenario, *, policy: str = "ncfp", ci: float | None = None
     cf[L.POLICY] = POLICIES.index(_policy(policy))
     cf[L.MACH_LO] = v.cruise_mach_min
     cf[L.MACH_HI] = v.cruise_mach_max or ac.mmo - MMO_MARGIN
+    # the ranges VerticalPlan.validate allows (the CFP keeps its corrections inside them)
+    mach_hi, cas_hi = ac.mmo - MMO_MARGIN, ac.vmo_ms / KT - 10.0
+    cf[L.ALT_LO_FT], cf[L.ALT_HI_FT] = v.cruise_alt_ft
+    cf[L.CLIMB_CAS_LO], cf[L.CLIMB_CAS_HI] = v.climb_cas_min_kt, v.climb_cas_max_kt or cas_hi
+    cf[L.CLIMB_MACH_LO], cf[L.CLIMB_MACH_HI] = v.climb_mach_min or 0.3, v.climb_mach_max or mach_hi
+    cf[L.DESC_CAS_LO], cf[L.DESC_CAS_HI] = v.descent_cas_min_kt, v.descent_cas_max_kt or cas_hi
+    cf[L.DESC_MACH_LO], cf[L.DESC_MACH_HI] = v.descent_mach_min or 0.3, v.descent_mach_max or mach_hi
     ic = np.zeros(L.N_IC, dtype=np.int64)
     ic[L.IC_N], ic[L.IC_SIDE], ic[L.IC_NW] = g.n_seg, g.side, g.nw
     ic[L.IC_INIT_NODE], ic[L.IC_EOC], ic[L.IC_NCHANGE] = v.initial_cruise_node, v.eoc_node, len(v.change_nodes)

@@ -36,7 +36,6 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from flightopt import atmosphere as isa
 from flightopt.objective import total_cost
 from flightopt.plan import V_CLIMB_MACH, v_alt, v_descent_cas, v_descent_mach, v_final_mach, v_mach
 from flightopt.simulate.layout import (
@@ -48,10 +47,8 @@ from flightopt.simulate.layout import (
     IC_NCHANGE,
     IC_NW,
     IC_SIDE,
-    LEVEL0_FT,
     M0,
     MAX_ITER,
-    POLICY,
     R_EARLY,
     R_FUEL,
     R_H_TOC,
@@ -70,6 +67,19 @@ from flightopt.simulate.layout import (
     R_TIME,
     R_VALID,
     R_WHERE,
+    R_STAGE,
+    R_SEC,
+    R_FAIL_M,
+    R_FAIL_T,
+    R_FAIL_H,
+    SEC_FINISH,
+    ST_CLIMB,
+    ST_CRUISE,
+    ST_DESCENT,
+    ST_FINAL,
+    ST_OTHER,
+    ST_SPEED,
+    ST_STEP,
     T0,
     TOD_DM,
     TOD_DT,
@@ -79,7 +89,6 @@ from flightopt.simulate.layout import (
     WHY_TOD_NOT_CONVERGED,
 )
 from flightopt.simulate.segments import (
-    cfp,
     climb_to_toc,
     cruise_from_cache,
     cruise_to,
@@ -92,17 +101,29 @@ from flightopt.simulate.steps import (
     FAST,
     as_flag,
     as_int,
-    envelope_code,
     path,
-    weather_at,
 )
 from flightopt.units import FT, KT_4DP
 
 
+@njit(cache=True, error_model='numpy', fastmath=FAST, _nrt=False)
+def fail(res, code, stage, sec, s, m, t, h):
+    """Record the first violation: reason ``code`` at distance s [m] in
+    ``stage`` (ST_*) of section ``sec``, with the mass, time and altitude there."""
+    res[R_REASON] = code
+    res[R_WHERE] = s
+    res[R_STAGE] = stage
+    res[R_SEC] = sec
+    res[R_FAIL_M] = m
+    res[R_FAIL_T] = t
+    res[R_FAIL_H] = h
+
+
 @njit(cache=True, error_model='numpy', fastmath=FAST, inline='always')
 def run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
-    """Simulate one plan. ``vert`` (encode() row, int) may be corrected in place
-    under the CFP policy. Writes the result vector ``res`` and, if ``record``,
+    """Simulate one plan as given (the CFP, :mod:`flightopt.simulate.cfp`,
+    corrects ``vert`` and calls this again). Writes the result vector ``res``
+    (an invalid plan: its first violation, :func:`fail`) and, if ``record``,
     trajectory rows into ``buf`` (``dbuf`` is scratch for the descent)."""
     for q in range(res.size):
         res[q] = 0.0
@@ -117,10 +138,10 @@ def run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
     res[R_H_TOC] = h
     res[R_M_TOC] = m
     if code:
-        res[R_REASON] = code
+        fail(res, code, ST_CLIMB, -1, s, m, t, h)
         return
     if s >= cum[ic[IC_INIT_NODE]]:
-        res[R_REASON] = WHY_TOC_LATE
+        fail(res, WHY_TOC_LATE, ST_OTHER, -1, s, m, t, h)
         return
 
     # ------------------------------------------------ cruise sections up to EOC
@@ -131,43 +152,30 @@ def run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
         alt_ft = vert[v_alt(K, sec)] * 1000.0
         mach = vert[v_mach(K, sec)] / 1000.0
         end_s = cum[ic[IC_EOC]] if sec == K - 1 else cum[cn[sec]]
-        m, t, s, nrec, code = section_start(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s,
-                                             cur_alt_ft, cur_mach, alt_ft, mach, buf, nrec, record)
+        m1, t1, s1, nrec, code = speed_change(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s,
+                                              cur_alt_ft * FT, cur_mach, mach, buf, nrec, record, as_flag(cf, False))
         if code:
-            res[R_REASON] = code
+            fail(res, code, ST_SPEED, sec, s, m, t, cur_alt_ft * FT)
             return
+        m, t, s = m1, t1, s1
+        if alt_ft > cur_alt_ft:
+            m1, t1, s1, nrec, code = step_climb(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s,
+                                                cur_alt_ft * FT, alt_ft * FT, mach, buf, nrec, record)
+            if code:
+                fail(res, code, ST_STEP, sec, s, m, t, cur_alt_ft * FT)
+                return
+            m, t, s = m1, t1, s1
         cur_mach = mach
         cur_alt_ft = alt_ft
         h = alt_ft * FT
         level = level_index(cf, ic, alt_ft)
-        # CFP: correct the section's level/speed at its start
-        if cf[POLICY] > 0.5 and s < end_s:
-            p = isa.pressure_s(h)
-            T, U, V, lat, lon, trk = weather_at(w4, adm, s, h, p, t, cum, plat, plon, azd, aza, nid, level)
-            code = envelope_code(b, P, cf, m, h, p, isa.mach_to_tas(mach, T), T, mach)
-            if code:
-                floor_ft = vert[v_alt(K, sec - 1)] * 1000.0 if sec > 0 else cf[LEVEL0_FT]
-                best_alt, best_mach = cfp(b, P, w4, cf, m, lat, lon, t, alt_ft, mach, floor_ft)
-                if best_alt < 0:
-                    res[R_REASON] = code
-                    res[R_WHERE] = s
-                    return
-                mach = best_mach
-                vert[v_mach(K, sec)] = int(round(mach * 1000.0))
-                if best_alt != alt_ft:
-                    vert[v_alt(K, sec)] = int(round(best_alt / 1000.0))
-                    alt_ft = best_alt
-                    h = alt_ft * FT
-                    cur_alt_ft = alt_ft
-                    level = level_index(cf, ic, alt_ft)
-                cur_mach = mach
-        m, t, s, nrec, code, gs_l, ff_l = cruise_to(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s,
-                                                  end_s, h, mach, level, buf, nrec, record, as_int(cf, 2),
-                                                  nocache)
+        m1, t1, s1, nrec, code, gs_l, ff_l = cruise_to(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s,
+                                                       end_s, h, mach, level, buf, nrec, record, as_int(cf, 2),
+                                                       nocache)
         if code:
-            res[R_REASON] = code
-            res[R_WHERE] = s
+            fail(res, code, ST_CRUISE, sec, s1, m1, t1, h)
             return
+        m, t, s = m1, t1, s1
     finish(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, cur_alt_ft * FT, level, cur_mach,
             vert[v_final_mach(K)] / 1000.0, vert[v_descent_mach(K)] / 1000.0, vert[v_descent_cas(K)] * KT_4DP, res, buf, dbuf, nrec,
             record)
@@ -200,8 +208,7 @@ def finish(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, h_c, leve
     m, t, s, nrec, code = speed_change(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, h_c,
                                         cur_mach, final_mach, buf, nrec, record, as_flag(cf, False))
     if code:
-        res[R_REASON] = code
-        res[R_WHERE] = s
+        fail(res, code, ST_FINAL, SEC_FINISH, s, m, t, h_c)
         return
     s_total = cum[cum.size - 1]
     s_eoc, t_eoc, m_eoc = s, t, m
@@ -218,8 +225,7 @@ def finish(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, h_c, leve
     if fcode == 0:
         fail_s = np.inf
     elif nc == 0:
-        res[R_REASON] = fcode
-        res[R_WHERE] = s_eoc
+        fail(res, fcode, ST_FINAL, SEC_FINISH, s_eoc, m_eoc, t_eoc, h_c)
         res[R_EARLY] = 1.0
         return
     # first estimate at WPT_final: the state there had the cruise gone on, plus
@@ -249,19 +255,18 @@ def finish(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, h_c, leve
                                                 aza, nid, s_total, t_f, m_f, h_c, final_mach, desc_mach, desc_cas,
                                                 dbuf, record)
         if code:
-            res[R_REASON] = code
-            res[R_WHERE] = s_b
+            fail(res, code, ST_DESCENT, SEC_FINISH, s_b, m_b, t_b, h_c)
             return
         if s_b < s_eoc:
-            res[R_REASON] = WHY_TOD_EARLY
-            res[R_WHERE] = s_b
+            fail(res, WHY_TOD_EARLY, ST_OTHER, SEC_FINISH, s_b, m_b, t_b, h_c)
             res[R_EARLY] = 1.0
             return
         m_c, t_c, code = cruise_from_cache(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, cache, nc, fail_s,
                                             h_c, final_mach, level, s_b, buf, nocache)
         if code:
-            res[R_REASON] = fcode if code < 0 else code
-            res[R_WHERE] = fail_s if code < 0 else s_b
+            k = max(nc - 1, 0)          # the final cruise's last step start before the failure
+            fail(res, fcode if code < 0 else code, ST_FINAL, SEC_FINISH, fail_s if code < 0 else s_b, cache[k, 1],
+                 cache[k, 2], h_c)
             return
         dm = m_c - m_b
         dtt = t_c - t_b
@@ -274,8 +279,7 @@ def finish(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, h_c, leve
         t_f += dtt
     res[R_ITER] = it + 1
     if not converged:
-        res[R_REASON] = WHY_TOD_NOT_CONVERGED
-        res[R_WHERE] = s_tod
+        fail(res, WHY_TOD_NOT_CONVERGED, ST_OTHER, SEC_FINISH, s_tod, m_f, t_f, h_c)
         return
     if record:
         m_c, t_c, s_c, nrec, code, gs_l, ff_l = cruise_to(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m_eoc,
@@ -295,6 +299,6 @@ def finish(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, h_c, leve
     res[R_NREC] = nrec
     res[R_WHERE] = s_total
     if fuel > cf[FUEL0]:
-        res[R_REASON] = WHY_FUEL
+        fail(res, WHY_FUEL, ST_OTHER, SEC_FINISH, s_total, m_f, t_f, cf[H_END])
         return
     res[R_VALID] = 1.0

@@ -23,12 +23,22 @@ FAST = {"nsz", "arcp", "afn"}
 
 # float configuration vector
 (M0, FUEL0, T0, H0, CAS0, H_END, CAS_END, CI, STEP_ROC, CLIMB_DH, DESC_DH, MAX_DS, ACCEL_ROC, DECEL_ROD, VMO,
- MMO, MAX_ALT, LEVEL0_FT, DV_STEP, TOD_DM, TOD_DT, MAX_ITER, POLICY, MACH_LO, MACH_HI, N_CF) = range(26)
+ MMO, MAX_ALT, LEVEL0_FT, DV_STEP, TOD_DM, TOD_DT, MAX_ITER, POLICY, MACH_LO, MACH_HI,
+ # the template's allowed gene ranges (plan units: ft, kt, Mach), which the CFP keeps corrected plans inside
+ ALT_LO_FT, ALT_HI_FT, CLIMB_CAS_LO, CLIMB_CAS_HI, CLIMB_MACH_LO, CLIMB_MACH_HI, DESC_CAS_LO, DESC_CAS_HI,
+ DESC_MACH_LO, DESC_MACH_HI, N_CF) = range(36)
 # integer configuration vector
 (IC_N, IC_SIDE, IC_NW, IC_INIT_NODE, IC_EOC, IC_NCHANGE, IC_NLEVELS, N_IC) = range(8)
 # result vector
 (R_VALID, R_REASON, R_FUEL, R_TIME, R_TC, R_MASS, R_S_TOC, R_T_TOC, R_S_EOC, R_T_EOC, R_S_TOD, R_T_TOD, R_ITER,
- R_H_TOC, R_WHERE, R_NREC, R_M_TOC, R_EARLY, N_RESULT) = range(19)
+ R_H_TOC, R_WHERE, R_NREC, R_M_TOC, R_EARLY,
+ # the first violation of an invalid plan: its stage (ST_*), section (-1 climb, K the final cruise and descent),
+ # and the mass, time and altitude there (for the CFP's correction)
+ R_STAGE, R_SEC, R_FAIL_M, R_FAIL_T, R_FAIL_H, N_RESULT) = range(24)
+# stages of a flight where a plan can fail
+ST_NONE, ST_CLIMB, ST_SPEED, ST_STEP, ST_CRUISE, ST_FINAL, ST_DESCENT, ST_OTHER = range(8)
+SEC_FINISH = -2          # R_SEC of a failure after the end of cruise (final cruise, descent, totals)
+STAGES = ("", "climb", "speed change", "step climb", "cruise", "final cruise", "descent", "flight")
 # trajectory columns
 (C_T, C_S, C_LAT, C_LON, C_H, C_CAS, C_TAS, C_MACH, C_GS, C_MASS, C_FF, C_PHASE, N_COLS) = range(13)
 PH_CLIMB, PH_CRUISE, PH_STEP, PH_ACCEL, PH_DECEL, PH_DESCENT = range(6)

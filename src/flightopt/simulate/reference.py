@@ -72,7 +72,7 @@ def run(lat: np.ndarray, vert: np.ndarray, ctx: SimContext) -> tuple[np.ndarray,
 
 
 def _main(inp: str, out: str) -> None:
-    from flightopt.simulate import engine as E
+    from flightopt.simulate import cfp as CF
     from flightopt.simulate import layout as L
 
     with np.load(inp) as z:
@@ -82,7 +82,7 @@ def _main(inp: str, out: str) -> None:
     buf = np.zeros((1, L.N_COLS))
     t = time.perf_counter()
     for k in range(lat.shape[0]):
-        E.run(b, P, w4, adm, grid, lat[k], vert[k].copy(), cf, ic, cn, res, buf, buf, False)
+        CF.fly(b, P, w4, adm, grid, lat[k], vert[k].copy(), cf, ic, cn, res, buf, buf, False)
         raw[k] = res
     np.savez(out, raw=raw, s_per_plan=(time.perf_counter() - t) / max(lat.shape[0], 1))
 

@@ -1,8 +1,8 @@
 """The simulator's segments (METHOD.md section 5), compiled with numba: the
 climb to the TOC, level cruise at constant Mach (with the per-step envelope
 check and a cache of its evaluations for the TOD loop), the level speed
-change, the step climb, the backward descent from WPT_final and the CFP
-correction of a section's altitude and Mach. Each returns the state at its
+change, the step climb and the backward descent from WPT_final (the CFP's
+corrections: :mod:`flightopt.simulate.cfp`). Each returns the state at its
 end and a failure code (:class:`flightopt.simulate.layout.Reason`).
 
 Internal API of :mod:`flightopt.simulate.engine` and :mod:`flightopt.optimize.dp`.
@@ -31,8 +31,6 @@ from flightopt.simulate.layout import (
     IC_NLEVELS,
     LEVEL0_FT,
     M0,
-    MACH_HI,
-    MACH_LO,
     MAX_DS,
     MMO,
     PH_ACCEL,
@@ -57,7 +55,6 @@ from flightopt.simulate.steps import (
     advance,
     as_flag,
     as_int,
-    envelope_code,
     ground_speed,
     limits_code,
     margin_code,
@@ -70,7 +67,6 @@ from flightopt.simulate.steps import (
     weather_at,
 )
 from flightopt.units import FT, KT_4DP
-from flightopt.weather.interp import interp_point
 
 
 @njit(cache=True, error_model='numpy', fastmath=FAST, _nrt=False)
@@ -405,27 +401,3 @@ def descent_back(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, s, t, m, h_c
         nd = record_row(dbuf, nd, t, s, lat, lon, h_c, isa.mach_to_cas(final_mach, p), tas, final_mach,
                   ground_speed(tas, trk, U, V), m, ff, ph)
     return s, t, m, nd, 0
-
-
-@njit(cache=True, error_model='numpy', fastmath=FAST, _nrt=False)
-def cfp(b, P, w4, cf, m, lat, lon, t, alt_ft, mach, floor_ft):
-    """Nearest valid (altitude ft, Mach): the planned altitude if any Mach is
-    valid there (closest Mach), else the highest valid altitude down to
-    ``floor_ft`` with the valid Mach closest to the planned one."""
-    a = alt_ft
-    while a >= floor_ft - 1e-6:
-        h = a * FT
-        p = isa.pressure_s(h)
-        T, U, V = interp_point(w4[0], w4[1], w4[2], w4[3], w4[4], lat, lon, p, t)
-        if T == T:
-            best = -1.0
-            n = int(round((cf[MACH_HI] - cf[MACH_LO]) * 1000.0))
-            for q in range(n + 1):
-                mq = cf[MACH_LO] + q / 1000.0
-                if envelope_code(b, P, cf, m, h, p, isa.mach_to_tas(mq, T), T, mq) == 0:
-                    if best < 0 or abs(mq - mach) < abs(best - mach):
-                        best = mq
-            if best > 0:
-                return a, round(best * 1000.0) / 1000.0
-        a -= 1000.0
-    return -1.0, -1.0

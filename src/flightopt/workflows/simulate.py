@@ -48,7 +48,7 @@ class SimulateResult:
         r, ctx = self.result, self.ctx
         os.makedirs(out_dir, exist_ok=True)
         if r.trajectory is not None and len(r.trajectory["time_s"]):
-            title = f"{ctx.scenario.name}: {'valid' if r.valid else 'INVALID: ' + r.reason}"
+            title = f"{ctx.scenario.name}: {'valid' if r.valid else 'INVALID: ' + r.reason + ' (' + r.where() + ')'}"
             if painter is None:
                 profile_plot(r, os.path.join(out_dir, "profile.png"), title)
             else:
