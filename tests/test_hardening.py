@@ -324,6 +324,40 @@ def test_rta_bad_windows_refused_before_work_and_run_json(tmp_path):
         assert not out.exists()                                  # no run.json left behind
 
 
+@pytest.mark.parametrize("command", ["optimize", "rta"])
+def test_refused_runs_leave_nothing_behind(tmp_path, command):
+    """#24 class 7: the scenario with every command-line option applied (via
+    points on the grid, forecast files, masses, aircraft) is checked before
+    run.json is written: a refused run leaves no folder."""
+    cases = ((["--via", "10,10"], "via point '1000N01000E'"),
+             (["--weather", str(tmp_path / "none.grib2")], "none.grib2"),
+             (["--mass-kg", "400000"], "exceeds MTOW"),
+             (["--aircraft", "ZZ99"], "aircraft type 'ZZ99' is not covered"),
+             (["--to", "KJFK"], "--to needs --from"))
+    for k, (args, message) in enumerate(cases):
+        out = tmp_path / f"o{k}"
+        r = run(command, "--scenario", "demo", *args, "--out", out)
+        assert r.exit_code == 2 and message in r.stderr and len(r.stderr.strip().splitlines()) <= 2, r.output
+        assert not out.exists(), (args, os.listdir(out))
+
+
+def test_flight_options_beside_a_scenario_replace_its_values(tmp_path):
+    """--aircraft/--departure/--mass-kg/--fuel-kg/--weather with --scenario are
+    applied, not ignored."""
+    from flightopt.cli._helpers import scenario_of
+
+    src = Path(__file__).resolve().parents[1] / "src" / "flightopt" / "data" / "gfs_2011011512_uvt_100-750hPa_2p5deg.grib2"
+    wx = shutil.copy(src, tmp_path / "wx.grib2")
+    o = {"scenario_name": "demo", "mass_kg": 290000.0, "fuel_kg": 95000.0, "departure": "2011-01-15T13:00Z",
+         "weather_files": [str(wx)], "aircraft_type": "B77W"}
+    sc = scenario_of(o)
+    assert (sc.start.mass_kg, sc.start.fuel_kg) == (290000.0, 95000.0)
+    assert sc.start.time_utc.isoformat().startswith("2011-01-15T13:00")
+    assert sc.weather_paths() == [str(wx)]
+    base = scenario_of({"scenario_name": "demo"})
+    assert base.start.mass_kg != 290000.0 and base.weather_paths() != [str(wx)]
+
+
 def test_os_and_encoding_errors_are_one_line(tmp_path):
     """#24 class 5: unreadable or non-UTF-8 inputs, pathologically nested JSON,
     outputs that cannot be written, a truncated checkpoint: one error line

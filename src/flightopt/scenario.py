@@ -458,7 +458,7 @@ class Scenario(_Model):
                     np.abs(off) > g.max_offset(np.arange(g.n_seg + 1))):
                 raise ScenarioError(f"{where}lateral_plans.{spec.name}: offsets must start and end at 0, move "
                                     f"at most {g.nw} steps per segment and stay inside the grid")
-        self.airspace_areas()                   # a bad area file fails here, before any work
+        self.airspace_model(g)                  # a bad area file or via point fails here, before any work
         if check_weather:
             la, lo = g.node_latlon()
             p_lo, p_hi = self.pressure_range_pa()

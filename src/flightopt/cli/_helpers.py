@@ -191,15 +191,17 @@ FLIGHT_OPTIONS = [
     click.option("--from", "origin", default=None, help="Instead of --scenario: origin ICAO code or 'lat,lon' [deg] "
                  "(the first 10,000 ft point)."),
     click.option("--to", "destination", default=None, help="Destination ICAO code or 'lat,lon' [deg] (with --from)."),
-    click.option("--aircraft", "aircraft_type", default=None, help="ICAO aircraft type (with --from), e.g. B77W."),
-    click.option("--departure", default=None, help="UTC time at the first 10,000 ft point (with --from), "
-                 "e.g. 2011-01-15T12:00Z."),
+    click.option("--aircraft", "aircraft_type", default=None,
+                 help="ICAO aircraft type (with --from; with --scenario: replaces the scenario's), e.g. B77W."),
+    click.option("--departure", default=None, help="UTC time at the first 10,000 ft point (with --from; with --scenario: "
+                 "replaces the scenario's start time), e.g. 2011-01-15T12:00Z."),
     click.option("--mass-kg", type=FiniteFloatRange(min=0.0, min_open=True), default=None,
-                 help="Start mass [kg] (with --from)."),
+                 help="Start mass [kg] (with --from; with --scenario: replaces the scenario's)."),
     click.option("--fuel-kg", type=FiniteFloatRange(min=0.0, min_open=True), default=None,
-                 help="Fuel on board [kg] (with --from)."),
+                 help="Fuel on board [kg] (with --from; with --scenario: replaces the scenario's)."),
     click.option("--weather", "weather_files", multiple=True, type=click.Path(), default=None,
-                 help="Forecast file(s) (with --from; default: the embedded GFS forecast)."),
+                 help="Forecast file(s) (with --from, default: the embedded GFS forecast; with --scenario: "
+                      "replace the scenario's [weather] files)."),
     MEMBER_OPTION,
 ]
 AIRSPACE_OPTION = click.option(
@@ -226,7 +228,9 @@ def scenario_of(o: dict, ci: float | None = None):
     from flightopt.errors import ScenarioError
 
     if o.get("origin") is None:
-        return scenario_named(o["scenario_name"], o.get("member"), o.get("airspace_file"), o.get("via"))
+        if o.get("destination") is not None:
+            raise ScenarioError("--to needs --from (or use --scenario alone)")
+        return scenario_named(o["scenario_name"], o.get("member"), o.get("airspace_file"), o.get("via"), o)
     missing = [f"--{k.replace('_type', '').replace('_', '-')}" for k in FLIGHT_KEYS[:6] if o.get(k) is None]
     missing = ["--to" if m == "--destination" else m for m in missing]
     if missing:
@@ -240,12 +244,35 @@ def scenario_of(o: dict, ci: float | None = None):
     return with_constraints(_member(sc, o.get("member")), o.get("airspace_file"), o.get("via"))
 
 
-def scenario_named(name: str, member: int | None = None, airspace_file: str | None = None, via=None):
-    """A bundled or TOML scenario with the command line's --member, --airspace
-    and --via applied, then checked (an ensemble file is read in that member)."""
-    sc = with_constraints(_member(load(name, check=False), member), airspace_file, via)
+def scenario_named(name: str, member: int | None = None, airspace_file: str | None = None, via=None,
+                   flight: dict | None = None):
+    """A bundled or TOML scenario with the command line's --member, --airspace,
+    --via and (``flight``) --aircraft/--departure/--mass-kg/--fuel-kg/--weather
+    applied, then checked (an ensemble file is read in that member)."""
+    sc = with_constraints(_member(_overrides(load(name, check=False), flight or {}), member), airspace_file, via)
     sc.check()
     return sc
+
+
+def _overrides(sc, o: dict):
+    """The scenario with the flight options given beside --scenario in place of its own values."""
+    import os
+
+    up = {}
+    if o.get("aircraft_type") is not None:
+        up["aircraft"] = sc.aircraft.model_copy(update={"type": o["aircraft_type"]})
+    start = {}
+    if o.get("departure") is not None:
+        start["time_utc"] = o["departure"]
+    if o.get("mass_kg") is not None:
+        start.update(mass_kg=o["mass_kg"], payload_fraction=None)
+    if o.get("fuel_kg") is not None:
+        start.update(fuel_kg=o["fuel_kg"], fuel_fraction=None)
+    if start:
+        up["start"] = {**sc.start.model_dump(), **start}
+    if o.get("weather_files"):
+        up["weather"] = sc.weather.model_copy(update={"files": [os.path.abspath(f) for f in o["weather_files"]]})
+    return sc.derive("the command line", **up) if up else sc
 
 
 def with_constraints(sc, airspace_file: str | None, via=None):

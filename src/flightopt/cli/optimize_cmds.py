@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 
 import click
@@ -45,6 +46,24 @@ def _areas_first(path: str | None, via=()) -> str | None:
 
     airspace.load(path)
     return os.path.abspath(path)
+
+
+class _Built:
+    """The run's scenario, built (and so checked) from its options before
+    run.json is written, and reused by the run: ``args(options)`` gives
+    scenario_of's arguments."""
+
+    def __init__(self, args):
+        self.args, self.key, self.sc = args, None, None
+
+    def check(self, o: dict) -> None:
+        self.scenario(*self.args(o))
+
+    def scenario(self, o: dict, *rest):
+        key = json.dumps([o, *rest], sort_keys=True, default=str)
+        if key != self.key:
+            self.key, self.sc = key, scenario_of(o, *rest)
+        return self.sc
 
 
 def _flight(given: dict) -> dict:
@@ -106,6 +125,7 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybri
     from flightopt.workflows.optimize import OptimizeSettings, optimize
 
     airspace_file = _areas_first(airspace_file, via)
+    built = _Built(lambda o: (o, o["ci"]))
     o = run_options(out_dir, resume, {"scenario_name": scenario_name, "ci": ci, "seed": seed,
                                        "population": population, "generations": generations, "policy": policy,
                                        "hybrid": hybrid, "no_polish": no_polish, "certify": certify,
@@ -115,14 +135,14 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybri
                      {"seed": 1, "population": 30, "generations": 500, "policy": "ncfp", "hybrid": False,
                       "no_polish": False, "certify": False, "no_closure_cost": False, "operators": "tuned"},
                      "optimize",
-                     force=force)
+                     force=force, check=built.check)
     st = OptimizeSettings(ci=o["ci"], seed=o["seed"], population=o["population"], generations=o["generations"],
                           policy=o["policy"], hybrid=o.get("hybrid", False), polish=not o.get("no_polish", False),
                           certify=bool(o.get("certify", False)), closure_cost=not o.get("no_closure_cost", False),
                           operators=o.get("operators") or "tuned",
                           checkpoint_every=checkpoint_every,
                           resume=resume is not None, max_wall_s=max_wall_s)
-    s = optimize(scenario_of(o, o["ci"]), st, out_dir=o["out_dir"], progress=rich_progress()).summary
+    s = optimize(built.scenario(o, o["ci"]), st, out_dir=o["out_dir"], progress=rich_progress()).summary
     out_dir = o["out_dir"]
     table = Table(title=f"{s['scenario']}: CI {s['ci']:g}, seed {s['seed']}, {s['policy']}"
                   + (", GA + DP" if s["hybrid"] else ""), show_header=True)
@@ -227,6 +247,8 @@ def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, 
     if rta0 is not None and rta0 != "auto":
         utc_arg(rta0, "--rta0")
     airspace_file = _areas_first(airspace_file, via)
+    built = _Built(lambda o: (dict(o, member=_first_member(o)) if o.get("ensemble") and o.get("member") is None
+                              else o,))
     o = run_options(out_dir, resume, {"scenario_name": scenario_name, "windows": windows, "window_s": window_s,
                                        "rta0": rta0, "window_list": window_list, "variant": variant, "seed": seed,
                                        "population": population, "generations": generations, "hybrid": hybrid,
@@ -236,7 +258,7 @@ def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, 
                      {"variant": 1, "seed": 1, "population": 62, "hybrid": False, "polish": False, "certify": False,
                       "ensemble": False, "operators": "tuned"},
                      "rta",
-                     force=force)
+                     force=force, check=built.check)
     st = RTARunSettings(windows=o["windows"], window_s=o["window_s"], rta0=o["rta0"], window_list=o["window_list"],
                         variant=o["variant"], seed=o["seed"], population=o["population"],
                         generations=o["generations"], hybrid=o.get("hybrid", False),
@@ -246,7 +268,7 @@ def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, 
                         resume=resume is not None, max_wall_s=max_wall_s)
     if st.ensemble and o.get("member") is None:     # plan in the first member (ECMWF's control, 0)
         o = dict(o, member=_first_member(o))
-    rr = rta_options(scenario_of(o), st, out_dir=o["out_dir"], progress=rich_progress())
+    rr = rta_options(built.scenario(o), st, out_dir=o["out_dir"], progress=rich_progress())
     summary, rows = rr.summary, rr.rows
     _print_rta(summary, rows, o["variant"], o["seed"], o["out_dir"])
 
@@ -256,7 +278,8 @@ def _first_member(o: dict) -> int:
     from flightopt import weather
     from flightopt.errors import WeatherError
 
-    files = list(o.get("weather_files") or []) if o.get("origin") else load(o["scenario_name"], check=False).weather_paths()
+    files = (list(o.get("weather_files") or []) if o.get("origin") or o.get("weather_files")
+             else load(o["scenario_name"], check=False).weather_paths())
     members = weather.members(files)
     if len(members) < 2:
         raise WeatherError(f"--ensemble needs a forecast of several ensemble members; "

@@ -172,10 +172,12 @@ def prepare_out_dir(out_dir: str, force: bool = False) -> None:
 
 
 def run_options(out_dir: str | None, resume: str | None, given: dict, defaults: dict, command: str,
-                force: bool = False) -> dict:
+                force: bool = False, check=None) -> dict:
     """The options of a resumable run: those given (written to OUT/run.json,
     into a folder :func:`prepare_out_dir` accepts), or with ``resume`` (a
-    folder) those stored in its run.json (options given again must agree)."""
+    folder) those stored in its run.json (options given again must agree).
+    ``check(options)`` validates them (the scenario, its files and
+    constraints) before anything is written: a refused run leaves no trace."""
     if not resume:
         missing = [k for k in ("scenario_name", "out_dir") if given.get(k) is None
                    and not (k == "scenario_name" and given.get("origin") is not None)]
@@ -183,6 +185,8 @@ def run_options(out_dir: str | None, resume: str | None, given: dict, defaults: 
             raise CheckpointError(f"{command}: missing option {'--scenario' if 'scenario_name' in missing else '--out'}"
                                   " (or --from/--to ..., or --resume DIR)")
         opts = {k: (given[k] if given.get(k) is not None else defaults.get(k)) for k in set(given) | set(defaults)}
+        if check is not None:
+            check(opts)
         prepare_out_dir(opts["out_dir"], force)
         with open(os.path.join(opts["out_dir"], "run.json"), "w") as fh:
             json.dump({"command": command, **opts}, fh, indent=2)
