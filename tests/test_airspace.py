@@ -230,10 +230,46 @@ def test_dp_with_a_closure_equals_brute_force(tmp_path, jet_grib, nw):
     assert ctx.airspace.blocked_rows(np.array([free.plan.lateral.offsets]))[0][0]
 
 
+@pytest.mark.parametrize("nw", [1, 2])
+def test_dp_with_an_avoid_area_equals_brute_force(tmp_path, jet_grib, nw):
+    """An area to avoid at a cost: the DP's labels carry its cost as a third
+    criterion; its optimum equals the best of every route flown (total cost
+    with the area's cost), and the area changes the answer."""
+    from flightopt.optimize.windows import Windows
+
+    sc = _scenario(tmp_path, str(jet_grib), nw)
+    v = vplan([33000, 35000], [0.84, 0.85])
+    free = dp.solve(simulate.context(sc), v, ci=30.0)
+    ctx = simulate.context(with_areas(sc, tmp_path, box("soft", -16.6, 49.8, -15.4, 50.25, kind="avoid",
+                                                        cost_kg_per_nm=3.0),
+                                      box("soft2", -22.0, 48.0, -20.5, 49.6, kind="avoid", cost_kg_per_nm=0.4)))
+    lat, r = brute_force(ctx, v, 30.0)
+    assert (r["airspace_kg"] > 0).sum() > 10 and r["valid"].all()
+    best = np.nanmin(np.where(r["valid"], r["total_cost_kg"], np.nan))
+    res = dp.solve(ctx, v, ci=30.0)
+    assert res.certified, res.reasons
+    assert best - 1e-9 <= res.total_cost_kg <= best + TOL_KG
+    assert free.total_cost_kg < res.total_cost_kg
+    # windows: minimum fuel + the areas' cost per window
+    r0 = simulate.simulate_many(lat, np.repeat(encode([FlightPlan(LateralPlan(lat[0]), v)])[1], lat.shape[0], 0),
+                                ctx.with_policy("ncfp"), ci=0.0)
+    ft, obj = r0["time_s"], r0["fuel_kg"] + r0["airspace_kg"]
+    win = Windows.contiguous(0.5 * (ft.min() + ft.max()), n=5, width_s=(ft.max() - ft.min()) / 4.0)
+    k_of = win.index(ft)
+    rw = dp.solve(ctx, v, windows=win, bucket_s=1.0)
+    for k, w in enumerate(rw.windows):
+        inw = k_of == k
+        if not inw.any():
+            continue
+        assert w.plan is not None and w.fuel_kg + w.avoid_kg >= obj[inw].min() - 1e-9
+        if w.certified:
+            assert w.fuel_kg + w.avoid_kg <= obj[inw].min() + 1.0
+
+
 def test_dp_refuses_areas_it_cannot_model_exactly(tmp_path, jet_grib):
     sc = _scenario(tmp_path, str(jet_grib), 1)
     ctx = simulate.context(with_areas(sc, tmp_path, box("b", -16.6, 49.8, -15.4, 50.25, lower_fl=300)))
-    with pytest.raises(PlanError, match="level, time or has a cost"):
+    with pytest.raises(PlanError, match="depends on level or time"):
         dp.solve(ctx, vplan([33000, 35000], [0.84, 0.85]), ci=30.0)
 
 
@@ -394,5 +430,5 @@ def test_dp_options_with_areas_it_cannot_model_are_refused_before_the_search(tmp
     t = time.perf_counter()
     r = subprocess.run([sys.executable, "-m", "flightopt", *cmd, "--scenario", "demo", "--airspace", p,
                         "--out", str(tmp_path / "o")], capture_output=True, text=True)
-    assert r.returncode == 2 and "depends on level, time or has a cost" in r.stderr, r.stderr
+    assert r.returncode == 2 and "depends on level or time" in r.stderr, r.stderr
     assert time.perf_counter() - t < 15.0 and not (tmp_path / "o" / "summary.json").exists()

@@ -66,6 +66,17 @@ class Airspace:
         """(n, 2 side + 1, 2 nw + 1) uint8: the segment exists and is not blocked."""
         return (self.exists & ~self.blocked).astype(np.uint8)
 
+    def edge_costs(self) -> np.ndarray:
+        """(n, 2 side + 1, 2 nw + 1) float: -1 for a segment that does not
+        exist or is blocked, else the cost [kg] of the static avoid areas it
+        passes (cost_kg_per_nm x NM inside; the routing-grid DP's edge table)."""
+        out = np.where(self.exists & ~self.blocked, 0.0, -1.0)
+        length = np.nan_to_num(self.seg_len_m) / NM
+        for a, ar in enumerate(self.areas):
+            if ar.static and ar.kind == "avoid":
+                out += np.where(out >= 0.0, ar.cost_kg_per_nm * (self.inside[a] * length), 0.0)   # in float64
+        return out
+
     def repair(self, row: np.ndarray) -> np.ndarray | None:
         """The route nearest to ``row`` (least sum of |offset differences|)
         that uses no blocked segment: ``row`` itself when it uses none; None

@@ -39,6 +39,7 @@ from flightopt.optimize.dp_paths import (
     G_DESC,
     G_FM,
     G_LAB,
+    G_AV,
     G_M,
     G_T,
     L_CL,
@@ -205,6 +206,11 @@ class _Front:
     def fuel_kg(self) -> np.ndarray:
         return self.cf[LY.M0] - self.fin[:self.n_fin, G_M]
 
+    @property
+    def avoid_kg(self) -> np.ndarray:
+        """The avoid areas' cost [kg] of each final (part of both objectives)."""
+        return self.fin[:self.n_fin, G_AV]
+
     def plan(self, gi: int, ci: float) -> tuple:
         """(lat row, vert row, the simulator's result) of final ``gi``,
         checked against the search's numbers."""
@@ -214,7 +220,8 @@ class _Front:
         lat_row, vert_row = _plan_of(self.lab, self.fin, self.fpath, gi, self.ctx.grid.side, self.K, self.sec_end,
                                      climbs, states, finals, descents)
         r = simulate.simulate_many(lat_row[None, :], vert_row[None, :], self.ctx, ci=float(ci))
-        dev = abs(float(r["fuel_kg"][0]) - float(self.fuel_kg[gi]))
+        dev = max(abs(float(r["fuel_kg"][0]) - float(self.fuel_kg[gi])),
+                  abs(float(r["airspace_kg"][0]) - float(self.avoid_kg[gi])))
         self.stats["resimulation_diff_kg"] = max(self.stats.get("resimulation_diff_kg", 0.0), dev)
         if not r["valid"][0] or dev > 1e-6:
             raise FlightoptError(f"certify: internal error: the simulator disagrees with the search on its best plan "
@@ -264,7 +271,7 @@ def solve(ctx: SimContext, ci: float, space: Space, max_labels: int = MAX_LABELS
             out.reasons.append("no valid plan in the space")
         out.wall_s = time.perf_counter() - t0
         return out
-    cost = total_cost(f.fuel_kg, f.time_s, float(ci))
+    cost = total_cost(f.fuel_kg, f.time_s, float(ci)) + f.avoid_kg
     gbest = int(np.argmin(cost))
     out.lat, out.vert, r = f.plan(gbest, ci)
     out.best_kg = float(r["total_cost_kg"][0])
@@ -316,7 +323,7 @@ def solve_windows(ctx: SimContext, space: Space, windows, max_labels: int = MAX_
     f = _search(ctx, 0.0, space, max_labels)
     out = []
     ok = not f.reasons
-    t, fuel = f.time_s, f.fuel_kg
+    t, fuel = f.time_s, f.fuel_kg + f.avoid_kg         # the windows' objective: fuel + the avoid areas' cost
     inside = windows.index(t) if f.n_fin else np.zeros(0, dtype=int)
     for k in range(windows.n):
         hi = windows.hi[k]
@@ -328,7 +335,8 @@ def solve_windows(ctx: SimContext, space: Space, windows, max_labels: int = MAX_
             continue
         g = int(inw[np.argmin(fuel[inw])])
         lat, vert, r = f.plan(g, 0.0)
-        out.append(WindowBound(float(windows.lo[k]), float(hi), lb, float(r["fuel_kg"][0]), lat, vert, ok,
+        out.append(WindowBound(float(windows.lo[k]), float(hi), lb, float(r["fuel_kg"][0] + r["airspace_kg"][0]),
+                               lat, vert, ok,
                                float(r["time_s"][0])))
     return out, f.stats, f.reasons
 

@@ -33,6 +33,13 @@ another is marked, the mark is inherited, and if a marked flight fails the
 result says it is not certified. The simulator's TOD iteration converges to
 1 kg and 1 s, so "exact" means: no lateral plan is better by more than that.
 
+Airspace (docs/constraints.md): segments through areas closed at every
+level and always are not expanded; areas to avoid at a cost (every level,
+always) add their cost to the labels as a third criterion (a label is pruned
+only by one no worse in time, mass and that cost) and to the objective
+(total cost, or fuel in the windows objective). Areas with a level band or an
+active period are refused (:func:`check_airspace`).
+
 RTA windows: labels are also bucketed by the time at the node
 (``bucket_s``): pruning only happens within a bucket, so later (and heavier
 burning) flights survive for the later windows. The earlier-and-heavier
@@ -57,6 +64,7 @@ from flightopt.optimize.dp_paths import (
     FINISH_DEPTH,
     G_LAB,
     G_LEN,
+    G_AV,
     G_M,
     G_PTR,
     G_T,
@@ -112,6 +120,7 @@ class WindowOptimum:
     fuel_kg: float
     time_s: float
     certified: bool
+    avoid_kg: float = 0.0                 # the avoid areas' cost [kg] (the window's objective: fuel + this)
 
 
 @dataclass
@@ -212,28 +221,30 @@ def _offsets(lab, fin, fpath, g, side):
 
 
 def edge_table(ctx: SimContext, what: str = "dp") -> np.ndarray:
-    """(n, 2 side + 1, 2 nw + 1) uint8: the segments the label search may
-    expand: the grid's, minus those through a closed area that is closed at
-    every level and always (docs/constraints.md). Areas with a level band, an
-    active period or an avoid cost depend on the flown profile and are not
-    modelled in the labels: refused rather than ignored, so that a DP result
-    and its certificate stay exact."""
+    """(n, 2 side + 1, 2 nw + 1) float: the segments the label search may
+    expand (>= 0: the cost [kg] of the avoid areas the segment passes, a
+    third criterion of the labels' dominance) and those it may not (-1: not
+    in the grid, or through an area closed at every level and always;
+    docs/constraints.md). Areas with a level band or an active period depend
+    on the flown profile and are not modelled in the labels: refused rather
+    than ignored, so that a DP result and its certificate stay exact."""
     sp = ctx.airspace
     if sp is None:
-        return np.isfinite(ctx.grid.seg_len_m).astype(np.uint8)
+        return np.where(np.isfinite(ctx.grid.seg_len_m), 0.0, -1.0)
     check_airspace(ctx, what)
-    return sp.edge_ok()
+    return sp.edge_costs()
 
 
 def check_airspace(ctx: SimContext, what: str = "dp") -> None:
-    """PlanError unless every airspace area of ``ctx`` is closed at every
-    level and always (what the label search models exactly): ``what`` names
-    the option, so a run asking for the DP is refused before any work."""
+    """PlanError unless every airspace area of ``ctx`` applies at every level
+    and always (closed, or avoid at a cost: what the label search models
+    exactly): ``what`` names the option, so a run asking for the DP is
+    refused before any work."""
     sp = ctx.airspace
-    other = [] if sp is None else [a for a in sp.areas if not (a.static and a.kind == "closed")]
+    other = [] if sp is None else [a for a in sp.areas if not a.static]
     if other:
-        raise PlanError(f"{what}: airspace area {other[0].label()} depends on level, time or has a cost; the DP "
-                        f"handles areas closed at every level and always only (use optimize / rta without it)")
+        raise PlanError(f"{what}: airspace area {other[0].label()} depends on level or time; the DP handles areas "
+                        f"that apply at every level and always only (use optimize / rta without it)")
 
 
 def solve(ctx: SimContext, vertical: VerticalPlan, *, ci: float | None = None, windows: Windows | None = None,
@@ -303,6 +314,7 @@ def solve(ctx: SimContext, vertical: VerticalPlan, *, ci: float | None = None, w
     t_f = fin[:, G_T] - ctx.cf[LY.T0]
     m_f = fin[:, G_M]
     fuel = ctx.cf[LY.M0] - m_f
+    avoid = fin[:, G_AV]                    # the avoid areas' cost [kg]: part of either objective
     res = DPResult(vertical, ci, None, float("nan"), float("nan"), float("nan"), certified, reasons, [], stats)
 
     def resim(idx: np.ndarray) -> dict:
@@ -311,7 +323,8 @@ def solve(ctx: SimContext, vertical: VerticalPlan, *, ci: float | None = None, w
             return plans, None
         la, ve = encode(plans)
         r = simulate.simulate_many(la, ve, ctx, ci=cf[LY.CI])
-        dev = np.abs(r["fuel_kg"] - fuel[idx]).max(initial=0.0)
+        dev = max(np.abs(r["fuel_kg"] - fuel[idx]).max(initial=0.0),
+                  np.abs(r["airspace_kg"] - avoid[idx]).max(initial=0.0))
         stats["max_resimulation_diff_kg"] = max(stats.get("max_resimulation_diff_kg", 0.0), float(dev))
         if not r["valid"].all() or dev > 1e-6:
             raise FlightoptError(f"dp: internal error: the simulator disagrees with the DP on a plan "
@@ -320,7 +333,7 @@ def solve(ctx: SimContext, vertical: VerticalPlan, *, ci: float | None = None, w
 
     if windows is None:
         if n_fin:
-            cost = total_cost(fuel, t_f, ci)
+            cost = total_cost(fuel, t_f, ci) + avoid
             g = int(np.argmin(cost))
             plans, r = resim([g])
             res.plan = plans[0]
@@ -332,17 +345,18 @@ def solve(ctx: SimContext, vertical: VerticalPlan, *, ci: float | None = None, w
     else:
         win = windows.index(t_f) if n_fin else np.zeros(0, dtype=int)
         order = np.argsort(t_f, kind="stable")
-        best_by = np.maximum.accumulate(m_f[order]) if n_fin else np.zeros(0)
+        obj = fuel + avoid
+        best_by = np.minimum.accumulate(obj[order]) if n_fin else np.zeros(0)
         picks = []
         for k in range(windows.n):
             inw = np.nonzero(win == k)[0]
             if inw.size == 0:
                 picks.append(None)
                 continue
-            g = int(inw[np.argmax(m_f[inw])])
+            g = int(inw[np.argmin(obj[inw])])
             hi = windows.hi[k]
             n_by = np.searchsorted(t_f[order], hi, side="right" if windows.hi_closed[k] else "left")
-            exact = n_by > 0 and m_f[g] >= best_by[n_by - 1] - 1e-9
+            exact = n_by > 0 and obj[g] <= best_by[n_by - 1] + 1e-9
             picks.append((g, bool(exact)))
         idx = [p[0] for p in picks if p is not None]
         plans, r = resim(idx)
@@ -353,7 +367,8 @@ def solve(ctx: SimContext, vertical: VerticalPlan, *, ci: float | None = None, w
                                                  float("nan"), False))
                 continue
             res.windows.append(WindowOptimum(float(windows.lo[k]), float(windows.hi[k]), plans[q],
-                                             float(r["fuel_kg"][q]), float(r["time_s"][q]), certified and p[1]))
+                                             float(r["fuel_kg"][q]), float(r["time_s"][q]), certified and p[1],
+                                             float(r["airspace_kg"][q])))
             q += 1
         stats["windows_certified"] = sum(w.certified for w in res.windows)
         stats["windows_filled"] = sum(w.plan is not None for w in res.windows)

@@ -30,6 +30,7 @@ from flightopt.optimize.dp_paths import (
     L_FLAG,
     L_FM,
     L_I,
+    L_AV,
     L_J,
     L_M,
     L_NEXT,
@@ -90,9 +91,15 @@ def _only(allowed, k):
 
 
 @njit(cache=True, error_model='numpy', fastmath=LY.FAST)
-def _add(lab, n_lab, head, i, j, parent, s, t, m, flag, st, cl, fm):
+def _add(lab, n_lab, head, i, j, parent, s, t, m, flag, st, cl, fm, edge, nw):
+    """A label at (i, j) reached from ``parent`` (at node i - 1); its avoid
+    cost is the parent's plus the segment's (``edge``)."""
     if n_lab >= lab.shape[0]:
         lab = _grow(lab)
+    av = 0.0
+    if parent >= 0:
+        jp = int(lab[parent, L_J])
+        av = lab[parent, L_AV] + edge[i - 1, jp, j - jp + nw]
     lab[n_lab, L_I] = i
     lab[n_lab, L_J] = j
     lab[n_lab, L_PAR] = parent
@@ -104,6 +111,7 @@ def _add(lab, n_lab, head, i, j, parent, s, t, m, flag, st, cl, fm):
     lab[n_lab, L_ST] = st
     lab[n_lab, L_CL] = cl
     lab[n_lab, L_FM] = fm
+    lab[n_lab, L_AV] = av
     if not flag & F_VIRTUAL:
         lab[n_lab, L_NEXT] = head[i]
         head[i] = n_lab
@@ -171,7 +179,7 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
     rec0 = E.as_flag(cf, False)
 
     # the root: WPT_init
-    lab, n_lab = _add(lab, n_lab, head, 0, side, -1, 0.0, cf[LY.T0], cf[LY.M0], F_VIRTUAL, -1, -1, -1)
+    lab, n_lab = _add(lab, n_lab, head, 0, side, -1, 0.0, cf[LY.T0], cf[LY.M0], F_VIRTUAL, -1, -1, -1, edge_ok, nw)
     for i in range(n):
         if i == 0:
             todo = np.zeros(1, dtype=np.int64)          # the root
@@ -306,9 +314,10 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
                             par = li
                             for q in range(1, d):               # the nodes passed during the manoeuvre
                                 lab, n_lab = _add(lab, n_lab, head, i + q, cols[q], par, cum[q], -1.0, -1.0,
-                                                  F_VIRTUAL | flag, st, cl1, fm)
+                                                  F_VIRTUAL | flag, st, cl1, fm, edge_ok, nw)
                                 par = n_lab - 1
-                            lab, n_lab = _add(lab, n_lab, head, i + d, jj, par, s, t, m, flag | spill, st, cl1, fm)
+                            lab, n_lab = _add(lab, n_lab, head, i + d, jj, par, s, t, m, flag | spill, st, cl1, fm,
+                                              edge_ok, nw)
                         cur[d] += 1
                 continue
             if kd == K_EOC or (kd == K_FINAL and i >= n - fd):
@@ -325,7 +334,7 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
             cum[0] = s0
             _set_node(grid, i, side, nw, cols, 0, cum, plat, plon, azd, aza, nid, L)
             for jj in range(j0 - nw, j0 + nw + 1):
-                if not edge_ok[i, j0, jj - j0 + nw]:
+                if edge_ok[i, j0, jj - j0 + nw] < 0.0:
                     continue
                 cols[1] = jj
                 _set_node(grid, i, side, nw, cols, 1, cum, plat, plon, azd, aza, nid, L)
@@ -339,7 +348,7 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
                     if flag:
                         stats[S_MARKED_FAILS] += 1
                     continue
-                lab, n_lab = _add(lab, n_lab, head, i + 1, jj, li, s, t, m, flag, st0, cl0, fm0)
+                lab, n_lab = _add(lab, n_lab, head, i + 1, jj, li, s, t, m, flag, st0, cl0, fm0, edge_ok, nw)
     stats[S_LABELS] = n_lab
     return lab, n_lab, fin, n_fin, fpath, stats
 
@@ -348,7 +357,7 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
 def _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline, n_st, n_fm):
     """The labels at stage i that survive: per node, vertical state (section
     state and final Mach) and time bucket, those no other label is
-    earlier-or-equal and heavier-or-equal than; at most ``cap``
+    earlier-or-equal, heavier-or-equal and no costlier in avoid areas than; at most ``cap``
     per node (the lowest cost so far) when cap > 0; none whose time plus the
     node's estimated time to go (``rnode``) is after ``deadline``. Survivors
     that pruned a label are marked."""
@@ -367,10 +376,12 @@ def _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline, n_st, 
     ids = ids[::-1].copy()                       # creation order
     tt = np.empty(cnt)
     mm = np.empty(cnt)
+    av = np.empty(cnt)
     key = np.empty(cnt, dtype=np.int64)
     for k in range(cnt):
         tt[k] = lab[ids[k], L_T]
         mm[k] = lab[ids[k], L_M]
+        av[k] = lab[ids[k], L_AV]
         bk = 0
         if bucket_s > 0.0 and bucket_s < 1e30:
             bk = int(math.floor((tt[k] - cf[LY.T0]) / bucket_s))
@@ -387,26 +398,45 @@ def _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline, n_st, 
             end += 1
         best = -1.0
         dom = -1
+        flat = True                     # no avoid cost in the group: the (time, mass) sweep
+        for r in range(start, end):
+            if av[o[r]] != av[o[start]]:
+                flat = False
+        kept = np.empty(end - start, dtype=np.int64)
+        n_kept = 0
         for r in range(start, end):
             k = o[r]
             if tt[k] + rnode[i, int(lab[ids[k], L_J])] > deadline:
                 stats[S_LATE] += 1
                 lab[ids[k], L_FLAG] = int(lab[ids[k], L_FLAG]) | F_PRUNED
                 continue
-            if mm[k] > best:
+            if not flat:
+                # dominated by an earlier-or-equal kept label no lighter and with no more avoid cost (the
+                # latest such first)
+                dom = -1
+                for q in range(n_kept - 1, -1, -1):
+                    if mm[kept[q]] >= mm[k] and av[kept[q]] <= av[k]:
+                        dom = kept[q]
+                        break
+                if dom < 0:
+                    keep[k] = True
+                    kept[n_kept] = k
+                    n_kept += 1
+                    continue
+            elif mm[k] > best:
                 keep[k] = True
                 best = mm[k]
                 dom = k
-            else:
-                stats[S_PRUNED] += 1
-                lab[ids[dom], L_FLAG] = int(lab[ids[dom], L_FLAG]) | F_MARKED
-                lab[ids[k], L_FLAG] = int(lab[ids[k], L_FLAG]) | F_PRUNED
+                continue
+            stats[S_PRUNED] += 1
+            lab[ids[dom], L_FLAG] = int(lab[ids[dom], L_FLAG]) | F_MARKED
+            lab[ids[k], L_FLAG] = int(lab[ids[k], L_FLAG]) | F_PRUNED
         start = end
     if cap > 0:
         jj = np.empty(cnt, dtype=np.int64)
         for k in range(cnt):
             jj[k] = int(lab[ids[k], L_J])
-        cost = total_cost(cf[LY.M0] - mm, tt - cf[LY.T0], cf[LY.CI])
+        cost = total_cost(cf[LY.M0] - mm, tt - cf[LY.T0], cf[LY.CI]) + av
         o = np.argsort(cost, kind='mergesort')
         o = o[np.argsort(jj[o], kind='mergesort')]
         r = 0

@@ -20,11 +20,13 @@ MAX_SUPER = 6             # deepest continuation of a manoeuvre (segments)
 LATE_MARGIN_S = 60.0      # windows: labels later than the last window by more than their time to go + this are dropped
 
 # label columns: node, column, parent, distance, time, mass, flags, next label at the node, and the vertical
-# state: the section's (altitude, Mach) state index, the climb law index, the final-Mach index (-1 before the EOC)
-(L_I, L_J, L_PAR, L_S, L_T, L_M, L_FLAG, L_NEXT, L_ST, L_CL, L_FM, N_L) = range(12)
+# state: the section's (altitude, Mach) state index, the climb law index, the final-Mach index (-1 before the EOC),
+# and the cost [kg] of the avoid areas flown through so far
+(L_I, L_J, L_PAR, L_S, L_T, L_M, L_FLAG, L_NEXT, L_ST, L_CL, L_FM, L_AV, N_L) = range(13)
 F_VIRTUAL, F_PRUNED, F_MARKED, F_SPILL = 1, 2, 4, 8       # F_SPILL: landed past the EOC by a manoeuvre
-# final columns: start label, arrival time, final mass, path pointer, path length, final-Mach and descent indices
-(G_LAB, G_T, G_M, G_PTR, G_LEN, G_FM, G_DESC, N_G) = range(8)
+# final columns: start label, arrival time, final mass, path pointer, path length, final-Mach and descent indices,
+# the avoid areas' cost [kg] of the whole route
+(G_LAB, G_T, G_M, G_PTR, G_LEN, G_FM, G_DESC, G_AV, N_G) = range(9)
 # statistics
 (S_ERROR, S_ERR_NODE, S_EXPANSIONS, S_PRUNED, S_CAPPED, S_FINAL_KILLS, S_MARKED_FAILS, S_MAX_LABELS, S_FINISHES,
  S_FALLBACKS, S_LABELS, S_LATE, S_SPILL_FAILS, S_SPILL_EXCLUDED, S_ABORTED, N_S) = range(16)
@@ -74,8 +76,9 @@ def _dfs_next(cols, cur, d, i, side, nw, edge_ok):
     candidate cur[d] at depth d, the next valid one (its column put in
     cols[d]); returns its depth, 0 when every path has been seen. Start with
     d = -1; the caller goes deeper with cur[d + 1] = cols[d] - nw, d + 1, or on
-    with cur[d] += 1. ``edge_ok`` (n, 2 side + 1, 2 nw + 1): the segments that
-    may be flown (those of the grid, minus any through closed airspace)."""
+    with cur[d] += 1. ``edge_ok`` (n, 2 side + 1, 2 nw + 1) float: < 0 for a
+    segment that may not be flown (not in the grid, or through closed
+    airspace), else the cost [kg] of the avoid areas it passes."""
     if d < 0:
         d = 1
         cur[1] = cols[0] - nw
@@ -85,7 +88,7 @@ def _dfs_next(cols, cur, d, i, side, nw, edge_ok):
             if d >= 1:
                 cur[d] += 1
             continue
-        if not edge_ok[i + d - 1, cols[d - 1], cur[d] - cols[d - 1] + nw]:
+        if edge_ok[i + d - 1, cols[d - 1], cur[d] - cols[d - 1] + nw] < 0.0:
             cur[d] += 1
             continue
         cols[d] = cur[d]
@@ -177,6 +180,10 @@ def _finish_all(b, P, w4, adm, grid, edge_ok, cf, ic, lab, li, i, j0, n, side, n
                     fin[n_fin, G_LEN] = npth
                     fin[n_fin, G_FM] = fm
                     fin[n_fin, G_DESC] = dq
+                    av = lab[a, L_AV]
+                    for r in range(npth - 1):
+                        av += edge_ok[ia + r, chain[r], chain[r + 1] - chain[r] + nw]
+                    fin[n_fin, G_AV] = av
                     for r in range(npth):
                         fpath[n_fp + r] = chain[r]
                     n_fp += npth

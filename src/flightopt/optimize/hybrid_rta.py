@@ -42,10 +42,11 @@ def refine_windows(ctx: SimContext, res: RTAResult) -> tuple[int, float]:
     improved, saved = 0, 0.0
     widths = res.windows.hi - res.windows.lo
     for k, w in window_routes(ctx, res, bucket_s=float(widths.min()) / 10.0).items():
-        if w.plan is not None and w.fuel_kg < res.ts_fuel[k] - 1e-9:
+        obj = w.fuel_kg + w.avoid_kg            # the RTA search's score: fuel + the avoid areas' cost
+        if w.plan is not None and obj < res.ts_fuel[k] - 1e-9:
             lat, _ = encode([w.plan])
-            saved += float(res.ts_fuel[k] - w.fuel_kg)
-            res.ts_fuel[k], res.ts_time[k] = w.fuel_kg, w.time_s
+            saved += float(res.ts_fuel[k] - obj)
+            res.ts_fuel[k], res.ts_time[k] = obj, w.time_s
             res.ts_lat[k] = lat[0]
             improved += 1
     return improved, saved

@@ -146,10 +146,11 @@ def neighbours(row: np.ndarray, K: int, bounds: Bounds, alt_lo: int, alt_hi: int
 
 def _score(r: dict, window: Windows | None) -> np.ndarray:
     """The objective of simulated plans: total cost, or with ``window`` (one
-    arrival window) the fuel of plans arriving inside it (inf otherwise)."""
+    arrival window) the fuel (+ the avoid areas' cost, as the RTA search scores
+    it) of plans arriving inside it (inf otherwise)."""
     if window is None:
         return np.where(r["valid"], r["total_cost_kg"], np.inf)
-    return np.where(r["valid"] & (window.index(r["time_s"]) == 0), r["fuel_kg"], np.inf)
+    return np.where(r["valid"] & (window.index(r["time_s"]) == 0), r["fuel_kg"] + r["airspace_kg"], np.inf)
 
 
 def _route(nctx, vert: np.ndarray, ci: float, window: Windows | None) -> tuple[np.ndarray | None, float]:
@@ -169,7 +170,7 @@ def _route(nctx, vert: np.ndarray, ci: float, window: Windows | None) -> tuple[n
         return None, np.inf
     if w.plan is None:
         return None, np.inf
-    return encode([w.plan])[0][0].astype(np.int64), float(w.fuel_kg)
+    return encode([w.plan])[0][0].astype(np.int64), float(w.fuel_kg + w.avoid_kg)
 
 
 def descend(ctx: SimContext, ci: float, lat: np.ndarray, vert: np.ndarray, cost: float, *,
