@@ -209,6 +209,15 @@ def idle_fuel_flow(P, h, p, tas, temp):
 
 
 @register_jitable(_nrt=False)
+def lift_ok(P, mass, p, mach):
+    """Is the clean lift coefficient at Mach (load factor 1) at most the BADA 4
+    buffet-onset CL_max(M)? (The scalar test :func:`min_mach_by_lift` scans.)"""
+    c_l = 2.0 * mass * _G / (p * _GAMMA * mach * mach * P[S])
+    return c_l <= (P[BF0] + P[BF0 + 1] * mach + P[BF0 + 2] * mach * mach + P[BF0 + 3] * mach ** 3
+                   + P[BF0 + 4] * mach ** 4)
+
+
+@register_jitable(_nrt=False)
 def min_mach_by_lift(P, mass, p):
     """Smallest Mach whose clean-configuration lift coefficient stays below the
     BADA 4 buffet-onset CL_max(M) polynomial (load factor 1); 1.0 if none."""

@@ -48,6 +48,15 @@ def drag_pair(b, P, w1, w2, h, p, tas, temp):
 
 
 @register_jitable(_nrt=False)
+def lift_ok(b, P, mass, p, mach):
+    """The backend's lift limit (buffet onset) at load factor 1: BADA 4 has one;
+    Poll-Schumann and OpenAP do not (always True)."""
+    if b == BADA4:
+        return _b4.lift_ok(P, mass, p, mach)
+    return True
+
+
+@register_jitable(_nrt=False)
 def thrust(b, P, rating, h, p, tas, temp):
     if b == PS:
         return _ps.thrust(P, rating, h, p, tas, temp)

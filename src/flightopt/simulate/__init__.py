@@ -219,7 +219,8 @@ def _batch(b, P, w4, adm, grid, lat, vert, cf, ic, cn, out, buf, dbuf, record):
     plans (``record``: the trajectory of a single plan into buf/dbuf)."""
     for k in prange(lat.shape[0]):
         res = np.zeros(L.N_RESULT)
-        CF.fly(b, P, w4, adm, grid, lat[k], vert[k], cf, ic, cn, res, buf, dbuf, record)
+        tries = np.zeros(ic[L.IC_NCHANGE] + 2, dtype=np.int64)      # the CFP's scratch
+        CF.fly(b, P, w4, adm, grid, lat[k], vert[k], cf, ic, cn, res, buf, dbuf, record, tries)
         out[k, :] = res
     return out
 

@@ -25,12 +25,13 @@ Corrections, by where the first violation happens (``R_STAGE``):
 * **step climb** (MCMB thrust cannot hold the step-climb rate): the section's
   altitude one level (1,000 ft) lower;
 * **climb**: a climb Mach above MMO - 0.01 is set to it; a climb that cannot
-  go on at some altitude ends at the highest level below it (the first
+  go on at some altitude (thrust, the lift limit, the maximum altitude) ends
+  at the highest level below it (the first
   section lowered, earlier than the TOC node if it was late);
 * **final cruise** (at the EOC and after): the final Mach as a cruise section's
   (the last section's altitude lowered when no Mach is valid there);
 * **descent**: a descent Mach above MMO - 0.01 is set to it; a descent that
-  cannot keep 100 ft/min at idle gets 10 kt more CAS (then 0.01 more Mach);
+  cannot keep 100 ft/min at idle (or meets the lift limit) gets 10 kt more CAS (then 0.01 more Mach);
   a speed change at the TOD that cannot be flown moves the descent Mach 0.005
   towards the final Mach; a TOD before the EOC lowers the last section.
 
@@ -80,6 +81,7 @@ from flightopt.simulate.layout import (
     WHY_CANNOT_CLIMB,
     WHY_CANNOT_DESCEND,
     WHY_CLIMB_MARGIN,
+    WHY_LIFT_LIMIT,
     WHY_SPEED_LIMIT,
     WHY_UNSTABLE_SPEED,
     WHY_TOC_LATE,
@@ -92,6 +94,7 @@ from flightopt.weather.interp import interp_point
 #: corrections tried per plan before it is left invalid (each one a new flight of the plan)
 MAX_CORRECTIONS = 64
 SPEED_STEP = 5            # Mach / 1000 per speed-change correction
+SECTION_TRIES = 4         # Mach-only corrections of a section before it comes down a level
 CAS_STEP = 10             # kt per descent-CAS correction
 
 
@@ -152,9 +155,17 @@ def _towards(vert, g, goal, step):
 
 
 @njit(cache=True, error_model='numpy', fastmath=FAST, _nrt=False)
-def _section(b, P, w4, cf, vert, K, k, gm, res, lat, lon):
+def _section(b, P, w4, cf, vert, K, k, gm, res, lat, lon, tries):
     """Section k's altitude and the Mach gene gm (the section's, or the final
-    Mach) replaced by the nearest valid pair at the violation's point."""
+    Mach) replaced by the nearest valid pair at the violation's point. After
+    ``SECTION_TRIES`` Mach-only corrections of the same section (the valid
+    Machs at different points of a section near the envelope's edge can be
+    disjoint), the section comes down one level: the loop always ends."""
+    g = k if gm == v_mach(K, k) else K
+    tries[g] += 1
+    if tries[g] > SECTION_TRIES:
+        tries[g] = 0
+        return _lower(vert, K, k, vert[v_alt(K, k)] - 1, cf)
     alt_ft = vert[v_alt(K, k)] * 1000.0
     mach = vert[gm] / 1000.0
     m, t = res[R_FAIL_M], res[R_FAIL_T]
@@ -174,7 +185,7 @@ def _section(b, P, w4, cf, vert, K, k, gm, res, lat, lon):
 
 
 @njit(cache=True, error_model='numpy', fastmath=FAST, _nrt=False)
-def correct(b, P, w4, cf, K, vert, res, cum, plat, plon, azd, aza):
+def correct(b, P, w4, cf, K, vert, res, cum, plat, plon, azd, aza, tries):
     """Correct ``vert`` in place for the violation recorded in ``res``; False
     when it is not an envelope violation or nothing is left to correct."""
     code = int(res[R_REASON])
@@ -185,7 +196,7 @@ def correct(b, P, w4, cf, K, vert, res, cum, plat, plon, azd, aza):
         if code == WHY_SPEED_LIMIT and _cap(vert, V_CLIMB_MACH, min(lim, int(math.floor(cf[CLIMB_MACH_HI] * 1000.0
                                                                                          + 1e-6)))):
             return True
-        if code == WHY_SPEED_LIMIT or code == WHY_CANNOT_CLIMB:
+        if code == WHY_SPEED_LIMIT or code == WHY_CANNOT_CLIMB or code == WHY_LIFT_LIMIT or code == WHY_ABOVE_MAX_ALT:
             top = min(int(math.floor(res[R_FAIL_H] / FT / 1000.0 + 1e-6)), vert[v_alt(K, 0)] - 1)
             return _lower(vert, K, 0, top, cf)
         return False
@@ -204,7 +215,7 @@ def correct(b, P, w4, cf, K, vert, res, cum, plat, plon, azd, aza):
         gd, gc = v_descent_mach(K), v_descent_cas(K)
         if code == WHY_SPEED_LIMIT:
             return _cap(vert, gd, min(lim, int(math.floor(cf[DESC_MACH_HI] * 1000.0 + 1e-6))))
-        if code == WHY_CANNOT_DESCEND:
+        if code == WHY_CANNOT_DESCEND or code == WHY_LIFT_LIMIT:
             hi_cas = int(math.floor(cf[DESC_CAS_HI] + 1e-6))
             if vert[gc] < hi_cas:
                 vert[gc] = min(vert[gc] + CAS_STEP, hi_cas)
@@ -221,29 +232,29 @@ def correct(b, P, w4, cf, K, vert, res, cum, plat, plon, azd, aza):
     if stage == ST_FINAL and (code == WHY_CANNOT_CLIMB or code == WHY_CANNOT_DESCEND):     # the EOC's speed change
         return _towards(vert, v_final_mach(K), vert[v_mach(K, K - 1)], SPEED_STEP)
     if not (code == WHY_SPEED_LIMIT or code == WHY_CLIMB_MARGIN or code == WHY_UNSTABLE_SPEED
-            or code == WHY_ABOVE_MAX_ALT):
+            or code == WHY_ABOVE_MAX_ALT or code == WHY_LIFT_LIMIT):
         return False            # a cruise failure that is not an envelope violation
     lat, lon, trk, kk, f = position(res[R_WHERE], cum, plat, plon, azd, aza)
     if stage == ST_FINAL:
-        return _section(b, P, w4, cf, vert, K, K - 1, v_final_mach(K), res, lat, lon)
-    return _section(b, P, w4, cf, vert, K, sec, v_mach(K, sec), res, lat, lon)
+        return _section(b, P, w4, cf, vert, K, K - 1, v_final_mach(K), res, lat, lon, tries)
+    return _section(b, P, w4, cf, vert, K, sec, v_mach(K, sec), res, lat, lon, tries)
 
 
 @njit(cache=True, error_model='numpy', fastmath=FAST, _nrt=False)
-def _correct_plan(b, P, w4, cf, ic, grid, offsets, vert, res):
+def _correct_plan(b, P, w4, cf, ic, grid, offsets, vert, res, tries):
     L, cum, azd, aza, nid, plat, plon = path(offsets, grid.seg_len_m, grid.az_dep, grid.az_arr, grid.lat, grid.lon,
                                              grid.node_id, ic[IC_SIDE], ic[IC_NW])
-    return correct(b, P, w4, cf, ic[IC_NCHANGE] + 1, vert, res, cum, plat, plon, azd, aza)
+    return correct(b, P, w4, cf, ic[IC_NCHANGE] + 1, vert, res, cum, plat, plon, azd, aza, tries)
 
 
 @njit(cache=True, error_model='numpy', fastmath=FAST, inline='always')
-def fly(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
+def fly(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record, tries):
     """Simulate one plan under the context's policy: as given (NCFP), or with
     the CFP's corrections written into ``vert`` (then ``res`` is the flight of
-    the corrected plan)."""
+    the corrected plan). ``tries``: int64 scratch of at least K + 1 zeros."""
     for it in range(MAX_CORRECTIONS + 1):
         E.run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record)
         if cf[POLICY] < 0.5 or res[R_VALID] > 0.5 or it == MAX_CORRECTIONS:
             return
-        if not _correct_plan(b, P, w4, cf, ic, grid, offsets, vert, res):
+        if not _correct_plan(b, P, w4, cf, ic, grid, offsets, vert, res, tries):
             return

@@ -62,6 +62,7 @@ class Reason(IntEnum):
     UNSTABLE_SPEED = 11
     ABOVE_MAX_ALT = 12
     AIRSPACE = 13
+    LIFT_LIMIT = 14
 
     @property
     def text(self) -> str:
@@ -84,6 +85,7 @@ _TEXT = {
     Reason.UNSTABLE_SPEED: 'speed below the minimum-drag speed (unstable)',
     Reason.ABOVE_MAX_ALT: 'above the maximum operating altitude',
     Reason.AIRSPACE: 'enters a closed airspace area',
+    Reason.LIFT_LIMIT: "above the wing's lift limit (buffet onset, load factor 1)",
 }
 #: {code: text}, the same table as a plain dict (kept for callers that index by int)
 REASONS = {int(r): r.text for r in Reason}
@@ -111,3 +113,4 @@ WHY_CANNOT_DESCEND = int(Reason.CANNOT_DESCEND)
 WHY_UNSTABLE_SPEED = int(Reason.UNSTABLE_SPEED)
 WHY_ABOVE_MAX_ALT = int(Reason.ABOVE_MAX_ALT)
 WHY_AIRSPACE = int(Reason.AIRSPACE)
+WHY_LIFT_LIMIT = int(Reason.LIFT_LIMIT)

@@ -82,7 +82,8 @@ def _main(inp: str, out: str) -> None:
     buf = np.zeros((1, L.N_COLS))
     t = time.perf_counter()
     for k in range(lat.shape[0]):
-        CF.fly(b, P, w4, adm, grid, lat[k], vert[k].copy(), cf, ic, cn, res, buf, buf, False)
+        CF.fly(b, P, w4, adm, grid, lat[k], vert[k].copy(), cf, ic, cn, res, buf, buf, False,
+               np.zeros(ic[L.IC_NCHANGE] + 2, dtype=np.int64))
         raw[k] = res
     np.savez(out, raw=raw, s_per_plan=(time.perf_counter() - t) / max(lat.shape[0], 1))
 

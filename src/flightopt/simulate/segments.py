@@ -16,7 +16,7 @@ from numba import njit
 
 from flightopt import atmosphere as isa
 from flightopt.aircraft import kernels as ak
-from flightopt.aircraft.base import MARGIN_LOAD_FACTOR, MMO_MARGIN
+from flightopt.aircraft.base import MARGIN_LOAD_FACTOR
 from flightopt.plan import V_CLIMB_CAS, V_CLIMB_MACH, v_alt
 from flightopt.simulate.layout import (
     ACCEL_ROC,
@@ -32,7 +32,6 @@ from flightopt.simulate.layout import (
     LEVEL0_FT,
     M0,
     MAX_DS,
-    MMO,
     PH_ACCEL,
     PH_CLIMB,
     PH_CRUISE,
@@ -45,7 +44,6 @@ from flightopt.simulate.layout import (
     WHY_CANNOT_DESCEND,
     WHY_CROSSWIND,
     WHY_OUTSIDE_FORECAST,
-    WHY_SPEED_LIMIT,
 )
 from flightopt.simulate.steps import (
     FAST,
@@ -56,6 +54,7 @@ from flightopt.simulate.steps import (
     as_flag,
     as_int,
     ground_speed,
+    lift_code,
     limits_code,
     margin_code,
     position,
@@ -128,8 +127,11 @@ def climb_to_toc(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, vert, buf, n
             if T != T:
                 return m, t, s, h, nrec, WHY_OUTSIDE_FORECAST
             tas, mach, dvdh = schedule(mode, climb_cas, climb_mach, h, dh, p, T)
-            if mach > cf[MMO] - MMO_MARGIN + 1e-9:
-                return m, t, s, h, nrec, WHY_SPEED_LIMIT
+            code = limits_code(cf, hm, p, mach)         # every step: speed and altitude limits, lift limit
+            if code == 0:
+                code = lift_code(b, P, m, p, mach)
+            if code:
+                return m, t, s, h, nrec, code
             F = ak.thrust(b, P, 0, hm, p, tas, T)
             D = ak.drag(b, P, m, hm, p, tas, T, 1.0)
             rate = (F - D) * tas / (m * G * (1.0 + tas * dvdh / G))
@@ -158,12 +160,12 @@ def cruise_to(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, end_s,
     load factors 1 and 1.2, fuel flow, ground speed), so the flight from a
     waypoint on depends only on the time and mass there.
 
-    Envelope (``check``: 0 none, 1 the climb margin at every step start, 2 also
-    the section-start checks): the speed and altitude limits are constant along
-    a level, constant-Mach section and are checked once; speed stability is
-    checked at the section's first point (the minimum-drag Mach only falls as
-    the mass falls); the climb margin, which depends on the temperature met,
-    at the start of every step.
+    Envelope (``check``: 0 none, 1 the checks at every step start, 2 also the
+    section-start checks): the speed and altitude limits are constant along a
+    level, constant-Mach section (Mach, pressure and so CAS are) and are
+    checked once; speed stability (above the minimum-drag speed) and the climb
+    margin, which depend on the mass and, through the temperature (thrust,
+    Reynolds number), on the air met, at the start of every step.
 
     ``cache`` (rows s, m, t; or a 0-row array): the state at the start of every
     step is stored there, for :func:`cruise_from_cache`; the row count is
@@ -179,16 +181,16 @@ def cruise_to(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, end_s,
         if code:
             return m, t, s, nrec, code, gs1, ff1
     nc = 0
-    first = check >= 2
     while True:
         T, U, V, lat, lon, trk = weather_at(w4, adm, s, h, p, t, cum, plat, plon, azd, aza, nid, level)
         if T != T:
             return m, t, s, nc if cache.shape[0] > 0 else nrec, 9, gs1, ff1
         tas = isa.mach_to_tas(mach, T)
         d1, d12 = ak.drag_pair(b, P, m, MARGIN_LOAD_FACTOR * m, h, p, tas, T)
-        if first:
-            first = False
+        if check >= 1:
             code = stability_code(b, P, m, h, p, tas, T, mach, d1)
+            if code == 0:
+                code = lift_code(b, P, m, p, mach)
             if code:
                 return m, t, s, nc if cache.shape[0] > 0 else nrec, code, gs1, ff1
         ff = ak.fuel_flow(b, P, d1, h, p, tas, T)
@@ -365,8 +367,11 @@ def descent_back(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, s, t, m, h_c
             if T != T:
                 return s, t, m, nd, WHY_OUTSIDE_FORECAST
             tas, mach, dvdh = schedule(mode, desc_cas, desc_mach, h, dh, p, T)
-            if mach > cf[MMO] - MMO_MARGIN + 1e-9:
-                return s, t, m, nd, WHY_SPEED_LIMIT
+            code = limits_code(cf, hm, p, mach)         # every step: speed and altitude limits, lift limit
+            if code == 0:
+                code = lift_code(b, P, m, p, mach)
+            if code:
+                return s, t, m, nd, code
             F = ak.thrust(b, P, 2, hm, p, tas, T)
             D = ak.drag(b, P, m, hm, p, tas, T, 1.0)
             rate = (F - D) * tas / (m * G * (1.0 + tas * dvdh / G))    # forward dh/dt, < 0

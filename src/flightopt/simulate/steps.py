@@ -44,6 +44,7 @@ from flightopt.simulate.layout import (
     WHY_CANNOT_DESCEND,
     WHY_CLIMB_MARGIN,
     WHY_CROSSWIND,
+    WHY_LIFT_LIMIT,
     WHY_OUTSIDE_FORECAST,
     WHY_SPEED_LIMIT,
     WHY_UNSTABLE_SPEED,
@@ -190,6 +191,14 @@ def limits_code(cf, h, p, mach):
 
 
 @njit(cache=True, error_model='numpy', fastmath=FAST, _nrt=False)
+def lift_code(b, P, m, p, mach):
+    """The backend's lift limit (buffet onset; only BADA 4 has one)."""
+    if not ak.lift_ok(b, P, m, p, mach):
+        return WHY_LIFT_LIMIT
+    return 0
+
+
+@njit(cache=True, error_model='numpy', fastmath=FAST, _nrt=False)
 def margin_code(b, P, m, h, p, tas, T, d12=-1.0):
     """The 300 ft/min climb margin with MCRZ thrust at load factor 1.2 (``d12``:
     the drag at load factor 1.2 if already known)."""
@@ -214,6 +223,9 @@ def envelope_code(b, P, cf, m, h, p, tas, T, mach, d1=-1.0):
     """0 if (m, h, Mach) at (p, T) is inside the envelope, else a reason code
     (``d1``: the drag at load factor 1 if already known)."""
     code = limits_code(cf, h, p, mach)
+    if code:
+        return code
+    code = lift_code(b, P, m, p, mach)
     if code:
         return code
     code = margin_code(b, P, m, h, p, tas, T, -1.0)     # the default given: one compiled version
