@@ -32,10 +32,11 @@ check: $(TSTAMP)
 	@out=$$($(BIN)/python $(STRUCTURE) src flightopt); if [ -n "$$out" ]; then echo "$$out"; exit 1; fi
 	$(BIN)/ruff check src tests fuzz
 
-# the kernels are compiled once into numba's cache first (a build step), so the test workers load them
+# the kernels are compiled once into numba's cache first (a build step: the golden commands, then the rest of
+# flightopt._warm), so the test workers load them; on a fresh cache that run is the golden test's compiled run
 test: check
-	$(BIN)/python -m flightopt._warm
-	$(BIN)/python -m pytest -q -n 2 --dist loadfile
+	$(BIN)/python tests/golden_outputs.py first-run $$(mktemp -d)
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile --durations=15
 
 # the developer loop: everything but the end-to-end runs of whole commands (marker `slow`)
 test-fast: check

@@ -68,9 +68,36 @@ def run_all(base: Path) -> dict:
     return result
 
 
+FIRST_RUN = Path(__file__).resolve().parent / ".golden-first-run.json"
+
+
+def first_run(base: Path) -> dict:
+    """``make test``'s build step: the golden commands run in this process
+    against the package's own numba cache, then the rest of
+    :mod:`flightopt._warm`, so the test workers load every kernel. When the
+    cache was empty (a fresh clone, or sources changed since it was filled),
+    the kernels were compiled by this very run: its digests are then the
+    golden test's "compiled" run (written to FIRST_RUN with the sources'
+    hash), and the test only has to add the "cached" run."""
+    from flightopt import _kernel_cache, _warm
+
+    _kernel_cache.refresh()
+    compiled = not any(_kernel_cache.ROOT.rglob("__pycache__/*.nbi"))
+    res = run_all(base)
+    _warm.main()
+    out = {"sources": _kernel_cache.sources_hash(), "compiled": compiled, "digests": res}
+    FIRST_RUN.write_text(json.dumps(out, sort_keys=True) + "\n")
+    return out
+
+
 if __name__ == "__main__":
+    if len(sys.argv) == 3 and sys.argv[1] == "first-run":
+        r = first_run(Path(sys.argv[2]))
+        print(f"golden commands run ({'kernels compiled' if r['compiled'] else 'kernels loaded from the cache'}), "
+              f"kernels warm: {FIRST_RUN.name}")
+        sys.exit(0)
     if len(sys.argv) != 3 or sys.argv[1] not in ("capture", "digest"):
-        sys.exit("usage: python tests/golden_outputs.py capture|digest DIR")
+        sys.exit("usage: python tests/golden_outputs.py capture|digest|first-run DIR")
     res = run_all(Path(sys.argv[2]))
     if sys.argv[1] == "digest":
         print(json.dumps(res))
