@@ -277,6 +277,17 @@ def test_cli_experiment_reference_small(tmp_path):
     assert r.exit_code == 0, r.output
     md = (out / "reference_experiment.md").read_text()
     assert "| 30 |" in md and (out / "runs.jsonl").read_text().count("\n") == 2
+    # the published operators with the CFP (Table 4.6 as published): another journal, the optimiser's runs again
+    out2 = tmp_path / "p"
+    r = CliRunner().invoke(cli, ["experiment", "reference", "--cis", "30", "--runs", "1", "--generations", "10",
+                                 "--operators", "published", "--policy", "cfp", "--out", str(out2)])
+    assert r.exit_code == 0, r.output
+    assert "published operators, cfp" in (out2 / "reference_experiment.md").read_text()
+    import csv
+
+    with open(out2 / "reference_experiment.csv") as fh:
+        row = next(csv.DictReader(fh))
+    assert (row["operators"], row["policy"]) == ("published", "cfp") and float(row["best_tc_kg"]) > 0
 
 
 def _synthetic_track(length_nm, cruise_ft=28000):

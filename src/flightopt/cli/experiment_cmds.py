@@ -100,8 +100,13 @@ def experiment_rta(scenario_name, variants, runs, generations, operators, out_di
               help="Optimiser runs (seeds 1..N) per CI.")
 @click.option("--generations", type=click.IntRange(1, 100_000), default=None,
               help="GA generations (default: 300 for the reference, 500 for the optimum).")
+@click.option("--operators", type=click.Choice(["tuned", "published"]), default="tuned", show_default=True,
+              help="The optimiser's operator set (METHOD.md section 10; the reference plan is always the tuned "
+                   "speed-only GA).")
+@click.option("--policy", type=click.Choice(["ncfp", "cfp"]), default="ncfp", show_default=True,
+              help="The optimiser's envelope policy: ncfp = penalty, cfp = corrected plans.")
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Output folder.")
-def experiment_reference(track_file, scenario_name, cis, runs, generations, out_dir):
+def experiment_reference(track_file, scenario_name, cis, runs, generations, operators, policy, out_dir):
     """The thesis' Table 4.6: per CI [kg/min] the best reference plan (best of
     5 speed-only runs) and the best and worst of RUNS optimiser runs, with
     their total-cost reductions [%]. Writes reference_experiment.csv and .md;
@@ -109,13 +114,15 @@ def experiment_reference(track_file, scenario_name, cis, runs, generations, out_
     command again.
 
     Example: flightopt experiment reference --cis 0,10,30,50,100,999 --runs 10 --out exp/
+
+    Example: flightopt experiment reference --operators published --policy cfp --cis 30 --runs 3 --out exp/
     """
     from flightopt.workflows.experiments import parse_cis
     from flightopt.workflows.reference import reference_experiment
 
     ci_list = parse_cis(cis)
     rows = reference_experiment(track_file, load(scenario_name), ci_list, runs, generations, out_dir=out_dir,
-                                progress=rich_progress())
+                                operators=operators, policy=policy, progress=rich_progress())
     t = Table(title="reference experiment")
     for col in ("CI", "reference TC", "best TC", "worst TC", "best red. %", "worst red. %"):
         t.add_column(col, justify="right")

@@ -160,10 +160,13 @@ def reference_plan(sc, route: tracks.ReferenceRoute, ci: float, seed: int = 1, r
     return Reference(route, ctx, plan, result, costs, time.perf_counter() - t0, evals)
 
 
-def optimum(sc, ci: float, seed: int = 1, generations: int | None = None, progress=None):
-    """The optimiser's plan on the scenario's routing grid: (context, GAResult, SimResult)."""
+def optimum(sc, ci: float, seed: int = 1, generations: int | None = None, progress=None, *,
+            operators: str = "tuned", policy: str = "ncfp"):
+    """The optimiser's plan on the scenario's routing grid (the GA with
+    ``operators`` and ``policy``): (context, GAResult, SimResult)."""
     ctx = simulate.context(sc)
-    st = ga.GASettings(**({"generations": generations} if generations is not None else {}))
+    st = ga.GASettings(operators=operators, policy=policy,
+                       **({"generations": generations} if generations is not None else {}))
     res = ga.run(ctx, ci, st, seed=seed, progress=progress)
     if not res.best_valid:
         raise FlightoptError("the optimiser found no valid plan")

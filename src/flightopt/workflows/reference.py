@@ -159,11 +159,12 @@ def compare(track_file: str, settings: ReferenceSettings = ReferenceSettings(), 
 
 
 def reference_experiment(track_file: str | None, scenario: Scenario | None, cis: list[float], runs: int = 10,
-                         generations: int | None = None, *, out_dir: str,
-                         progress: ProgressFactory = no_progress) -> list[dict]:
+                         generations: int | None = None, *, out_dir: str, operators: str = "tuned",
+                         policy: str = "ncfp", progress: ProgressFactory = no_progress) -> list[dict]:
     """The thesis' Table 4.6: per CI the best reference plan and the best and
-    worst of ``runs`` optimiser runs with their total-cost reductions [%].
-    Writes reference_experiment.csv and .md; returns the rows."""
+    worst of ``runs`` optimiser runs (the GA with ``operators`` and
+    ``policy``) with their total-cost reductions [%]. Writes
+    reference_experiment.csv and .md; returns the rows."""
     from flightopt import checkpoint as ckpt
     from flightopt import tracks
     from flightopt.optimize import reference as R
@@ -175,7 +176,8 @@ def reference_experiment(track_file: str | None, scenario: Scenario | None, cis:
     sc, _ = R.track_scenario(tr, i0, i1, scenario)
     os.makedirs(out_dir, exist_ok=True)
     journal = ckpt.Journal(out_dir, ckpt.fingerprint(kind="experiment reference", track=os.path.basename(track_file),
-                                                     scenario=sc.model_dump(mode="json"), generations=generations))
+                                                     scenario=sc.model_dump(mode="json"), generations=generations,
+                                                     operators=operators, policy=policy))
     rows = []
     with progress("count", len(cis) * (1 + runs), description="experiment") as update:
         for ci in cis:
@@ -190,7 +192,8 @@ def reference_experiment(track_file: str | None, scenario: Scenario | None, cis:
             for seed in range(1, runs + 1):
                 o = journal.get(f"opt|{ci:g}|{seed}")
                 if o is None:
-                    _, res, opt = R.optimum(sc, ci, seed=seed, generations=generations)
+                    _, res, opt = R.optimum(sc, ci, seed=seed, generations=generations, operators=operators,
+                                            policy=policy)
                     o = {"total_cost_kg": opt.total_cost_kg}
                     journal.add(f"opt|{ci:g}|{seed}", o)
                 tcs.append(o["total_cost_kg"])
@@ -198,9 +201,11 @@ def reference_experiment(track_file: str | None, scenario: Scenario | None, cis:
             rows.append({"ci": ci, "reference_tc_kg": round(ref_tc, 1), "best_tc_kg": round(min(tcs), 1),
                          "worst_tc_kg": round(max(tcs), 1),
                          "best_reduction_pct": round(R.reduction_pct(ref_tc, min(tcs)), 3),
-                         "worst_reduction_pct": round(R.reduction_pct(ref_tc, max(tcs)), 3), "runs": runs})
+                         "worst_reduction_pct": round(R.reduction_pct(ref_tc, max(tcs)), 3), "runs": runs,
+                         "operators": operators, "policy": policy})
     write_csv(os.path.join(out_dir, "reference_experiment.csv"), rows)
-    md = [f"# Reference experiment: {os.path.basename(track_file)}, scenario {scenario.name}", "",
+    md = [f"# Reference experiment: {os.path.basename(track_file)}, scenario {scenario.name}, "
+          f"{operators} operators, {policy}", "",
           "| CI | reference TC (kg) | best optimum TC (kg) | worst optimum TC (kg) | best reduction % | "
           "worst reduction % |", "| ---: | ---: | ---: | ---: | ---: | ---: |"]
     md += [f"| {r['ci']:g} | {r['reference_tc_kg']:,.0f} | {r['best_tc_kg']:,.0f} | {r['worst_tc_kg']:,.0f} | "
