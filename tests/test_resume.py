@@ -130,7 +130,8 @@ def test_max_wall_s_stops_with_the_best_so_far(tmp_path):
 def test_killed_before_the_first_checkpoint_resumes_from_the_start(tmp_path):
     """A run killed before it wrote any checkpoint is resumed from run.json's options to the same result; a
     finished run has nothing to resume."""
-    args = ["optimize", "--scenario", "demo", "--generations", 20, "--seed", 4, "--checkpoint-every", 10]
+    args = ["optimize", "--scenario", "demo", "--generations", 20, "--seed", 4, "--checkpoint-every", 10,
+            "--no-polish"]          # the GA phase is the subject (test_optimize_killed_in_its_local_search: the rest)
     full, cut = tmp_path / "full", tmp_path / "cut"
     assert run(*args, "--out", full).exit_code == 0
     assert run(*args, "--out", cut).exit_code == 0
