@@ -17,7 +17,7 @@ from test_dp import TOL_KG, _scenario, all_laterals, brute_force, vplan
 from test_dp import jet_grib as jet_grib  # noqa: F401  (the fixture)
 
 from flightopt import airspace, simulate
-from flightopt.errors import AirspaceError, PlanError
+from flightopt.errors import AirspaceError
 from flightopt.optimize import dp
 from flightopt.optimize import operators as op
 from flightopt.plan import FlightPlan, LateralPlan, encode
@@ -266,13 +266,6 @@ def test_dp_with_an_avoid_area_equals_brute_force(tmp_path, jet_grib, nw):
             assert w.fuel_kg + w.avoid_kg <= obj[inw].min() + 1.0
 
 
-def test_dp_refuses_areas_it_cannot_model_exactly(tmp_path, jet_grib):
-    sc = _scenario(tmp_path, str(jet_grib), 1)
-    ctx = simulate.context(with_areas(sc, tmp_path, box("b", -16.6, 49.8, -15.4, 50.25, lower_fl=300)))
-    with pytest.raises(PlanError, match="depends on level or time"):
-        dp.solve(ctx, vplan([33000, 35000], [0.84, 0.85]), ci=30.0)
-
-
 def test_ga_optimum_avoids_a_closure_and_overflies_a_band(tmp_path, jet_grib):
     from flightopt.optimize import ga
 
@@ -420,15 +413,3 @@ def test_compiled_band_check_equals_the_reference():
         total, first = _band_total(a, s, t, h, *band, *tw)
         assert total == pytest.approx(sum(r[0] for r in ref), rel=1e-12, abs=1e-9)
         assert first == min(r[1] for r in ref) or (np.isinf(first) and all(np.isinf(r[1]) for r in ref))
-
-
-@pytest.mark.parametrize("cmd", [["optimize", "--certify"], ["optimize", "--hybrid"], ["rta", "--certify"]])
-def test_dp_options_with_areas_it_cannot_model_are_refused_before_the_search(tmp_path, cmd):
-    import time
-
-    p = write(tmp_path, fc(box("band", -40, 48, -25, 58, lower_fl=330, upper_fl=370)))
-    t = time.perf_counter()
-    r = subprocess.run([sys.executable, "-m", "flightopt", *cmd, "--scenario", "demo", "--airspace", p,
-                        "--out", str(tmp_path / "o")], capture_output=True, text=True)
-    assert r.returncode == 2 and "depends on level or time" in r.stderr, r.stderr
-    assert time.perf_counter() - t < 15.0 and not (tmp_path / "o" / "summary.json").exists()

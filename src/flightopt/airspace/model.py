@@ -22,6 +22,7 @@ is the set of fractions of the segment inside the area. From it:
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -61,6 +62,27 @@ class Airspace:
     def dynamic(self) -> np.ndarray:
         """Indices of the areas checked on the trajectory (level band or active period)."""
         return np.array([k for k, a in enumerate(self.areas) if not a.static], dtype=np.int64)
+
+    def relaxed(self) -> "Airspace":
+        """This airspace without its areas with a level band or an active
+        period: every plan valid here is valid here too, at no more cost
+        (the lower-bound problem of the routing-grid DP)."""
+        keep = [a for a, ar in enumerate(self.areas) if ar.static]
+        return dataclasses.replace(self, areas=tuple(self.areas[a] for a in keep), inside=self.inside[keep],
+                                   pieces=tuple(self.pieces[a] for a in keep))
+
+    def restricted(self) -> "Airspace":
+        """This airspace with every area made to apply at every level and
+        always: a plan valid there is valid here, at no less cost there (the
+        upper-bound problem of the routing-grid DP)."""
+        whole = {"lower_m": -math.inf, "upper_m": math.inf, "t_from": -math.inf, "t_to": math.inf,
+                 "lower_fl": None, "upper_fl": None, "active_from": None, "active_to": None}
+        areas = tuple(ar if ar.static else dataclasses.replace(ar, **whole) for ar in self.areas)
+        blocked = self.blocked.copy()
+        for a, ar in enumerate(areas):
+            if ar.kind == "closed":
+                blocked |= self.inside[a] > 0
+        return dataclasses.replace(self, areas=areas, blocked=blocked)
 
     def edge_ok(self) -> np.ndarray:
         """(n, 2 side + 1, 2 nw + 1) uint8: the segment exists and is not blocked."""

@@ -32,7 +32,7 @@ import numpy as np
 
 from flightopt.errors import FlightoptError, PlanError
 from flightopt.objective import total_cost
-from flightopt.optimize import dp
+from flightopt.optimize import dp, dp_bounds
 from flightopt.optimize.dp_labels import label_search
 from flightopt.optimize.dp_paths import (
     ERRORS,
@@ -161,12 +161,19 @@ class Certificate:
     stats: dict = field(default_factory=dict)
     wall_s: float = 0.0
     aborted: bool = False              # the label limit stopped the search
+    lower_bound_kg: float | None = None    # under level-band / timed areas: the relaxed search's proven bound
+
+    @property
+    def bound_kg(self) -> float | None:
+        """The proven lower bound over the space, or None."""
+        return self.lower_bound_kg if self.lower_bound_kg is not None else self.best_kg if self.certified else None
 
     def summary(self, grid, incumbent_kg: float | None = None, incumbent_in_space: bool | None = None) -> dict:
-        lb = self.best_kg if self.certified else None
+        lb = self.bound_kg
+        gap = None if lb is None or self.lat is None else max(0.0, (self.best_kg - lb) / self.best_kg * 100.0)
         d = {"lower_bound_kg": None if lb is None else round(lb, 3),
              "best_kg": None if self.lat is None else round(self.best_kg, 3),
-             "gap_pct": 0.0 if self.certified else None, "certified": self.certified,
+             "gap_pct": None if gap is None else round(gap, 5), "certified": self.certified,
              "not_certified_because": self.reasons, "space": self.space.describe(grid),
              "excluded_manoeuvres": self.stats.get("excluded_manoeuvres", 0),
              "labels": self.stats.get("labels", 0), "wall_s": round(self.wall_s, 3), "stats": self.stats}
@@ -176,7 +183,7 @@ class Certificate:
             d["proven"] = ("no plan of the space costs less than lower_bound_kg; the space holds the optimiser's "
                            "plan, so the plan returned is within gap_pct of the space's optimum"
                            if self.certified and incumbent_in_space else
-                           "no plan of the space costs less than lower_bound_kg" if self.certified else "nothing")
+                           "no plan of the space costs less than lower_bound_kg" if lb is not None else "nothing")
         return d
 
 
@@ -243,7 +250,7 @@ def _search(ctx: SimContext, ci: float, space: Space, max_labels: int) -> _Front
     cf[LY.CI] = float(ci)
     kind, sec_of, sec_end = dp._node_tables(ctx)
     g = ctx.grid
-    edge_ok = dp.edge_table(ctx, "certify")
+    edge_ok = dp.edge_table(ctx)
     arrays = space.arrays()
     lab, n_lab, fin, n_fin, fpath, st = label_search(
         ac.backend_id, ac.params, ctx.w4, ctx.adm_args, ctx.grid_args, edge_ok, kind, sec_of, sec_end, *arrays, cf,
@@ -259,9 +266,35 @@ def _search(ctx: SimContext, ci: float, space: Space, max_labels: int) -> _Front
     return _Front(ctx, cf, arrays, lab, fin, int(n_fin), fpath, sec_end, K, stats, reasons, bool(st[S_ABORTED]))
 
 
-def solve(ctx: SimContext, ci: float, space: Space, max_labels: int = MAX_LABELS) -> Certificate:
+def solve(ctx: SimContext, ci: float, space: Space, max_labels: int = MAX_LABELS, candidates=()) -> Certificate:
     """The optimum over ``space`` at cost index ``ci`` (see the module doc);
-    the best plan re-simulated and checked against the search's numbers."""
+    the best plan re-simulated and checked against the search's numbers.
+    Under areas with a level band or an active period: the best valid plan
+    of the relaxed search, the restricted search and ``candidates`` (encoded
+    (lat row, vert row) plans of the space, e.g. the optimiser's answer),
+    with the relaxed optimum as ``lower_bound_kg``
+    (:mod:`flightopt.optimize.dp_bounds`)."""
+    pair = dp_bounds.split(ctx)
+    if pair is None:
+        return _solve(ctx, ci, space, max_labels)
+    t0 = time.perf_counter()
+    lo, hi = (_solve(c, ci, space, max_labels) for c in pair)
+    rows = [None if c.lat is None else (c.lat, c.vert) for c in (lo, hi)] + _in(space, candidates)
+    k, best, _ = dp_bounds.fly(ctx, rows, ci)
+    lower = lo.best_kg if lo.certified else None
+    out = Certificate(space, float(ci), aborted=lo.aborted, lower_bound_kg=lower,
+                      stats={**lo.stats, "labels": lo.stats.get("labels", 0) + hi.stats.get("labels", 0),
+                             "relaxed": lo.stats, "restricted": hi.stats})
+    if k is not None:
+        (out.lat, out.vert), out.best_kg = rows[k], best
+    out.certified = dp_bounds.meets(lower, best)
+    out.reasons = [] if out.certified else list(lo.reasons) + [dp_bounds.gap_reason(ctx, lower, best)]
+    out.wall_s = time.perf_counter() - t0
+    return out
+
+
+def _solve(ctx: SimContext, ci: float, space: Space, max_labels: int) -> Certificate:
+    """:func:`solve` under areas that apply at every level and always."""
     t0 = time.perf_counter()
     f = _search(ctx, ci, space, max_labels)
     out = Certificate(space, float(ci))
@@ -311,7 +344,14 @@ class WindowBound:
                 "gap_pct": None if self.gap_pct is None else round(self.gap_pct, 5), "certified": self.certified}
 
 
-def solve_windows(ctx: SimContext, space: Space, windows, max_labels: int = MAX_LABELS) -> tuple[list, dict, list]:
+def _in(space: Space, candidates) -> list:
+    """The candidate (lat row, vert row) plans that belong to ``space``."""
+    return [(np.asarray(la, dtype=np.int64), np.asarray(ve, dtype=np.int64)) for la, ve in candidates
+            if space.contains(np.asarray(ve, dtype=np.int64))]
+
+
+def solve_windows(ctx: SimContext, space: Space, windows, max_labels: int = MAX_LABELS,
+                  candidates=()) -> tuple[list, dict, list]:
     """Minimum fuel per arrival window (``windows``: a Windows) over
     ``space`` from one label search: per window a :class:`WindowBound`, the
     search's statistics and the reasons nothing is certified (empty when
@@ -319,7 +359,29 @@ def solve_windows(ctx: SimContext, space: Space, windows, max_labels: int = MAX_
     space, one no later and burning no more fuel, so the least fuel arriving
     by the window's end bounds every plan inside the window; a plan inside
     the window can be pruned by one arriving before it, so the best kept
-    inside is an upper bound only."""
+    inside is an upper bound only.
+    Under areas with a level band or an active period: the bounds of the
+    relaxed search, the best valid plan of the relaxed search, the
+    restricted one and ``candidates`` as in :func:`solve`
+    (:mod:`flightopt.optimize.dp_bounds`)."""
+    pair = dp_bounds.split(ctx)
+    if pair is None:
+        return _solve_windows(ctx, space, windows, max_labels)
+    (blo, slo, rlo), (bhi, shi, _) = (_solve_windows(c, space, windows, max_labels) for c in pair)
+    out = []
+    for q, (a, b) in enumerate(zip(blo, bhi)):
+        rows = [None if w.lat is None else (w.lat, w.vert) for w in (a, b)] + _in(space, candidates)
+        k, best, r = dp_bounds.fly(ctx, rows, 0.0, window=windows.one(q))
+        if k is None:
+            out.append(WindowBound(a.lo_s, a.hi_s, a.lower_bound_kg, None, None, None, a.certified))
+        else:
+            out.append(WindowBound(a.lo_s, a.hi_s, a.lower_bound_kg, best, *rows[k], a.certified,
+                                   float(r["time_s"])))
+    return out, {**slo, "labels": slo["labels"] + shi["labels"], "restricted": shi}, rlo
+
+
+def _solve_windows(ctx: SimContext, space: Space, windows, max_labels: int) -> tuple[list, dict, list]:
+    """:func:`solve_windows` under areas that apply at every level and always."""
     f = _search(ctx, 0.0, space, max_labels)
     out = []
     ok = not f.reasons
@@ -370,15 +432,17 @@ def _plan_of(lab, fin, fpath, gi, side, K, sec_end, climbs, states, finals, desc
 LADDER = ({"alt_levels": 1}, {"alt_levels": 0})   # optimize --certify: the default space, then levels fixed
 
 
-def solve_ladder(ctx: SimContext, ci: float, row: np.ndarray, max_labels: int = MAX_LABELS) -> tuple:
+def solve_ladder(ctx: SimContext, ci: float, row: np.ndarray, max_labels: int = MAX_LABELS,
+                 lat: np.ndarray | None = None) -> tuple:
     """``optimize --certify``: the certificate of the largest space of
     :data:`LADDER` around the encoded vertical row whose search finishes
     within the label limit: (Certificate, its space, the attempts that
-    stopped at the limit as summary dicts)."""
+    stopped at the limit as summary dicts). ``lat``: the answer's route (a
+    candidate under areas with a level band or an active period)."""
     stopped = []
     for kw in LADDER:
         space = default_space(ctx, row, **kw)
-        c = solve(ctx, ci, space, max_labels=max_labels)
+        c = solve(ctx, ci, space, max_labels=max_labels, candidates=() if lat is None else [(lat, row)])
         if not c.aborted or kw is LADDER[-1]:
             return c, space, stopped
         stopped.append({"space": space.describe(ctx.grid), "not_certified_because": c.reasons,

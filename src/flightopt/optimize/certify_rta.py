@@ -21,7 +21,6 @@ from typing import TYPE_CHECKING, Callable
 import numpy as np
 
 from flightopt.optimize import certify
-from flightopt.optimize.windows import Windows
 
 if TYPE_CHECKING:
     from flightopt.optimize.rta import RTAResult
@@ -53,9 +52,10 @@ def certify_windows(ctx: SimContext, res: RTAResult, *, max_labels: int = certif
             tk = time.perf_counter()
             vert = res.ts_vert[k].astype(np.int64)
             space = certify.default_space(ctx, vert)
-            one = Windows(W.lo[k:k + 1], W.hi[k:k + 1], W.lo_closed[k:k + 1], W.hi_closed[k:k + 1])
+            one = W.one(int(k))
             try:
-                (b,), stats, reasons = certify.solve_windows(ctx, space, one, max_labels=max_labels)
+                (b,), stats, reasons = certify.solve_windows(ctx, space, one, max_labels=max_labels,
+                                                                candidates=[(res.ts_lat[k], vert)])
             except KeyboardInterrupt:          # Ctrl-C: the windows certified so far are kept
                 interrupted = True
         if b is None:

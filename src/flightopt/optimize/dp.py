@@ -38,7 +38,9 @@ level and always are not expanded; areas to avoid at a cost (every level,
 always) add their cost to the labels as a third criterion (a label is pruned
 only by one no worse in time, mass and that cost) and to the objective
 (total cost, or fuel in the windows objective). Areas with a level band or an
-active period are refused (:func:`check_airspace`).
+active period are bracketed by a relaxed and a restricted search
+(:mod:`flightopt.optimize.dp_bounds`): a lower bound and a valid plan, equal
+when the relaxed optimum respects them.
 
 RTA windows: labels are also bucketed by the time at the node
 (``bucket_s``): pruning only happens within a bucket, so later (and heavier
@@ -88,6 +90,7 @@ from flightopt.optimize.dp_paths import (
     S_PRUNED,
     S_SPILL_FAILS,
 )
+from flightopt.optimize import dp_bounds
 from flightopt.optimize.dp_labels import label_search, time_to_go
 from flightopt.plan import (
     V_CLIMB_CAS,
@@ -121,6 +124,7 @@ class WindowOptimum:
     time_s: float
     certified: bool
     avoid_kg: float = 0.0                 # the avoid areas' cost [kg] (the window's objective: fuel + this)
+    lower_bound_kg: float | None = None   # under level-band / timed areas: the relaxed search's proven bound
 
 
 @dataclass
@@ -136,6 +140,7 @@ class DPResult:
     windows: list = field(default_factory=list)     # WindowOptimum per window (windows objective)
     stats: dict = field(default_factory=dict)
     wall_s: float = 0.0
+    lower_bound_kg: float | None = None   # under level-band / timed areas: the relaxed search's proven bound
 
     def summary(self) -> dict:
         d = {"objective": "total cost" if self.ci is not None else "minimum fuel per arrival window",
@@ -144,11 +149,15 @@ class DPResult:
         if self.ci is not None:
             d.update(fuel_kg=round(self.fuel_kg, 3), time_s=round(self.time_s, 3),
                      total_cost_kg=round(self.total_cost_kg, 3))
+            if self.lower_bound_kg is not None:
+                d["lower_bound_kg"] = round(self.lower_bound_kg, 3)
         else:
             d["windows"] = [{"lo_s": w.lo_s, "hi_s": w.hi_s, "filled": w.plan is not None,
                              "fuel_kg": round(w.fuel_kg, 3) if w.plan is not None else None,
                              "time_s": round(w.time_s, 3) if w.plan is not None else None,
-                             "certified": w.certified} for w in self.windows]
+                             "certified": w.certified,
+                             **({} if w.lower_bound_kg is None else {"lower_bound_kg": round(w.lower_bound_kg, 3)})}
+                            for w in self.windows]
         return d
 
 
@@ -220,42 +229,84 @@ def _offsets(lab, fin, fpath, g, side):
     return [c - side for c in head[::-1] + tail]
 
 
-def edge_table(ctx: SimContext, what: str = "dp") -> np.ndarray:
+def edge_table(ctx: SimContext) -> np.ndarray:
     """(n, 2 side + 1, 2 nw + 1) float: the segments the label search may
     expand (>= 0: the cost [kg] of the avoid areas the segment passes, a
     third criterion of the labels' dominance) and those it may not (-1: not
     in the grid, or through an area closed at every level and always;
     docs/constraints.md). Areas with a level band or an active period depend
-    on the flown profile and are not modelled in the labels: refused rather
-    than ignored, so that a DP result and its certificate stay exact."""
+    on the flown profile: the callers search their relaxed and restricted
+    problems instead (:mod:`flightopt.optimize.dp_bounds`)."""
     sp = ctx.airspace
     if sp is None:
         return np.where(np.isfinite(ctx.grid.seg_len_m), 0.0, -1.0)
-    check_airspace(ctx, what)
+    if sp.dynamic.size:
+        raise FlightoptError("dp: internal error: a label search with areas depending on level or time")
     return sp.edge_costs()
 
 
-def check_airspace(ctx: SimContext, what: str = "dp") -> None:
-    """PlanError unless every airspace area of ``ctx`` applies at every level
-    and always (closed, or avoid at a cost: what the label search models
-    exactly): ``what`` names the option, so a run asking for the DP is
-    refused before any work."""
-    sp = ctx.airspace
-    other = [] if sp is None else [a for a in sp.areas if not a.static]
-    if other:
-        raise PlanError(f"{what}: airspace area {other[0].label()} depends on level or time; the DP handles areas "
-                        f"that apply at every level and always only (use optimize / rta without it)")
+def _rows(plan: FlightPlan | None):
+    """The encoded (lat row, vert row) of a plan, or None."""
+    if plan is None:
+        return None
+    la, ve = encode([plan])
+    return la[0], ve[0]
 
 
 def solve(ctx: SimContext, vertical: VerticalPlan, *, ci: float | None = None, windows: Windows | None = None,
-          bucket_s: float | None = None,
-          cap: int = 0, finish_depth: int = FINISH_DEPTH) -> DPResult:
+          bucket_s: float | None = None, cap: int = 0, finish_depth: int = FINISH_DEPTH) -> DPResult:
     """The optimal lateral plan for ``vertical``: minimum total cost at ``ci``
     (default: the scenario's), or with ``windows`` (``rta.Windows``) the
     minimum-fuel plan per arrival window. ``bucket_s``: time bucket of the
     windows objective [s] (default a quarter of the narrowest window); ``cap``:
     at most this many labels per node (0: no cap; a capped result is not
-    certified). The returned plans' numbers are the simulator's."""
+    certified). The returned plans' numbers are the simulator's. Under areas
+    with a level band or an active period: the better valid plan of the
+    relaxed and the restricted search, certified when it meets the relaxed
+    search's bound (:mod:`flightopt.optimize.dp_bounds`)."""
+    kw = {"ci": ci, "windows": windows, "bucket_s": bucket_s, "cap": cap, "finish_depth": finish_depth}
+    pair = dp_bounds.split(ctx)
+    if pair is None:
+        return _solve(ctx, vertical, **kw)
+    t0 = time.perf_counter()
+    lo, hi = (_solve(c, vertical, **kw) for c in pair)
+    stats = {"relaxed": lo.stats, "restricted": hi.stats}
+    if windows is None:
+        k, best, r = dp_bounds.fly(ctx, [_rows(lo.plan), _rows(hi.plan)], lo.ci)
+        lower = lo.total_cost_kg if lo.certified else None
+        ok = dp_bounds.meets(lower, best)
+        res = DPResult(vertical, lo.ci, None, float("nan"), float("nan"), float("nan"), ok,
+                       ([] if ok else list(lo.reasons) + [dp_bounds.gap_reason(ctx, lower, best)]), [], stats,
+                       lower_bound_kg=lower)
+        if k is not None:
+            res.plan = (lo.plan, hi.plan)[k]
+            res.fuel_kg, res.time_s, res.total_cost_kg = float(r["fuel_kg"]), float(r["time_s"]), best
+    else:
+        res = DPResult(vertical, None, None, float("nan"), float("nan"), float("nan"), lo.certified,
+                       list(lo.reasons), [], stats)
+        for q, (lw, hw) in enumerate(zip(lo.windows, hi.windows)):
+            k, best, r = dp_bounds.fly(ctx, [_rows(lw.plan), _rows(hw.plan)], 0.0, window=windows.one(q))
+            lower = lw.fuel_kg + lw.avoid_kg if lw.certified else None
+            w = WindowOptimum(lw.lo_s, lw.hi_s, None, float("nan"), float("nan"), dp_bounds.meets(lower, best),
+                              lower_bound_kg=lower)
+            if k is not None:
+                w.plan = (lw.plan, hw.plan)[k]
+                w.fuel_kg, w.time_s, w.avoid_kg = float(r["fuel_kg"]), float(r["time_s"]), float(r["airspace_kg"])
+            res.windows.append(w)
+        gaps = sum(w.plan is not None and not w.certified for w in res.windows)
+        if gaps:
+            res.reasons.append(f"{gaps} window(s) not certified: the window's optimum without the areas with a "
+                               f"level band or an active period ({dp_bounds.dynamic_names(ctx)}) does not respect "
+                               f"them (each window's lower_bound_kg bounds it)")
+        stats["windows_certified"] = sum(w.certified for w in res.windows)
+        stats["windows_filled"] = sum(w.plan is not None for w in res.windows)
+    res.wall_s = time.perf_counter() - t0
+    return res
+
+
+def _solve(ctx: SimContext, vertical: VerticalPlan, *, ci: float | None, windows: Windows | None,
+           bucket_s: float | None, cap: int, finish_depth: int) -> DPResult:
+    """:func:`solve` under areas that apply at every level and always."""
     from flightopt import simulate
 
     t_start = time.perf_counter()

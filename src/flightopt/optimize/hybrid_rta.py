@@ -22,12 +22,10 @@ def window_routes(ctx: SimContext, res: RTAResult, bucket_s: float | None = None
     (windows whose plan the DP does not support are left out)."""
     from flightopt.errors import PlanError
     from flightopt.optimize import dp
-    from flightopt.optimize.windows import Windows
-
     W = res.windows
     out = {}
     for k in np.flatnonzero(res.filled):
-        one = Windows(W.lo[k:k + 1], W.hi[k:k + 1], W.lo_closed[k:k + 1], W.hi_closed[k:k + 1])
+        one = W.one(int(k))
         try:
             out[int(k)] = dp.solve(ctx, res.plan(k).vertical, windows=one, bucket_s=bucket_s).windows[0]
         except PlanError:

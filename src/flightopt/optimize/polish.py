@@ -328,8 +328,6 @@ def polish_windows(ctx: SimContext, res, *, deadline: float | None = None, on_wi
     the window (the cheap neighbour tier, then the DP's route for the
     window). Returns {windows_improved, fuel_saved_kg, evaluations,
     interrupted}."""
-    from flightopt.optimize.windows import Windows
-
     W = res.windows
     out = {"windows_improved": 0, "fuel_saved_kg": 0.0, "evaluations": 0, "interrupted": False}
     t0 = time.perf_counter()
@@ -337,7 +335,7 @@ def polish_windows(ctx: SimContext, res, *, deadline: float | None = None, on_wi
         if deadline is not None and time.perf_counter() > deadline:
             out["interrupted"] = True
             break
-        one = Windows(W.lo[k:k + 1], W.hi[k:k + 1], W.lo_closed[k:k + 1], W.hi_closed[k:k + 1])
+        one = W.one(int(k))
         p = descend(ctx, 0.0, res.ts_lat[k], res.ts_vert[k], float(res.ts_fuel[k]), deadline=deadline,
                     window=one, wide_tier=False)
         out["evaluations"] += p.evaluations

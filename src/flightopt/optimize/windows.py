@@ -45,6 +45,10 @@ class Windows:
             raise FlightoptError("every window needs start < end")
         return cls(lo=a[:, 0], hi=a[:, 1], lo_closed=np.ones(len(a), bool), hi_closed=np.ones(len(a), bool))
 
+    def one(self, k: int) -> "Windows":
+        """Window ``k`` alone."""
+        return Windows(self.lo[k:k + 1], self.hi[k:k + 1], self.lo_closed[k:k + 1], self.hi_closed[k:k + 1])
+
     def index(self, ft: np.ndarray) -> np.ndarray:
         """Window of each flight time (-1 when in none; the first match if windows overlap)."""
         ft = np.asarray(ft, dtype=float)[:, None]

@@ -136,7 +136,8 @@ def _full(sc, ctx, vertical, lateral, s: DPSettings, ci: float, out_dir: str) ->
     head = {"scenario": sc.name, "aircraft": ctx.aircraft.type, "backend": ctx.aircraft.backend,
             "backend_version": ctx.aircraft.backend_version, "method": "dp --full"}
     if not s.rta:
-        c = certify.solve(ctx, ci, space)
+        c = certify.solve(ctx, ci, space, candidates=[] if lateral is None else
+                          [(encode([FlightPlan(lateral, vertical)])[0][0], row)])
         given = sim.simulate(FlightPlan(lateral, vertical), ctx, ci=ci) if lateral is not None else None
         inc = given.total_cost_kg if given is not None and given.valid else None
         cert = c.summary(ctx.grid, incumbent_kg=inc, incumbent_in_space=True if inc is not None else None)

@@ -132,8 +132,8 @@ def _certified_run(ctx, ci: float, g) -> dict:
     from flightopt.optimize import certify, polish
 
     pol = polish.polish(ctx, ci, g.best_lat, g.best_vert, g.best_cost)
-    c = certify.solve(ctx, ci, certify.default_space(ctx, pol.vert))
-    lb = c.best_kg if c.certified else None
+    c = certify.solve(ctx, ci, certify.default_space(ctx, pol.vert), candidates=[(pol.lat, pol.vert)])
+    lb = c.bound_kg
     out = {"default_tc_kg": pol.cost, "polish_wall_s": pol.wall_s, "lower_bound_kg": lb,
            "not_certified_because": "; ".join(c.reasons), "certify_wall_s": c.wall_s, "certify_labels":
            c.stats.get("labels", 0), "ga_vs_bound_pct": None, "default_vs_bound_pct": None}

@@ -143,10 +143,6 @@ def _optimize(sc, s: OptimizeSettings, ctx, deadline, out_dir, progress, painter
     from flightopt import simulate as sim
 
     ci = sc.cost.ci if s.ci is None else s.ci
-    if s.certify or s.hybrid:           # refused before the search, not after it
-        from flightopt.optimize.dp import check_airspace
-
-        check_airspace(ctx, "--certify" if s.certify else "--hybrid")
     res, pol = _search(ctx, ci, s, deadline, progress, out_dir)
     cert = None
     if s.certify and not res.interrupted and res.best_valid:
@@ -154,7 +150,7 @@ def _optimize(sc, s: OptimizeSettings, ctx, deadline, out_dir, progress, painter
 
         incumbent, row = res.best_cost, res.best_vert.copy()
         with progress("certify", 1, best=incumbent, valid=1.0) as update:
-            c, space, stopped = certify.solve_ladder(ctx, ci, row)
+            c, space, stopped = certify.solve_ladder(ctx, ci, row, lat=res.best_lat)
             update(completed=1, best=c.best_kg, valid=1.0)
         cert = c.summary(ctx.grid, incumbent_kg=incumbent, incumbent_in_space=space.contains(row))
         cert["larger_spaces_stopped"] = stopped

@@ -110,10 +110,6 @@ def rta_options(scenario: Scenario, settings: RTARunSettings = RTARunSettings(),
         if sc.weather.member is None:   # the windows are planned in the first member (ECMWF's control: 0)
             sc = sc.derive(weather=sc.weather.model_copy(update={"member": members[0]}))
     ctx = sim.context(sc, weather=weather)
-    if s.certify or s.hybrid:           # refused before any search, not after it
-        from flightopt.optimize.dp import check_airspace
-
-        check_airspace(ctx, "--certify" if s.certify else "--hybrid")
     t0 = sc.start.time_s
     n_win = s.windows or sc.rta.windows
     width = s.window_s or sc.rta.window_s
