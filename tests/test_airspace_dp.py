@@ -128,7 +128,7 @@ def test_certificate_brackets_exhaustive_enumeration(tmp_path, jet_grib, case): 
 
 
 def test_commands_take_banded_areas_and_report_the_bound(small, tmp_path):  # noqa: F811
-    """dp --full and optimize --hybrid under a band at the plan's levels: they run (they were refused), the plan
+    """dp --full, optimize --hybrid and rta --hybrid under a band at the plan's levels: they run (they were refused), the plan
     respects the band and the certificate states the relaxed bound and the gap."""
     import json
 
@@ -149,3 +149,7 @@ def test_commands_take_banded_areas_and_report_the_bound(small, tmp_path):  # no
     assert r.exit_code == 0, r.output
     s = json.loads((tmp_path / "h" / "summary.json").read_text())
     assert s["valid"]
+    r = _cli("rta", "--scenario", p, "--hybrid", "--windows", 3, "--window-s", 120, "--generations", 20, "--population", 20,
+             "--airspace", areas, "--out", tmp_path / "r")
+    assert r.exit_code == 0, r.output
+    assert json.loads((tmp_path / "r" / "summary.json").read_text())["filled"] >= 1
