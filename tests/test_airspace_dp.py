@@ -94,10 +94,11 @@ def test_dp_windows_bracket_the_brute_force_optimum(tmp_path, jet_grib):  # noqa
             assert w.fuel_kg + w.avoid_kg <= best + TOL_KG
 
 
-@pytest.mark.parametrize("case", ["band overflown", "band at the levels"])
-def test_certificate_brackets_exhaustive_enumeration(tmp_path, jet_grib, case):  # noqa: F811
+def test_certificate_brackets_exhaustive_enumeration(tmp_path, jet_grib):  # noqa: F811
+    """The band at the plan's levels (binding; where it does not bind, certify and dp take the same path, tested
+    above with dp)."""
     sc = _scenario(tmp_path, str(jet_grib), 1, cn="4", eoc=5)
-    props, binds = _props(case, 0.0)
+    props, _ = _props("band at the levels", 0.0)
     ctx = simulate.context(with_areas(sc, tmp_path, box("x", *AREA, **props)))
     free = certify.solve(simulate.context(sc), 30.0, SPACE)
     lat = all_laterals(ctx.grid).astype(np.int64)
@@ -111,10 +112,7 @@ def test_certificate_brackets_exhaustive_enumeration(tmp_path, jet_grib, case): 
     rr = simulate.simulate_many(c.lat[None, :], c.vert[None, :], ctx.with_policy("ncfp"), ci=30.0)
     assert rr["valid"][0] and float(rr["total_cost_kg"][0]) == c.best_kg >= best - 1e-9
     assert s["lower_bound_kg"] == round(free.best_kg, 3)
-    if binds:
-        assert not c.certified and s["gap_pct"] > 0.0 and c.best_kg <= best + TOL_KG
-    else:
-        assert c.certified and s["gap_pct"] == 0.0 and c.best_kg == free.best_kg
+    assert not c.certified and s["gap_pct"] > 0.0 and c.best_kg <= best + TOL_KG
     # windows: the relaxed bound per window never exceeds the best valid plan arriving inside it
     W = Windows.contiguous(float(np.median(r["time_s"][r["valid"]])), 5, 60.0)
     bounds, _, _ = certify.solve_windows(ctx, SPACE, W)
@@ -128,7 +126,7 @@ def test_certificate_brackets_exhaustive_enumeration(tmp_path, jet_grib, case): 
 
 
 def test_commands_take_banded_areas_and_report_the_bound(small, tmp_path):  # noqa: F811
-    """dp --full, optimize --hybrid and rta --hybrid under a band at the plan's levels: they run (they were refused), the plan
+    """dp --full and rta --hybrid (optimize --hybrid takes the same dp.solve) under a band at the plan's levels: they run (they were refused), the plan
     respects the band and the certificate states the relaxed bound and the gap."""
     import json
 
@@ -144,11 +142,6 @@ def test_commands_take_banded_areas_and_report_the_bound(small, tmp_path):  # no
     c = json.loads((out / "summary.json").read_text())["certificate"]
     assert c["lower_bound_kg"] <= c["best_kg"] and c["gap_pct"] >= 0.0
     assert c["certified"] == (c["gap_pct"] == 0.0)
-    r = _cli("optimize", "--scenario", p, "--hybrid", "--generations", 6, "--population", 10, "--airspace", areas,
-             "--no-closure-cost", "--out", tmp_path / "h")
-    assert r.exit_code == 0, r.output
-    s = json.loads((tmp_path / "h" / "summary.json").read_text())
-    assert s["valid"]
     r = _cli("rta", "--scenario", p, "--hybrid", "--windows", 3, "--window-s", 120, "--generations", 20, "--population", 20,
              "--airspace", areas, "--out", tmp_path / "r")
     assert r.exit_code == 0, r.output

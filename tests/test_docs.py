@@ -33,6 +33,10 @@ def test_python_api_example_runs(tmp_path, monkeypatch):
     assert blocks
     code = "\n".join(blocks)
     # the worked example with fewer generations, in a temporary folder
-    code = code.replace("generations=300", "generations=20").replace("generations=500", "generations=20")
+    # (and without the local search, which plan_flight's own tests cover: from 20 generations it runs for seconds)
+    code = (code.replace("generations=300", "generations=20")
+            .replace("seed=1, generations=500)", "seed=1, generations=20, polish=False)")
+            .replace("generations=500", "generations=20"))
+    assert "polish=False" in code
     monkeypatch.chdir(tmp_path)
     exec(compile(code, "python-api.md", "exec"), {"__name__": "__doc_example__"})
