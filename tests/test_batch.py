@@ -145,12 +145,13 @@ def test_a_flight_outside_its_forecast_is_an_error_row(tmp_path):
 
 def test_a_changed_flight_is_planned_again_never_reused(tmp_path):
     """#24 class 1: a finished flight is reused only while its inputs are the
-    same (row, mode, seed, template, generations, forecast files, version)."""
+    same (row, mode, seed, template, generations, search settings, forecast files, version)."""
+    gens = {"workers": 1, "generations": 5, "search": {"polish": False}}
     src = batch.synthetic_flights(str(tmp_path / "f.csv"), 3, bad=0)
     out = str(tmp_path / "out")
-    first = batch.run(src, out, workers=1, generations=5)
+    first = batch.run(src, out, **gens)
     assert first["planned"] == 3 and first["changed"] == 0
-    again = batch.run(src, out, workers=1, generations=5)
+    again = batch.run(src, out, **gens)
     assert again["planned"] == 0 and again["skipped"] == 3          # nothing changed: nothing recomputed
     lines = Path(src).read_text().splitlines()
     cols = lines[0].split(",")
@@ -158,13 +159,24 @@ def test_a_changed_flight_is_planned_again_never_reused(tmp_path):
     row[cols.index("destination")] = "LIRF" if row[cols.index("destination")] != "LIRF" else "LEMD"
     lines[2] = ",".join(row)
     Path(src).write_text("\n".join(lines) + "\n")
-    edited = batch.run(src, out, workers=1, generations=5)
+    edited = batch.run(src, out, **gens)
     assert edited["planned"] == 1 and edited["changed"] == 1         # the edited row only
     by_id = {r["id"]: r for r in batch.load_results(out)}
     assert len({r["fingerprint"] for r in by_id.values()}) == 3
-    reseeded = batch.run(src, out, workers=1, generations=5, seed=2)
+    reseeded = batch.run(src, out, **gens, seed=2)
     assert reseeded["planned"] == 3 and reseeded["changed"] == 3     # another seed: every flight again
     assert all(r["seed"] == 2 for r in batch.load_results(out))
+    # the local search (optimize's default, and batch's): every flight again, never worse than its GA answer
+    ga_only = {r["id"]: r["total_cost_kg"] for r in batch.load_results(out)}
+    polished = batch.run(src, out, workers=1, generations=5, seed=2)
+    assert polished["planned"] == 3 and polished["changed"] == 3
+    assert all(r["total_cost_kg"] <= ga_only[r["id"]] + 1e-9 for r in batch.load_results(out))
+    assert any(r["total_cost_kg"] < ga_only[r["id"]] - 1.0 for r in batch.load_results(out))
+    # the method as published, with its CFP: other settings, every flight again
+    published = batch.run(src, out, workers=1, generations=5, seed=2, search={"operators": "published", "policy": "cfp"})
+    assert published["planned"] == 3 and published["ok"] == 3
+    with pytest.raises(ScenarioError, match="search settings"):
+        batch.run(src, out, workers=1, generations=5, search={"policy": "always"})
 
 
 def test_short_routes_get_levels_their_climb_can_reach():

@@ -309,3 +309,11 @@ def _member(sc, member: int | None):
     if member is None:
         return sc
     return sc.derive(weather=sc.weather.model_copy(update={"member": int(member)}))
+
+
+OPERATORS_OPTION = click.option(
+    "--operators", type=click.Choice(["tuned", "published"]), default=None,
+    help="tuned (default): today's operators; published: the method as written (METHOD.md section 10: uniform "
+         "random vertical plans, roulette proportional to 1 / total cost, single-gene mutation, lateral segments "
+         "within the grid, Chapter 5's vertical crossover for RTA; no local search). See "
+         "docs/thesis_reproduction.md.")

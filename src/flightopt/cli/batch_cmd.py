@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from flightopt.cli._helpers import FiniteFloatRange, console, load, rich_progress
+from flightopt.cli._helpers import OPERATORS_OPTION, FiniteFloatRange, console, load, rich_progress
 
 
 @click.command("batch")
@@ -34,8 +34,14 @@ from flightopt.cli._helpers import FiniteFloatRange, console, load, rich_progres
               help="Distance between cruise change points [NM].")
 @click.option("--eoc-before-nm", type=FiniteFloatRange(1, 5000), default=400.0, show_default=True,
               help="End of cruise [NM before the end].")
+@click.option("--policy", type=click.Choice(["ncfp", "cfp"]), default="ncfp", show_default=True,
+              help="Envelope violations in the GA (as optimize): ncfp = penalty; cfp = corrected plans.")
+@OPERATORS_OPTION
+@click.option("--no-polish", "no_polish", is_flag=True, default=False,
+              help="Each flight's GA answer as it is: leave out the local search that follows it by default "
+                   "(as optimize --no-polish).")
 def batch_cmd(flights_csv, out_dir, mode, workers, scheduler, tls_ca_file, tls_cert, tls_key, seed, template,
-              generations, initial_cruise_nm, change_every_nm, eoc_before_nm):
+              generations, initial_cruise_nm, change_every_nm, eoc_before_nm, policy, operators, no_polish):
     """Plan many flights on Dask: one task per row of FLIGHTS_CSV (columns id,
     aircraft, origin, destination as ICAO code or "lat,lon", departure_utc,
     mass_kg, fuel_kg, ci [kg/min], optional weather, rta0_utc, windows,
@@ -44,6 +50,9 @@ def batch_cmd(flights_csv, out_dir, mode, workers, scheduler, tls_ca_file, tls_c
     OUT/plans/ID/; a bad flight becomes an error row; rerunning with the same
     OUT skips the flights already done, so a killed batch loses at most the
     flights in flight.
+
+    Every flight is searched as `flightopt optimize` searches (the GA, then
+    the local search; --policy, --operators, --no-polish as there).
 
     Example: flightopt batch flights.csv --out batch/ --workers 2
 
@@ -62,6 +71,7 @@ def batch_cmd(flights_csv, out_dir, mode, workers, scheduler, tls_ca_file, tls_c
 
         s = batch.run(flights_csv, out_dir, mode=mode, workers=workers, scheduler=scheduler, seed=seed,
                       template=template, generations=generations, progress=progress, tls=tls,
+                      search={"policy": policy, "operators": operators or "tuned", "polish": not no_polish},
                       places={"initial_nm": initial_cruise_nm, "every_nm": change_every_nm,
                               "eoc_before_nm": eoc_before_nm})
     if s["changed"]:

@@ -10,6 +10,7 @@ from rich.table import Table
 
 from flightopt.cli._helpers import (
     FLIGHT_KEYS,
+    OPERATORS_OPTION,
     SCENARIO_HELP,
     FiniteFloatRange,
     console,
@@ -26,12 +27,6 @@ from flightopt.cli._helpers import (
 from flightopt.units import hours_minutes
 
 
-OPERATORS_OPTION = click.option(
-    "--operators", type=click.Choice(["tuned", "published"]), default=None,
-    help="tuned (default): today's operators; published: the method as written (METHOD.md section 10: uniform "
-         "random vertical plans, roulette proportional to 1 / total cost, single-gene mutation, lateral segments "
-         "within the grid, Chapter 5's vertical crossover for RTA; no local search). See "
-         "docs/thesis_reproduction.md.")
 
 
 def _areas_first(path: str | None, via=()) -> str | None:

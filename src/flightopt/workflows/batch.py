@@ -163,16 +163,22 @@ def _atomic_dir(final: str, files: dict) -> None:
     os.replace(tmp, final)
 
 
+SEARCH = {"policy": "ncfp", "operators": "tuned", "polish": True}     # what `optimize` does by default
+
+
 def plan_row(row: dict, template_name: str, mode: str, seed: int, out_dir: str, generations: int,
-                places: dict) -> dict:
+             places: dict, search: dict | None = None) -> dict:
     """One task: plan one flight, write OUT/plans/ID/, return its result row.
-    Any failure becomes an error row: the batch goes on."""
+    ``search``: the GA's policy and operators and whether the local search
+    follows it (:data:`SEARCH`, as ``optimize``). Any failure becomes an
+    error row: the batch goes on."""
     import numba
 
     from flightopt import simulate
-    from flightopt.optimize import ga, rta
+    from flightopt.optimize import ga, polish, rta
     from flightopt.scenario import load_scenario
 
+    st = {**SEARCH, **(search or {})}
     numba.set_num_threads(1)                 # one flight per worker process and core: no nested threads
     t0 = time.perf_counter()
     out = {"id": row["id"], "status": "error", "error": "", "fuel_kg": math.nan, "time_s": math.nan,
@@ -186,9 +192,14 @@ def plan_row(row: dict, template_name: str, mode: str, seed: int, out_dir: str, 
             wx.check_coverage(la, lo, np.full(la.size, p), np.full(la.size, sc.start.time_s))
         ctx = simulate.context(sc, grid=g, weather=wx)
         out["backend"] = f"{ctx.aircraft.backend} ({ctx.aircraft.backend_version})"
-        res = ga.run(ctx, sc.cost.ci, ga.GASettings(generations=generations), seed=seed)
+        gs = ga.GASettings(generations=generations, policy=st["policy"], operators=st["operators"])
+        res = ga.run(ctx, sc.cost.ci, gs, seed=seed)
         if not res.best_valid:
             raise FlightoptError("no valid plan found (mass, fuel or levels outside the aircraft's envelope?)")
+        if st["polish"] and gs.operators == "tuned":        # as optimize: the local search after the GA
+            pol = polish.polish(ctx, sc.cost.ci, res.best_lat, res.best_vert, res.best_cost)
+            if pol.cost < res.best_cost:
+                res.best_lat, res.best_vert, res.best_cost = pol.lat, pol.vert, pol.cost
         plan = res.plan()
         sim = simulate.simulate(plan, ctx, ci=sc.cost.ci)
         files = {"plan.json": plan.to_json(),
@@ -200,7 +211,8 @@ def plan_row(row: dict, template_name: str, mode: str, seed: int, out_dir: str, 
 
             ft0 = (float(to_epoch_s(row["rta0_utc"])) - sc.start.time_s) if row.get("rta0_utc") else sim.time_s
             W = rta.Windows.contiguous(ft0, int(row.get("windows") or 31), float(row.get("window_s") or 20.0))
-            r = rta.run(ctx, W, ft0, rta.RTASettings(generations=max(generations * 3 // 5, 1)), seed=seed)
+            r = rta.run(ctx, W, ft0, rta.RTASettings(generations=max(generations * 3 // 5, 1),
+                                                         operators=st["operators"]), seed=seed)
             out["windows_filled"] = int(r.filled.sum())
             files["rta_options.json"] = json.dumps(
                 [{"k": k, "flight_time_s": float(r.ts_time[k]), "fuel_kg": float(r.ts_fuel[k])}
@@ -217,18 +229,20 @@ def plan_row(row: dict, template_name: str, mode: str, seed: int, out_dir: str, 
     return out
 
 
-def flight_fingerprint(row: dict, template, mode: str, seed: int, generations: int, places: dict) -> str:
+def flight_fingerprint(row: dict, template, mode: str, seed: int, generations: int, places: dict,
+                       search: dict | None = None) -> str:
     """What determines a flight's result: its row, the template scenario, the
-    mode, seed, generations and change-point rule, the forecast files (size and
-    modification time) and flightopt's version. A finished flight is reused
-    only while this is unchanged."""
+    mode, seed, generations, search settings and change-point rule, the
+    forecast files (size and modification time) and flightopt's version. A
+    finished flight is reused only while this is unchanged."""
     from flightopt import checkpoint as ckpt
     from flightopt.scenario import _file_stamps
 
     files = [w for w in str(row.get("weather") or "").split(";") if w]
     return ckpt.fingerprint(kind="batch flight", row={k: str(v) for k, v in row.items()},
                             template=template.model_dump(mode="json"), mode=mode, seed=int(seed),
-                            generations=int(generations), places=places or {}, weather=list(zip(files, _file_stamps(files))),
+                            generations=int(generations), places=places or {}, search={**SEARCH, **(search or {})},
+                            weather=list(zip(files, _file_stamps(files))),
                             template_weather=_file_stamps(template.weather_paths()),
                             **({"airspace": _file_stamps([template.airspace_path()])} if template.airspace_path()
                                else {}))
@@ -286,11 +300,13 @@ def security(scheduler: str | None, tls: dict | None):
 
 def run(flights_csv: str, out_dir: str, *, mode: str = "optimize", workers: int = 2, scheduler: str | None = None,
         seed: int = 1, template: str = "demo", generations: int = 500, places: dict | None = None,
-        progress: Callable[[int, int, int, int], None] | None = None, tls: dict | None = None) -> dict:
+        search: dict | None = None, progress: Callable[[int, int, int, int], None] | None = None, tls: dict | None = None) -> dict:
     """Plan every flight not yet in OUT/results.parquet on a Dask cluster
     (a LocalCluster of ``workers`` processes, or the scheduler at ``scheduler``,
     over mutual TLS for a tls:// address: :func:`security`).
-    ``progress(done, failed, running, total)`` after every finished flight."""
+    ``search``: policy, operators and local search of every flight
+    (:func:`plan_row`). ``progress(done, failed, running, total)`` after
+    every finished flight."""
     from dask.distributed import Client, LocalCluster, as_completed
 
     from flightopt.scenario import load_scenario
@@ -303,7 +319,12 @@ def run(flights_csv: str, out_dir: str, *, mode: str = "optimize", workers: int 
     rows = read_flights(flights_csv)
     os.makedirs(out_dir, exist_ok=True)
     results = {r["id"]: r for r in load_results(out_dir)}
-    fps = {r["id"]: flight_fingerprint(r, tpl, mode, seed, generations, places or {}) for r in rows}
+    search = {**SEARCH, **(search or {})}
+    unknown = set(search) - set(SEARCH)
+    if unknown or search["policy"] not in ("ncfp", "cfp") or search["operators"] not in ("tuned", "published"):
+        raise ScenarioError(f"batch: search settings {search}: policy ncfp|cfp, operators tuned|published, polish "
+                            f"true|false")
+    fps = {r["id"]: flight_fingerprint(r, tpl, mode, seed, generations, places or {}, search) for r in rows}
     todo = [r for r in rows if results.get(r["id"], {}).get("fingerprint") != fps[r["id"]]]
     changed = sum(r["id"] in results for r in todo)          # done before, with other inputs: planned again
     skipped = len(rows) - len(todo)
@@ -321,7 +342,7 @@ def run(flights_csv: str, out_dir: str, *, mode: str = "optimize", workers: int 
             client = Client(cluster)
         try:
             client.run(warm)
-            futures = [client.submit(plan_row, r, template, mode, seed, out_dir, generations, places or {},
+            futures = [client.submit(plan_row, r, template, mode, seed, out_dir, generations, places or {}, search,
                                      key=f"flight-{r['id']}-{seed}", pure=False) for r in todo]
             done = failed = 0
             for fut in as_completed(futures):
