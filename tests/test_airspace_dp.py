@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from test_airspace import box, with_areas
-from test_certify import SPACE, _vertical_rows
+from test_certify import SPACE, enumerate_space
 from test_dp import TOL_KG, _scenario, all_laterals, brute_force, vplan
 from test_dp import jet_grib as jet_grib  # noqa: F401  (the fixture)
 from test_dp import small as small  # noqa: F401  (the fixture)
@@ -101,11 +101,7 @@ def test_certificate_brackets_exhaustive_enumeration(tmp_path, jet_grib):  # noq
     props, _ = _props("band at the levels", 0.0)
     ctx = simulate.context(with_areas(sc, tmp_path, box("x", *AREA, **props)))
     free = certify.solve(simulate.context(sc), 30.0, SPACE)
-    lat = all_laterals(ctx.grid).astype(np.int64)
-    rows = _vertical_rows(SPACE)
-    r = simulate.simulate_many(np.repeat(lat, rows.shape[0], axis=0), np.tile(rows, (lat.shape[0], 1)),
-                               ctx.with_policy("ncfp"), ci=30.0)
-    best = float(np.min(np.where(r["valid"], r["total_cost_kg"], np.inf)))
+    r, best = enumerate_space(ctx, SPACE)
     c = certify.solve(ctx, 30.0, SPACE)
     s = c.summary(ctx.grid)
     assert c.lower_bound_kg == free.best_kg <= best + 1e-9

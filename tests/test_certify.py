@@ -29,6 +29,15 @@ def _vertical_rows(space: certify.Space) -> np.ndarray:
     return np.array(rows, dtype=np.int64)
 
 
+def enumerate_space(ctx, space, ci: float = 30.0):
+    """Every lateral plan x every vertical plan of ``space`` simulated: (results, the best valid total cost)."""
+    lat = all_laterals(ctx.grid).astype(np.int64)
+    rows = _vertical_rows(space)
+    r = simulate.simulate_many(np.repeat(lat, rows.shape[0], axis=0), np.tile(rows, (lat.shape[0], 1)),
+                               ctx.with_policy("ncfp"), ci=ci)
+    return r, float(np.min(np.where(r["valid"], r["total_cost_kg"], np.inf)))
+
+
 @pytest.mark.parametrize("wx", ["jet", "gfs"])
 def test_certified_optimum_equals_exhaustive_enumeration(tmp_path, jet_grib, wx):  # noqa: F811
     ctx = simulate.context(_scenario(tmp_path, str(jet_grib) if wx == "jet" else "embedded", 1, cn="4", eoc=5))

@@ -15,6 +15,7 @@ from flightopt.cli._helpers import Group
 from flightopt.cli.aircraft_cmds import aircraft
 from flightopt.cli.batch_cmd import batch_cmd
 from flightopt.cli.bench_cmds import bench
+from flightopt.cli.bound_cmd import bound_cmd
 from flightopt.cli.demo_cmd import demo
 from flightopt.cli.experiment_cmds import experiment
 from flightopt.cli.optimize_cmds import dp_cmd, optimize_cmd, rta_cmd
@@ -35,7 +36,7 @@ def cli():
 
 
 for _cmd in (weather, scenario, grid_cmd, aircraft, plan, simulate_cmd, optimize_cmd, rta_cmd, dp_cmd, experiment,
-             track, reference_cmd, demo, batch_cmd, bench):
+             track, reference_cmd, demo, batch_cmd, bench, bound_cmd):
     cli.add_command(_cmd)
 
 

@@ -50,6 +50,7 @@ from flightopt.optimize.dp_paths import (
     S_ERR_NODE,
     S_ERROR,
     S_EXPANSIONS,
+    S_FALLBACKS,
     S_MARKED_FAILS,
     S_PRUNED,
     S_SPILL_EXCLUDED,
@@ -236,9 +237,12 @@ class _Front:
         return lat_row, vert_row, r
 
 
-def _search(ctx: SimContext, ci: float, space: Space, max_labels: int) -> _Front:
+def _search(ctx: SimContext, ci: float, space: Space, max_labels: int, merge: bool = False,
+            mass_bin_kg: float = 0.0) -> _Front:
     """The label search over ``space``: every (time, mass) final no other
-    plan of the space beats in both (see the module doc)."""
+    plan of the space beats in both (see the module doc); ``merge``: the
+    relaxed search of :mod:`flightopt.optimize.bound` (finals that bound,
+    not plans), merging within mass bins of ``mass_bin_kg`` (0: one bin)."""
     ctx = ctx.with_policy("ncfp")
     if ctx.cf[LY.LEVEL0_FT] < -1e8:
         raise PlanError("certify needs the ADM (a context built with use_adm=True)")
@@ -254,12 +258,13 @@ def _search(ctx: SimContext, ci: float, space: Space, max_labels: int) -> _Front
     arrays = space.arrays()
     lab, n_lab, fin, n_fin, fpath, st = label_search(
         ac.backend_id, ac.params, ctx.w4, ctx.adm_args, ctx.grid_args, edge_ok, kind, sec_of, sec_end, *arrays, cf,
-        ctx.ic, ctx.cn, 0.0, 0, dp.FINISH_DEPTH, np.zeros((g.n_seg + 1, 2 * g.side + 1)), np.inf, int(max_labels))
+        ctx.ic, ctx.cn, float(mass_bin_kg) if merge else 0.0, 0, dp.FINISH_DEPTH, np.zeros((g.n_seg + 1, 2 * g.side + 1)),
+        np.inf, int(max_labels), int(bool(merge)))
     if st[S_ERROR]:
         raise PlanError(f"certify: space not supported: {ERRORS[int(st[S_ERROR])]} (from node {int(st[S_ERR_NODE])})")
     stats = {"labels": int(n_lab), "expansions": int(st[S_EXPANSIONS]), "pruned": int(st[S_PRUNED]),
              "finals": int(n_fin), "excluded_manoeuvres": int(st[S_SPILL_EXCLUDED]), "states": int(arrays[1].shape[0]),
-             "marked_fails": int(st[S_MARKED_FAILS])}
+             "marked_fails": int(st[S_MARKED_FAILS]), "tod_fallbacks": int(st[S_FALLBACKS])}
     reasons = dp.uncertified_because(st)
     if st[S_ABORTED]:
         reasons.append(f"more than {max_labels:,} labels: the search stopped (a smaller space would finish)")

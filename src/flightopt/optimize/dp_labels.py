@@ -55,6 +55,7 @@ from flightopt.optimize.dp_paths import (
     S_PRUNED,
     S_SPILL_EXCLUDED,
     _dfs_next,
+    breaks,
     _finish_all,
     _grow,
     _set_node,
@@ -120,7 +121,7 @@ def _add(lab, n_lab, head, i, j, parent, s, t, m, flag, st, cl, fm, edge, nw):
 
 @njit(cache=True, error_model='numpy', fastmath=LY.FAST)
 def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, states, allowed, finals, descents, cf,
-                 ic, cn, bucket_s, cap, fd, rnode, deadline, max_labels):
+                 ic, cn, bucket_s, cap, fd, rnode, deadline, max_labels, merge):
     """The label search over the plans of a space: every lateral plan of the
     grid; climb laws ``climbs`` (rows: CAS kt, Mach x1000); per section k the
     (altitude / 1000 ft, Mach x1000) rows of ``states`` that ``allowed[k]``
@@ -129,7 +130,9 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
     space with one choice each. A manoeuvre at a change node that reaches the
     next section's end opens that section too when it allows one state; with
     several, such plans are left out of the space (counted). More than
-    ``max_labels`` labels (0: no limit) aborts the search."""
+    ``max_labels`` labels (0: no limit) aborts the search. ``merge`` (the
+    whole-space bound, :mod:`flightopt.optimize.bound`): every pruning group
+    becomes one optimistic label instead of its Pareto front."""
     n = ic[LY.IC_N]
     side = ic[LY.IC_SIDE]
     nw = ic[LY.IC_NW]
@@ -184,7 +187,7 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
         if i == 0:
             todo = np.zeros(1, dtype=np.int64)          # the root
         else:
-            todo = _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline, n_st, n_fm)
+            todo = _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline, n_st, n_fm, merge)
         if max_labels > 0 and n_lab > max_labels:
             stats[S_ABORTED] = 1
             break
@@ -294,6 +297,10 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
                             continue
                         spill = F_SPILL if cs == K and kd != K_EOC else 0
                         if s >= c1[d] - 1e-3:                   # reaches past this path: continue it
+                            if merge and d >= MAX_SUPER and i + d < n - 1:
+                                stats[S_SPILL_EXCLUDED] += 1    # the bound's wide space: left out, counted
+                                cur[d] += 1
+                                continue
                             if i + d >= n - 1 or d >= MAX_SUPER:
                                 stats[S_ERROR] = 1 if i + d >= n - 1 else 2
                                 stats[S_ERR_NODE] = i
@@ -308,7 +315,7 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
                             if code and cs == K and s >= c1[d] - 1e-3:
                                 stats[S_FINAL_KILLS] += 1
                         if code:
-                            if flag:
+                            if flag and breaks(code, merge):
                                 stats[S_MARKED_FAILS] += 1
                         else:
                             par = li
@@ -324,7 +331,7 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
                 fin, n_fin, fpath, n_fp = _finish_all(b, P, w4, adm, grid, edge_ok, cf, ic, lab, li, i, j0, n, side,
                                                       nw, eoc, st_alt, st_mach, st_level, finals, descents, cols,
                                                       cur, cum, plat, plon, azd, aza, nid, L, chain, buf, dbuf, res,
-                                                      fin, n_fin, fpath, n_fp, flag, stats, nr0, rec0)
+                                                      fin, n_fin, fpath, n_fp, flag, stats, nr0, rec0, merge)
                 continue
             # a plain edge: one cruise step to each successor
             hs = st_alt[st0] * FT
@@ -345,7 +352,7 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
                 if code:
                     if kd == K_FINAL:
                         stats[S_FINAL_KILLS] += 1
-                    if flag:
+                    if flag and breaks(code, merge):
                         stats[S_MARKED_FAILS] += 1
                     continue
                 lab, n_lab = _add(lab, n_lab, head, i + 1, jj, li, s, t, m, flag, st0, cl0, fm0, edge_ok, nw)
@@ -354,13 +361,16 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
 
 
 @njit(cache=True, error_model='numpy', fastmath=LY.FAST)
-def _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline, n_st, n_fm):
+def _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline, n_st, n_fm, merge):
     """The labels at stage i that survive: per node, vertical state (section
     state and final Mach) and time bucket, those no other label is
     earlier-or-equal, heavier-or-equal and no costlier in avoid areas than; at most ``cap``
     per node (the lowest cost so far) when cap > 0; none whose time plus the
     node's estimated time to go (``rnode``) is after ``deadline``. Survivors
-    that pruned a label are marked."""
+    that pruned a label are marked. With ``merge`` each group leaves one
+    label: the one of least cost so far, given the group's least mass and
+    earliest time and, as a credit in its avoid cost, that least cost (no
+    real flight: a relaxation, for lower bounds only)."""
     cnt = 0
     q = head[i]
     while q >= 0:
@@ -383,7 +393,7 @@ def _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline, n_st, 
         mm[k] = lab[ids[k], L_M]
         av[k] = lab[ids[k], L_AV]
         bk = 0
-        if bucket_s > 0.0 and bucket_s < 1e30:
+        if bucket_s > 0.0 and bucket_s < 1e30 and not merge:
             bk = int(math.floor((tt[k] - cf[LY.T0]) / bucket_s))
         vs = int(lab[ids[k], L_ST]) * (n_fm + 1) + int(lab[ids[k], L_FM]) + 1
         key[k] = (int(lab[ids[k], L_J]) * (n_st * (n_fm + 1)) + vs) * 1000003 + bk
@@ -396,6 +406,55 @@ def _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline, n_st, 
         end = start
         while end < cnt and key[o[end]] == key[o[start]]:
             end += 1
+        if merge:
+            # mass bins of bucket_s kg (0: one bin), each merged into one optimistic label (least cost so far,
+            # least mass, earliest time); a bin's label survives only if it costs less than every lighter one
+            g = np.empty(end - start, dtype=np.int64)
+            for r in range(start, end):
+                g[r - start] = o[r]
+            g = g[np.argsort(mm[g], kind='mergesort')]
+            run_c = np.inf
+            run_k = g[0]
+            a = 0
+            while a < g.size:
+                e = a + 1
+                if bucket_s > 0.0:
+                    while e < g.size and math.floor(mm[g[e]] / bucket_s) == math.floor(mm[g[a]] / bucket_s):
+                        e += 1
+                else:
+                    e = g.size
+                kb = g[a]
+                cb = np.inf
+                t_lo = np.inf
+                for r in range(a, e):
+                    k = g[r]
+                    c = total_cost(cf[LY.M0] - mm[k], tt[k] - cf[LY.T0], cf[LY.CI]) + av[k]
+                    if c < cb:
+                        cb = c
+                        kb = k
+                    t_lo = min(t_lo, tt[k])
+                m_lo = mm[g[a]]
+                if cb < run_c:
+                    run_c = cb
+                    run_k = kb
+                    lab[ids[kb], L_M] = m_lo
+                    lab[ids[kb], L_T] = t_lo
+                    lab[ids[kb], L_AV] = cb - total_cost(cf[LY.M0] - m_lo, t_lo - cf[LY.T0], cf[LY.CI])
+                    keep[kb] = True
+                    if e - a > 1:
+                        lab[ids[kb], L_FLAG] = int(lab[ids[kb], L_FLAG]) | F_MARKED
+                    for r in range(a, e):
+                        if g[r] != kb:
+                            stats[S_PRUNED] += 1
+                            lab[ids[g[r]], L_FLAG] = int(lab[ids[g[r]], L_FLAG]) | F_PRUNED
+                else:                   # a lighter bin costs no more: it bounds this one's flights
+                    for r in range(a, e):
+                        stats[S_PRUNED] += 1
+                        lab[ids[g[r]], L_FLAG] = int(lab[ids[g[r]], L_FLAG]) | F_PRUNED
+                    lab[ids[run_k], L_FLAG] = int(lab[ids[run_k], L_FLAG]) | F_MARKED
+                a = e
+            start = end
+            continue
         best = -1.0
         dom = -1
         flat = True                     # no avoid cost in the group: the (time, mass) sweep

@@ -108,10 +108,28 @@ def _path_from(lab, li, n_back, cols, depth, out):
         out[n_back + r] = cols[r]
 
 
+_FUEL, _TOD_EARLY, _TOD_LOOP, _NO_DESCENT = (int(LY.Reason.FUEL), int(LY.Reason.TOD_EARLY),
+                                             int(LY.Reason.TOD_NOT_CONVERGED), int(LY.Reason.CANNOT_DESCEND))
+
+
+@njit(cache=True)
+def breaks(code, merge):
+    """Does a marked flight's failure (reason ``code``) break the search's
+    argument? Always for the Pareto search (the pruned flight might not have
+    failed); for the merged search of :mod:`flightopt.optimize.bound` (a
+    lighter flight standing for heavier ones) only the failures a lighter
+    flight can meet where a heavier one does not: fuel, and the descent's
+    (TOD before the EOC, no convergence, cannot descend), whose dependence on
+    mass is not one-signed."""
+    if merge == 0:
+        return True
+    return code == _FUEL or code == _TOD_EARLY or code == _TOD_LOOP or code == _NO_DESCENT
+
+
 @njit(cache=True, error_model='numpy', fastmath=LY.FAST)
 def _finish_all(b, P, w4, adm, grid, edge_ok, cf, ic, lab, li, i, j0, n, side, nw, eoc, st_alt, st_mach, st_level,
                 finals, descents, cols, cur, cum, plat, plon, azd, aza, nid, L, chain, buf, dbuf, res, fin, n_fin,
-                fpath, n_fp, flag, stats, nr0, rec0):
+                fpath, n_fp, flag, stats, nr0, rec0, merge):
     """Finish label ``li`` (node i, column j0) along every path to WPT_final
     with the engine's TOD loop, for every descent (and at the EOC every final
     Mach); when the TOD lies before node i, again from the label's earlier
@@ -188,7 +206,7 @@ def _finish_all(b, P, w4, adm, grid, edge_ok, cf, ic, lab, li, i, j0, n, side, n
                         fpath[n_fp + r] = chain[r]
                     n_fp += npth
                     n_fin += 1
-                elif flag:
+                elif flag and breaks(int(res[LY.R_REASON]), merge):
                     stats[S_MARKED_FAILS] += 1
         cur[d] += 1
     return fin, n_fin, fpath, n_fp

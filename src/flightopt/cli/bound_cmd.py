@@ -1,0 +1,65 @@
+"""``flightopt bound``: the whole-space lower bound."""
+
+from __future__ import annotations
+
+import click
+
+from flightopt.cli._helpers import SCENARIO_HELP, FiniteFloatRange, console, scenario_named
+
+
+def _levels(value: str | None) -> tuple[int, int] | None:
+    if value is None:
+        return None
+    try:
+        lo, hi = (int(x) for x in value.split("-"))
+    except ValueError:
+        raise click.BadParameter(f"{value!r}: give LOW-HIGH in thousands of ft, e.g. 31-41") from None
+    if not 0 < lo <= hi <= 60:
+        raise click.BadParameter(f"{value!r}: need 0 < LOW <= HIGH <= 60 (thousands of ft)")
+    return lo, hi
+
+
+@click.command("bound")
+@click.option("--scenario", "scenario_name", required=True, help=SCENARIO_HELP)
+@click.option("--plan", "plan_path", default=None, type=click.Path(dir_okay=False),
+              help="A plan (e.g. optimize's plan.json) to compare: its total cost and the gap to the bound.")
+@click.option("--ci", type=FiniteFloatRange(0, 999), default=None,
+              help="Cost index [kg/min] (default: the scenario's).")
+@click.option("--mach-step", type=click.IntRange(1, 50), default=10, show_default=True,
+              help="Cruise and final Mach grid [thousandths of Mach].")
+@click.option("--speed-step", type=click.IntRange(1, 100), default=40, show_default=True,
+              help="Climb and descent grid: CAS [kt] and Mach [thousandths] alike.")
+@click.option("--levels", default=None,
+              help="Cruise levels LOW-HIGH [thousands of ft], e.g. 31-41 (default: the template's range).")
+@click.option("--max-labels", type=click.IntRange(1000, 200_000_000), default=20_000_000, show_default=True,
+              help="The search stops past this many labels (then nothing is proven).")
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Output folder.")
+def bound_cmd(scenario_name, plan_path, ci, mach_step, speed_step, levels, max_labels, out_dir):
+    """A proven lower bound on the total cost [kg] of every plan of a wide
+    space: every route of the grid x every cruise level of the template in
+    every section (altitudes never decreasing) x cruise and final Machs every
+    MACH-STEP thousandths x climb laws and descents every SPEED-STEP (kt,
+    thousandths), by a relaxed label search (docs/optimality.md): one
+    optimistic label per node, column and state instead of a Pareto front.
+    With --plan, the gap of that plan to the bound. Writes OUT/bound.json.
+    Needs a forecast of one time.
+
+    Example: flightopt bound --scenario demo --plan opt/plan.json --out bound/
+    """
+    from flightopt.workflows.bound import BoundSettings, whole_space_bound
+
+    sc = scenario_named(scenario_name)
+    with console.status("relaxed label search over the wide space"):
+        d = whole_space_bound(sc, plan_path, BoundSettings(ci=ci, mach_step=mach_step, speed_step=speed_step,
+                                                           levels=_levels(levels), max_labels=max_labels),
+                              out_dir=out_dir)
+    vp = d["space"]["vertical_plans"]
+    if d["proven"]:
+        console.print(f"lower bound {d['lower_bound_kg']:,.3f} kg over {vp:.3e} vertical plans x every route "
+                      f"({d['labels']:,} labels, {d['wall_s']:.1f} s)")
+    else:
+        console.print(f"not proven: {'; '.join(d['not_proven_because'])}")
+    if d.get("gap_pct") is not None:
+        console.print(f"plan {d['plan']}: {d['plan_total_cost_kg']:,.3f} kg, within {d['gap_pct']:.4f} % of the bound"
+                      f"{'' if d['plan_in_space'] else ' (the plan itself lies off the grid)'}")
+    console.print(f"wrote {out_dir}/bound.json")

@@ -1,0 +1,125 @@
+"""The whole-space lower bound (flightopt.optimize.bound): below the exhaustive
+optimum of a small space and below every sampled plan of a wide one; the
+mass monotonicity it rests on, checked on the simulator; what it refuses."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+from test_certify import SPACE, _vertical_rows, enumerate_space
+from test_dp import _scenario, all_laterals
+from test_dp import jet_grib as jet_grib  # noqa: F401  (the fixture)
+
+from flightopt import simulate
+from flightopt.errors import PlanError
+from flightopt.optimize import bound
+from flightopt.plan import V_CLIMB_CAS, V_CLIMB_MACH, v_alt, v_descent_cas, v_descent_mach, v_final_mach, v_mach
+
+
+@pytest.fixture(scope="module")
+def gfs_ctx(tmp_path_factory):
+    """The small route in the real (single-time) GFS forecast."""
+    return simulate.context(_scenario(tmp_path_factory.mktemp("b"), "embedded", 1, cn="4", eoc=5))
+
+
+def test_bound_is_proven_and_below_the_exhaustive_optimum(gfs_ctx):
+    ctx = gfs_ctx
+    rows = _vertical_rows(SPACE)
+    _, best = enumerate_space(ctx, SPACE)
+    b = bound.solve(ctx, 30.0, SPACE)
+    assert b.lower_bound_kg is not None, b.reasons
+    assert b.lower_bound_kg <= best + 1e-9
+    assert b.lower_bound_kg >= best * (1.0 - 1e-3)          # and useful: within 0.1 % (measured 0.009 %)
+    s = b.summary(ctx.grid, best_kg=best)
+    assert s["proven"] and 0.0 <= s["gap_pct"] < 0.1 and s["space"]["vertical_plans"] == rows.shape[0]
+
+
+def _random_rows(rng, space, K, n, max_step=99):
+    """n random vertical rows of ``space`` (altitudes never decreasing, by at
+    most ``max_step`` thousand ft from section to section)."""
+    out = []
+    secs = [sorted(s) for s in space.sections]
+    while len(out) < n:
+        states = [secs[k][rng.integers(len(secs[k]))] for k in range(K)]
+        if any(not 0 <= states[k + 1][0] - states[k][0] <= max_step for k in range(K - 1)):
+            continue
+        row = np.zeros(3 * K + 5, dtype=np.int64)
+        row[V_CLIMB_CAS], row[V_CLIMB_MACH] = space.climbs[rng.integers(len(space.climbs))]
+        for k, (a, m) in enumerate(states):
+            row[v_alt(K, k)], row[v_mach(K, k)] = a, m
+        row[v_final_mach(K)] = space.finals[rng.integers(len(space.finals))]
+        row[v_descent_mach(K)], row[v_descent_cas(K)] = space.descents[rng.integers(len(space.descents))]
+        out.append(row)
+    return np.array(out)
+
+
+def test_wide_bound_is_below_every_sampled_plan_of_its_space(gfs_ctx):
+    """Random plans of the wide space with step climbs of at most 2,000 ft (so that their manoeuvres stay inside
+    their sections, as the space requires)."""
+    ctx = gfs_ctx
+    w = bound.wide_space(ctx, mach_step=20, climb=(70, 90), descent=(90, 70), levels=(31, 39))
+    K = len(w.sections)
+    assert w.vertical_plans() > 10**6
+    b = bound.solve(ctx, 30.0, w)
+    assert b.lower_bound_kg is not None, b.reasons
+    rng = np.random.default_rng(3)
+    lat = all_laterals(ctx.grid).astype(np.int64)
+    rows = _random_rows(rng, w, K, 3000, max_step=2)
+    la = lat[rng.integers(lat.shape[0], size=rows.shape[0])]
+    r = simulate.simulate_many(la, rows, ctx.with_policy("ncfp"), ci=30.0)
+    assert r["valid"].sum() > 100
+    assert b.lower_bound_kg <= float(np.min(np.where(r["valid"], r["total_cost_kg"], np.inf))) + 1e-9
+
+
+def test_fuel_grows_with_mass_and_a_lighter_flight_flies_where_a_heavier_does(tmp_path, jet_grib):  # noqa: F811
+    """What the relaxation rests on, on random plans of the simulator: with the start mass lower by 2 t every
+    valid plan stays valid (but for fuel) and burns less (the same time at fixed Machs, or less in climbs)."""
+    sc = _scenario(tmp_path, "embedded", 1, cn="4", eoc=5)
+    heavy = simulate.context(sc)
+    light = simulate.context(sc.derive(start={**sc.start.model_dump(), "mass_kg": sc.start.mass_kg - 2000.0}))
+    rng = np.random.default_rng(5)
+    w = bound.wide_space(heavy, mach_step=10, climb=(20, 20), descent=(20, 20))
+    rows = _random_rows(rng, w, len(w.sections), 2000)
+    lat = all_laterals(heavy.grid).astype(np.int64)
+    la = lat[rng.integers(lat.shape[0], size=rows.shape[0])]
+    rh = simulate.simulate_many(la, rows, heavy.with_policy("ncfp"), ci=30.0)
+    rl = simulate.simulate_many(la, rows, light.with_policy("ncfp"), ci=30.0)
+    ok = rh["valid"]
+    assert ok.sum() > 100
+    assert rl["valid"][ok].all()
+    assert (rl["fuel_kg"][ok] <= rh["fuel_kg"][ok] + 1e-6).all()
+
+
+def test_bound_refuses_what_it_does_not_model(tmp_path, jet_grib):  # noqa: F811
+    ctx = simulate.context(_scenario(tmp_path, str(jet_grib), 1, cn="4", eoc=5))      # 3-hourly: several times
+    with pytest.raises(PlanError, match="one time"):
+        bound.solve(ctx, 30.0, SPACE)
+
+
+def test_grid_keeps_both_ends():
+    assert bound._grid(680, 880, 30) == [680, 710, 740, 770, 800, 830, 860, 880]
+    assert list(itertools.islice(bound._grid(250, 250, 10), 3)) == [250]
+
+
+def test_bound_command(tmp_path, jet_grib):  # noqa: F811
+    import json
+
+    from test_dp import _cli
+
+    _scenario(tmp_path, "embedded", 1, cn="4", eoc=5)
+    sc_file = tmp_path / "s-1-40-5.toml"
+    r = _cli("plan", "ort", "--scenario", sc_file, "--alt-ft", 35000, "--mach", 0.84, "--out", tmp_path / "ort.json")
+    assert r.exit_code == 0, r.output
+    r = _cli("bound", "--scenario", sc_file, "--plan", tmp_path / "ort.json", "--mach-step", 20, "--speed-step", 70,
+             "--levels", "31-39", "--out", tmp_path / "b")
+    assert r.exit_code == 0, r.output
+    d = json.loads((tmp_path / "b" / "bound.json").read_text())
+    assert d["proven"] and d["lower_bound_kg"] <= d["plan_total_cost_kg"] and d["gap_pct"] >= 0.0
+    assert "lower bound" in r.output and "within" in r.output
+    bad = _cli("bound", "--scenario", sc_file, "--levels", "39-31", "--out", tmp_path / "c")
+    assert bad.exit_code == 2 and "LOW <= HIGH" in bad.output
+    _scenario(tmp_path, str(jet_grib), 2, cn="4", eoc=5)
+    multi = _cli("bound", "--scenario", tmp_path / "s-2-40-5.toml", "--out", tmp_path / "d")
+    assert multi.exit_code == 2 and "one time" in multi.output, multi.output
