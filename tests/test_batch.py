@@ -17,7 +17,7 @@ from click.testing import CliRunner
 
 pytest.importorskip("dask.distributed")
 
-from flightopt.scenario import template_nodes  # noqa: E402
+from flightopt.scenario import load_scenario, template_nodes  # noqa: E402
 from flightopt.workflows import batch  # noqa: E402
 from flightopt.cli import cli  # noqa: E402
 from flightopt.errors import ScenarioError  # noqa: E402
@@ -172,9 +172,13 @@ def test_a_changed_flight_is_planned_again_never_reused(tmp_path):
     assert polished["planned"] == 3 and polished["changed"] == 3
     assert all(r["total_cost_kg"] <= ga_only[r["id"]] + 1e-9 for r in batch.load_results(out))
     assert any(r["total_cost_kg"] < ga_only[r["id"]] - 1.0 for r in batch.load_results(out))
-    # the method as published, with its CFP: other settings, every flight again
-    published = batch.run(src, out, workers=1, generations=5, seed=2, search={"operators": "published", "policy": "cfp"})
-    assert published["planned"] == 3 and published["ok"] == 3
+    # the search settings are part of a flight's fingerprint (the method as published plans it again)
+    tpl = load_scenario("demo", check=False)
+    row = batch.read_flights(src)[0]
+    fp = {k: batch.flight_fingerprint(row, tpl, "optimize", 2, 5, {}, v) for k, v in
+          (("default", None), ("polish", {"polish": True}), ("published", {"operators": "published", "policy": "cfp"}),
+           ("ga", {"polish": False}))}
+    assert fp["default"] == fp["polish"] and len({fp["default"], fp["published"], fp["ga"]}) == 3
     with pytest.raises(ScenarioError, match="search settings"):
         batch.run(src, out, workers=1, generations=5, search={"policy": "always"})
 

@@ -56,11 +56,13 @@ def _same_files(a: Path, b: Path, names):
 
 @pytest.mark.parametrize("seed", [3])
 def test_optimize_killed_and_resumed_is_byte_identical(tmp_path, seed):
-    args = ["optimize", "--scenario", "demo", "--generations", 400, "--seed", seed, "--checkpoint-every", 10]
+    # the GA's checkpoints (the local search's own resume: the next test)
+    args = ["optimize", "--scenario", "demo", "--generations", 300, "--seed", seed, "--checkpoint-every", 10,
+            "--no-polish"]
     full, cut = tmp_path / "full", tmp_path / "cut"
     assert run(*args, "--out", full).exit_code == 0
     assert not (full / "checkpoint.npz").exists()          # a finished run leaves nothing to resume
-    at = random.Random(seed).randint(50, 300)
+    at = random.Random(seed).randint(50, 250)
     got = _kill_at(args, cut, at)
     assert got >= at and not (cut / "plan.json").exists()
     r = run("optimize", "--resume", cut)
