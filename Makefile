@@ -33,10 +33,12 @@ check: $(TSTAMP)
 	$(BIN)/ruff check src tests fuzz
 
 # the kernels are compiled once into numba's cache first (a build step: the golden commands, then the rest of
-# flightopt._warm), so the test workers load them; on a fresh cache that run is the golden test's compiled run
+# flightopt._warm), so the test workers load them; on a fresh cache that run is the golden test's compiled run.
+# The two pytest workers own a core each: their kernels (and the commands they start) run on one thread, or
+# parallel kernels in both would fight over the two cores (test_simulate checks two threads give the same bytes)
 test: check
 	$(BIN)/python tests/golden_outputs.py first-run $$(mktemp -d)
-	$(BIN)/python -m pytest -q -n 2 --dist loadfile --durations=15
+	NUMBA_NUM_THREADS=1 $(BIN)/python -m pytest -q -n 2 --dist loadfile --durations=15
 
 # the developer loop: everything but the end-to-end runs of whole commands (marker `slow`)
 test-fast: check

@@ -311,19 +311,33 @@ def test_flight_outlasting_the_forecast_is_reported(tmp_path):
     assert not r.valid and r.reason == L.REASONS[9]
 
 
-def test_parallel_batch_equals_one_thread(ctx, plans):
-    """simulate_many runs the plans on all of numba's threads: the same bytes as on one."""
-    import numba
+PARALLEL_CHECK = """
+import numba, numpy as np
+from flightopt import simulate
+from flightopt.optimize import operators as op
+from flightopt.plan import encode
+from flightopt.scenario import load_scenario
+assert numba.get_num_threads() == 2, numba.get_num_threads()
+ctx = simulate.context(load_scenario("demo"))
+lat, vert = encode(op.random_plans(np.random.default_rng(7), ctx, 40, op.envelope_for(ctx)))
+many = simulate.simulate_many(lat, vert, ctx)["raw"]
+numba.set_num_threads(1)
+one = simulate.simulate_many(lat, vert, ctx)["raw"]
+assert np.array_equal(many, one)
+print("same bytes")
+"""
 
-    lat, vert = encode(plans)
-    many = simulate.simulate_many(lat, vert, ctx)["raw"]
-    n = numba.get_num_threads()
-    numba.set_num_threads(1)
-    try:
-        one = simulate.simulate_many(lat, vert, ctx)["raw"]
-    finally:
-        numba.set_num_threads(n)
-    assert np.array_equal(many, one)
+
+def test_parallel_batch_equals_one_thread():
+    """simulate_many runs the plans on all of numba's threads: the same bytes as on one (in a process with two
+    threads, whatever this one has: make test gives each pytest worker one)."""
+    import os
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "-c", PARALLEL_CHECK], capture_output=True, text=True, timeout=600,
+                       env={**os.environ, "NUMBA_NUM_THREADS": "2"})
+    assert r.returncode == 0 and "same bytes" in r.stdout, r.stderr[-2000:]
 
 
 def test_cached_kernels_follow_every_kernel_source(tmp_path):
