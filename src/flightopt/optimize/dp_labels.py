@@ -132,7 +132,8 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
     several, such plans are left out of the space (counted). More than
     ``max_labels`` labels (0: no limit) aborts the search. ``merge`` (the
     whole-space bound, :mod:`flightopt.optimize.bound`): every pruning group
-    becomes one optimistic label instead of its Pareto front."""
+    becomes one optimistic label per mass bin (``bucket_s`` then holds the
+    bin width [kg], 0: one bin; no time buckets) instead of its Pareto front."""
     n = ic[LY.IC_N]
     side = ic[LY.IC_SIDE]
     nw = ic[LY.IC_NW]
@@ -367,10 +368,12 @@ def _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline, n_st, 
     earlier-or-equal, heavier-or-equal and no costlier in avoid areas than; at most ``cap``
     per node (the lowest cost so far) when cap > 0; none whose time plus the
     node's estimated time to go (``rnode``) is after ``deadline``. Survivors
-    that pruned a label are marked. With ``merge`` each group leaves one
-    label: the one of least cost so far, given the group's least mass and
-    earliest time and, as a credit in its avoid cost, that least cost (no
-    real flight: a relaxation, for lower bounds only)."""
+    that pruned a label are marked. With ``merge`` each mass bin of
+    ``bucket_s`` kg (0: the whole group) leaves one label: the one of least
+    cost so far, given the bin's least mass and earliest time and, as a
+    credit in its avoid cost, that least cost (no real flight: a relaxation,
+    for lower bounds only); a bin whose least cost is no lower than a
+    lighter bin's is pruned by that bin's label."""
     cnt = 0
     q = head[i]
     while q >= 0:
