@@ -3,12 +3,16 @@
 from __future__ import annotations
 
 import os
+import tempfile
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from flightopt.weather.synthetic import moving_jet, write_grib2
+
+# forecast areas read by the tests (and the commands they start) are cached here, not in the user's ~/.cache
+os.environ.setdefault("FLIGHTOPT_CACHE_DIR", os.path.join(tempfile.gettempdir(), f"flightopt-test-cache-{os.getuid()}"))
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED = Path(os.environ.get("FLIGHTOPT_SHARED_DATA", REPO.parent / "shared" / "data"))

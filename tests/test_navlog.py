@@ -159,8 +159,7 @@ def test_maps_of_routes_across_the_antimeridian_keep_both_sides_coasts(tmp_path)
     w = report._lon_windows(-251.1, -68.8)
     assert np.allclose(np.array(w, dtype=float), [(108.9, 180.0), (-180.0, -68.8)])
     assert report._lon_windows(-10.0, 20.0) == [(-10.0, 20.0)] and report._lon_windows(-200, 200) == [(-180, 180)]
-    ccrs, cfeature = report._cartopy()
-    feat = report._simplified(cfeature, ccrs, "physical", "coastline", (-251.1, -68.8, 15.0, 85.0))
+    feat = report._simplified("physical", "coastline", (-251.1, -68.8, 15.0, 85.0))
     xs = [g.bounds[0] for g in feat.geometries()]
     assert any(x > 100 for x in xs) and any(x < -100 for x in xs)          # Asia and America
     grid = gridmod.build((40.64, -73.78), (22.31, 113.91), step_nm=100.0, max_dev_nm=300.0)

@@ -63,3 +63,62 @@ def test_parallel_and_serial_plots_are_the_same_bytes(tmp_path, monkeypatch):
     optimize(sc, st, out_dir=str(tmp_path / "ser"))
     for f in ("map.png", "profile.png", "convergence.png", "trajectory.csv", "plan.json"):
         assert (tmp_path / "par" / f).read_bytes() == (tmp_path / "ser" / f).read_bytes(), f
+
+
+def sleep_then_write(path, seconds):
+    import time
+
+    time.sleep(seconds)
+    path.write_text("slept")
+
+
+def append(path, text, payload=b""):
+    with open(path, "a") as fh:
+        fh.write(text)
+
+
+def test_preparations_run_only_when_idle_and_sending_never_waits(tmp_path, monkeypatch):
+    import time
+
+    def wait_for(path, text):
+        for _ in range(600):
+            if path.exists() and text in path.read_text():
+                return
+            time.sleep(0.05)
+        raise AssertionError(f"{path} never held {text!r}")
+
+    log = tmp_path / "log"
+    with Painter(workers=1, maps=(False,)) as p:
+        p.submit(0, append, log, "ready ")
+        wait_for(log, "ready")                                # the worker has nothing to do now
+        p.prepare(0, append, log, "idle-prep ")
+        wait_for(log, "idle-prep")
+        p.submit(0, sleep_then_write, tmp_path / "slow", 3.0)
+        t = time.perf_counter()
+        p.submit(0, append, log, "big ", b"x" * 4_000_000)   # far more than a pipe holds: read by the worker's thread
+        p.prepare(0, append, log, "moot-prep ")               # a job waits behind it: skipped
+        p.submit(0, append, log, "last")
+        sent_s = time.perf_counter() - t
+    assert sent_s < 2.0                                        # the parent did not wait for the 3 s job
+    assert log.read_text() == "ready idle-prep big last"
+    monkeypatch.setenv("FLIGHTOPT_SERIAL_PLOTS", "1")
+    with Painter() as p:
+        p.prepare(0, append, log, " serial-prep")
+    assert log.read_text() == "ready idle-prep big last"       # drawing here: a preparation only costs time
+
+
+def draw_map(path, prepare):
+    from flightopt import grid as gridmod
+    from flightopt import report
+
+    g = gridmod.build((51.47, -0.45), (40.64, -73.78), step_nm=150.0, max_dev_nm=300.0)
+    if prepare:
+        report.prepare_route_map(g)
+    report.route_map(g, [("route", g.lat[:, g.side], g.lon[:, g.side], {})], str(path), title="t")
+
+
+def test_a_prepared_route_map_is_the_same_bytes(tmp_path):
+    with Painter(workers=2, maps=(True, True)) as p:
+        p.submit(0, draw_map, tmp_path / "cold.png", False)
+        p.submit(1, draw_map, tmp_path / "prepared.png", True)
+    assert (tmp_path / "cold.png").read_bytes() == (tmp_path / "prepared.png").read_bytes()

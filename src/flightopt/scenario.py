@@ -490,11 +490,16 @@ def _load_weather(paths: tuple | None, stamps: tuple, bbox: tuple, time_window: 
                   member: int | None = None, pressure_range: tuple | None = None) -> WeatherGrid:
     """The forecast of a scenario, read once per process for the same files,
     area and times (the scenario check and the simulation context both need
-    it; WeatherGrid is not modified after loading)."""
+    it; WeatherGrid is not modified after loading), and kept on disk between
+    commands (:mod:`flightopt.weather.cache`: the same values, bit for bit)."""
     from flightopt import weather
+    from flightopt.weather import cache
 
-    return weather.load(None if paths is None else list(paths), bbox=bbox, time_window=time_window, member=member,
-                        pressure_range=pressure_range)
+    files = [weather.embedded_forecast_path()] if paths is None else list(paths)
+    return cache.load(files, lambda: weather.load(None if paths is None else list(paths), bbox=bbox,
+                                                  time_window=time_window, member=member,
+                                                  pressure_range=pressure_range),
+                      bbox=bbox, time_window=time_window, member=member, pressure_range=pressure_range)
 
 
 def _loc(loc) -> str:

@@ -110,13 +110,22 @@ def _natural_earth(category: str, name: str) -> tuple:
     return tuple(cfeature.NaturalEarthFeature(category, name, "50m").geometries())
 
 
-def _simplified(cfeature, ccrs, category: str, name: str, extent: tuple):
+def _simplified(category: str, name: str, extent: tuple):
     """A Natural Earth 50m feature cut to ``extent`` (lon0, lon1, lat0, lat1,
     deg) and simplified to MAP_TOLERANCE_DEG: projecting the full-resolution
-    lines was most of the time a route map took (1.3 s of 1.6 s)."""
+    lines was most of the time a route map took (1.3 s of 1.6 s). The same
+    feature object for the same extent (read once per process): cartopy keeps
+    each geometry's projected path, so a map drawn before (see
+    :func:`prepare_route_map`) leaves the projection done."""
+    return _simplified_cached(category, name, tuple(float(x) for x in extent))
+
+
+@lru_cache(maxsize=8)
+def _simplified_cached(category: str, name: str, extent: tuple):
     from shapely.geometry import box
     from shapely.ops import unary_union
 
+    ccrs, cfeature = _cartopy()
     lon0, lon1, lat0, lat1 = extent
     a, b = max(lat0, -90.0), min(lat1, 90.0)
     window = unary_union([box(max(x0, -180.0), a, min(x1, 180.0), b) for x0, x1 in _lon_windows(lon0, lon1)])
@@ -146,6 +155,24 @@ def route_map(grid, routes, path: str, *, wind=None, title: str = "", areas=()) 
     u, v) in m/s drawn as speed (kt) shading and arrows, and airspace
     ``areas`` ([(label, kind, [(lon array, lat array), ...])]: closed areas
     hatched red, avoid areas orange, each labelled with its levels and period)."""
+    fig = _route_figure(grid, routes, wind, title, areas)
+    fig.savefig(path, bbox_inches="tight")
+    _plt().close(fig)
+
+
+def prepare_route_map(grid, areas=()) -> None:
+    """Draw ``grid``'s map once without a file (no wind, no routes): the
+    coastlines and borders projected into its map projection stay in this
+    process (cartopy's path cache), so a :func:`route_map` of the same grid
+    drawn later skips that work. Plot workers run it while the search runs;
+    the map drawn afterwards is the same, byte for byte."""
+    fig = _route_figure(grid, [], None, "", areas)
+    fig.canvas.draw()
+    _plt().close(fig)
+
+
+def _route_figure(grid, routes, wind, title: str, areas):
+    """The figure :func:`route_map` saves."""
     plt = _plt()
     ccrs, cfeature = _cartopy()
     c = grid.side
@@ -189,7 +216,7 @@ def route_map(grid, routes, path: str, *, wind=None, title: str = "", areas=()) 
         extent = (-180.0, 180.0, edge - 5.0, 90.0) if north else (-180.0, 180.0, -90.0, edge + 5.0)
     for category, name, color, lw in (("physical", "coastline", "0.2", 0.6),
                                       ("cultural", "admin_0_boundary_lines_land", "0.5", 0.4)):
-        ax.add_feature(_simplified(cfeature, ccrs, category, name, extent), facecolor="none", edgecolor=color,
+        ax.add_feature(_simplified(category, name, extent), facecolor="none", edgecolor=color,
                        linewidth=lw)
     line = ccrs.Geodetic() if polar else pc     # near a pole: lines as geodesics, whatever their longitudes
     ax.plot(out_lon, out_lat, color="0.4", lw=0.8, ls="--", transform=line, label="routing grid")
@@ -208,8 +235,7 @@ def route_map(grid, routes, path: str, *, wind=None, title: str = "", areas=()) 
     ax.legend(loc="lower left", fontsize=8)
     if title:
         ax.set_title(title)
-    fig.savefig(path, bbox_inches="tight")
-    plt.close(fig)
+    return fig
 
 
 def convergence_plot(history, path: str, title: str = "") -> None:

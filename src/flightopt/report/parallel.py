@@ -19,8 +19,10 @@ from __future__ import annotations
 
 import os
 import pickle
+import queue
 import signal
 import sys
+import threading
 from typing import Callable
 
 from flightopt.errors import FlightoptError
@@ -42,32 +44,49 @@ def _warm(maps: bool) -> None:
         report._natural_earth("cultural", "admin_0_boundary_lines_land")
 
 
+def _reader(jobs_fd: int, jobs: queue.Queue) -> None:
+    """Read the parent's jobs as they come (so the parent never waits on a
+    full pipe while this worker is still importing or drawing)."""
+    with os.fdopen(jobs_fd, "rb") as fh:
+        while True:
+            try:
+                job = pickle.load(fh)
+            except EOFError:        # the parent went away (or gave up): nothing more to draw
+                job = None
+            except BaseException as e:  # noqa: BLE001 - e.g. a job that cannot be unpickled
+                job = e
+            jobs.put(job)
+            if job is None or isinstance(job, BaseException):
+                return
+
+
 def _worker(jobs_fd: int, result_fd: int, maps: bool) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
         os.nice(19)                 # get ready on the cycles the search leaves idle, not on the search's
     except OSError:
         pass
+    jobs: queue.Queue = queue.Queue()
+    threading.Thread(target=_reader, args=(jobs_fd, jobs), daemon=True).start()
     error = None
     try:
         _warm(maps)
     except Exception:               # noqa: BLE001 - an import problem shows when the job runs
         pass
-    with os.fdopen(jobs_fd, "rb") as fh:
-        while True:
-            try:
-                job = pickle.load(fh)
-            except EOFError:        # the parent went away (or gave up): nothing more to draw
-                break
-            if job is None:
-                break
-            fn, args, kwargs = job
-            if error is not None:
-                continue
-            try:
-                fn(*args, **kwargs)
-            except BaseException as e:  # noqa: BLE001 - everything goes back to the parent
-                error = e
+    while True:
+        job = jobs.get()
+        if job is None:
+            break
+        if isinstance(job, BaseException):
+            error = error or job
+            break
+        fn, args, kwargs, optional = job
+        if error is not None or (optional and not jobs.empty()):    # a preparation is moot once work waits
+            continue
+        try:
+            fn(*args, **kwargs)
+        except BaseException as e:  # noqa: BLE001 - everything goes back to the parent
+            error = e
     try:
         msg = pickle.dumps(error)
     except Exception:               # noqa: BLE001 - an exception that cannot be pickled
@@ -112,9 +131,23 @@ class Painter:
         if not self._procs:
             fn(*args, **kwargs)
             return
+        self._send(worker, (fn, args, kwargs, False))
+
+    def prepare(self, worker: int, fn: Callable, *args, **kwargs) -> None:
+        """A job that only makes later jobs of ``worker`` faster (e.g. a map's
+        coastlines projected while the search runs): run by the worker only if
+        no other job waits when it gets to it; never run when drawing in this
+        process (there it would only add its time)."""
+        if self._procs:
+            self._send(worker, (fn, args, kwargs, True))
+
+    def _send(self, worker: int, job: tuple) -> None:
         _, fh, _ = self._procs[worker % len(self._procs)]
-        pickle.dump((fn, args, kwargs), fh)
-        fh.flush()
+        try:
+            pickle.dump(job, fh)
+            fh.flush()
+        except OSError:             # the worker stopped (its error, or its absence, is raised by close)
+            pass
 
     def close(self) -> None:
         """Wait for every job; raise the first error a worker met."""

@@ -90,8 +90,7 @@ def _coast_paths(f, extent) -> list[str]:
     longitudes), moved into the route's longitude frame and split at jumps."""
     from flightopt import report
 
-    ccrs, cfeature = report._cartopy()
-    feat = report._simplified(cfeature, ccrs, "physical", "coastline", extent)
+    feat = report._simplified("physical", "coastline", extent)
     out = []
     for geom in feat.geometries():
         lines = getattr(geom, "geoms", [geom])

@@ -86,14 +86,19 @@ def optimize(scenario: Scenario, settings: OptimizeSettings = OptimizeSettings()
 
     sc = scenario
     s = settings
-    ctx = sim.context(sc, policy=s.policy, weather=weather)
-    deadline = None if s.max_wall_s is None else time.perf_counter() + s.max_wall_s
     painter = None
     if out_dir is not None:             # plotting workers import matplotlib/cartopy while the search runs
         from flightopt.report.parallel import Painter
 
         painter = Painter()
     try:
+        ctx = sim.context(sc, policy=s.policy, weather=weather)
+        deadline = None if s.max_wall_s is None else time.perf_counter() + s.max_wall_s
+        if painter is not None:
+            from flightopt.report import prepare_route_map
+            from flightopt.simulate import constraints as AS
+
+            painter.prepare(0, prepare_route_map, ctx.grid, AS.map_areas(ctx.airspace))    # map.png's worker
         return _optimize(sc, s, ctx, deadline, out_dir, progress, painter)
     except BaseException:
         if painter is not None:
