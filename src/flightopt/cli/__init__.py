@@ -41,11 +41,44 @@ for _cmd in (weather, scenario, grid_cmd, aircraft, plan, simulate_cmd, optimize
 
 
 def main(argv: list[str] | None = None) -> None:
-    """Console-script entry point."""
+    """Console-script entry point. Run as the command (``argv`` None), it
+    leaves through :func:`_leave`."""
     try:
         cli.main(args=argv, prog_name="flightopt", standalone_mode=True)
     except SystemExit as e:
+        if argv is None:
+            _leave(e.code)
         sys.exit(e.code)
+
+
+def _leave(code) -> None:
+    """End the process without the interpreter's teardown when that is safe.
+
+    Once numba has loaded compiled kernels, the teardown after the command's
+    last line takes 0.3-0.5 s on the project's 2-core machine (LLVM's and the
+    modules' finalisation; measured: 0.44 s for a scenario's context, 0.05 s
+    without numba). Every file a command writes is closed by then, so: the
+    atexit handlers run, the standard streams are flushed and the process
+    exits with ``os._exit``. Not when another non-daemon thread still runs or
+    dask is loaded (its clusters clean up in the normal shutdown): then the
+    normal exit. ``FLIGHTOPT_NORMAL_EXIT=1`` always takes the normal exit."""
+    import atexit
+    import os
+    import threading
+
+    if (os.environ.get("FLIGHTOPT_NORMAL_EXIT", "") not in ("", "0") or "distributed" in sys.modules
+            or any(t is not threading.main_thread() and not t.daemon for t in threading.enumerate())):
+        return
+    status = code if isinstance(code, int) else (0 if code is None else 1)
+    if not isinstance(code, (int, type(None))):
+        print(code, file=sys.stderr)            # sys.exit("message"): the message, status 1
+    try:
+        atexit._run_exitfuncs()
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except BaseException:                       # noqa: BLE001 - a failing handler or a closed pipe: normal exit
+        return
+    os._exit(status)
 
 
 if __name__ == "__main__":

@@ -338,7 +338,10 @@ def run(flights_csv: str, out_dir: str, *, mode: str = "optimize", workers: int 
                 raise FlightoptError(f"--scheduler {scheduler}: cannot connect to a Dask scheduler there "
                                      f"({type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''})") from None
         else:
-            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
+            # no dashboard; the scheduler's HTTP endpoint on a free port (its default 8787 is taken when two
+            # batches run at once on one machine, and dask then starts with a warning)
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                                   scheduler_kwargs={"dashboard": False, "dashboard_address": ":0"})
             client = Client(cluster)
         try:
             client.run(warm)
