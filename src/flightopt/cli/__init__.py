@@ -59,14 +59,17 @@ def _leave(code) -> None:
     modules' finalisation; measured: 0.44 s for a scenario's context, 0.05 s
     without numba). Every file a command writes is closed by then, so: the
     atexit handlers run, the standard streams are flushed and the process
-    exits with ``os._exit``. Not when another non-daemon thread still runs or
-    dask is loaded (its clusters clean up in the normal shutdown): then the
-    normal exit. ``FLIGHTOPT_NORMAL_EXIT=1`` always takes the normal exit."""
+    exits with ``os._exit``. Not when another non-daemon thread still runs,
+    dask is loaded (its clusters clean up in the normal shutdown) or a profiler
+    or tracer is on (``python -m cProfile -m flightopt ...`` writes its profile
+    after the command returns; coverage likewise): then the normal exit.
+    ``FLIGHTOPT_NORMAL_EXIT=1`` always takes the normal exit."""
     import atexit
     import os
     import threading
 
     if (os.environ.get("FLIGHTOPT_NORMAL_EXIT", "") not in ("", "0") or "distributed" in sys.modules
+            or sys.getprofile() is not None or sys.gettrace() is not None
             or any(t is not threading.main_thread() and not t.daemon for t in threading.enumerate())):
         return
     status = code if isinstance(code, int) else (0 if code is None else 1)

@@ -32,11 +32,7 @@ def demo(out_dir: str = "demo-out", *, progress: ProgressFactory = no_progress,
          say: Callable[[str, bool], None] = lambda text, heading: None) -> DemoResult:
     """Run the demo into ``out_dir``; ``say(text, heading)`` reports each
     stage as it starts (heading=True) and the optimum (the CLI prints them)."""
-    from flightopt.optimize import dp
-    from flightopt.optimize.outputs import cruise_wind
-    from flightopt.plan import FlightPlan
-    from flightopt.report import route_map
-    from flightopt.report.html import demo_report
+    from flightopt.report.parallel import Painter
     from flightopt.scenario import load_scenario
 
     t_all = time.perf_counter()
@@ -51,8 +47,20 @@ def demo(out_dir: str = "demo-out", *, progress: ProgressFactory = no_progress,
         f"{opt['improvement_pct']:.2f} % below the great circle", False)
     say("31 RTA windows of 20 s around the optimum's arrival", True)
     t = time.perf_counter()
+    with Painter(workers=2, maps=(False, True)) as painter:     # the RTA plots, then the demo's map
+        return _after_optimum(sc, opt, out_dir, progress, painter, wall, t, t_all)
+
+
+def _after_optimum(sc, opt, out_dir, progress, painter, wall, t, t_all) -> DemoResult:
+    from flightopt.optimize import dp
+    from flightopt.optimize.outputs import cruise_wind
+    from flightopt.plan import FlightPlan
+    from flightopt.report import prepare_route_map, route_map
+    from flightopt.report.html import demo_report
+
+    painter.prepare(1, prepare_route_map, sc.grid_model())
     rr = rta_options(sc, RTARunSettings(variant=1, seed=1, population=62, ft0=float(opt["time_s"])),
-                     out_dir=os.path.join(out_dir, "rta"), progress=progress)
+                     out_dir=os.path.join(out_dir, "rta"), progress=progress, painter=painter)
     rta_s, rows, res, ctx = rr.summary, rr.rows, rr.result, rr.ctx
     wall["RTA optimisation"] = time.perf_counter() - t
     t = time.perf_counter()
@@ -75,8 +83,10 @@ def demo(out_dir: str = "demo-out", *, progress: ProgressFactory = no_progress,
     alts = plan.vertical.cruise_alt_ft
     main_alt = max(set(alts), key=alts.count)
     map_png = os.path.join(out_dir, "map.png")
-    route_map(g, routes, map_png, wind=cruise_wind(ctx, main_alt),
-              title=f"demo: CI-30 optimum and the {rta_s['filled']} RTA-window plans, wind at FL{main_alt // 100}")
+    painter.submit(1, route_map, g, routes, map_png, wind=cruise_wind(ctx, main_alt),
+                   title=f"demo: CI-30 optimum and the {rta_s['filled']} RTA-window plans, "
+                         f"wind at FL{main_alt // 100}")
+    painter.close()                 # the report below embeds the images
     forecast = sc.load_weather(g).info()
     images = {f"map: routing grid outline, orthodrome, CI-30 optimum, RTA-window routes, wind at FL{main_alt // 100}":
               map_png,

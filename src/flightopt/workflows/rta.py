@@ -89,11 +89,29 @@ def _status(res) -> list[str]:
 
 
 def rta_options(scenario: Scenario, settings: RTARunSettings = RTARunSettings(), *, out_dir: str,
-                progress: ProgressFactory = no_progress, weather: WeatherGrid | None = None) -> RTARunResult:
+                progress: ProgressFactory = no_progress, weather: WeatherGrid | None = None,
+                painter=None) -> RTARunResult:
     """Fill the windows of ``scenario`` with minimum-fuel plans and write
     rta_options.csv, plans/, objective_space.png, evolution.png, report.html
     (the interactive page, report.rta_page) and summary.json into
-    ``out_dir``."""
+    ``out_dir``. ``painter``: a report.parallel.Painter whose worker 0 draws
+    the plots (the caller closes it); None: one made here, its worker
+    importing matplotlib while the windows are searched."""
+    from flightopt.report.parallel import Painter
+
+    pt = painter if painter is not None else Painter(workers=1, maps=(False,))
+    try:
+        rr = _rta_options(scenario, settings, out_dir, progress, weather, pt)
+    except BaseException:
+        if painter is None:
+            pt.abandon()
+        raise
+    if painter is None:
+        pt.close()
+    return rr
+
+
+def _rta_options(scenario, settings, out_dir, progress, weather, painter) -> RTARunResult:
     from flightopt import checkpoint as ckpt
     from flightopt import simulate as sim
     from flightopt.optimize import ga
@@ -178,7 +196,8 @@ def rta_options(scenario: Scenario, settings: RTARunSettings = RTARunSettings(),
         rows = ensemble.add_columns(rows, ens)
         write_csv(os.path.join(out_dir, "rta_options.csv"), rows)
         write_csv(os.path.join(out_dir, "ensemble.csv"), ens["rows"])
-    rta_plots(res, ft0, os.path.join(out_dir, "objective_space.png"), os.path.join(out_dir, "evolution.png"))
+    painter.submit(0, rta_plots, res, ft0, os.path.join(out_dir, "objective_space.png"),
+                   os.path.join(out_dir, "evolution.png"))
     from flightopt.report.rta_page import rta_page
     from flightopt.simulate.constraints import map_areas
 
