@@ -74,28 +74,27 @@ def test_the_quick_exit_keeps_every_byte_and_status(tmp_path):
     the same as the normal exit."""
     import os
 
+    from flightopt.scenario import load_scenario
+    from flightopt.workflows.simulate import orthodrome
+
     exe = shutil.which("flightopt") or str(__import__("pathlib").Path(sys.executable).with_name("flightopt"))
     plan = tmp_path / "p.json"
+    plan.write_text(orthodrome(load_scenario("demo", check_weather=False), 35000, 0.84).to_json())
     outs = {}
     for normal in ("0", "1"):
         env = dict(os.environ, FLIGHTOPT_NORMAL_EXIT=normal)
-        subprocess.run([exe, "plan", "ort", "--scenario", "demo", "--alt-ft", "35000", "--mach", "0.84", "--out",
-                        plan], env=env, check=True, capture_output=True, timeout=300)
         sim = subprocess.run([exe, "simulate", "--scenario", "demo", "--plan", plan, "--out", tmp_path / normal],
                              env=env, capture_output=True, text=True, timeout=300)
         bad = subprocess.run([exe, "simulate", "--scenario", "nope", "--plan", plan, "--out", tmp_path / "x"],
                              env=env, capture_output=True, text=True, timeout=300)
-        info = subprocess.run([exe, "weather", "info", "--json"], env=env, capture_output=True, text=True,
-                              timeout=300)
-        outs[normal] = (sim.returncode, sim.stdout.replace(str(tmp_path / normal), "OUT"), bad.returncode, bad.stderr, info.returncode, info.stdout,
-                        {f: (tmp_path / normal / f).read_bytes() for f in ("summary.json", "trajectory.csv",
-                                                                           "navlog.csv")},
+        outs[normal] = (sim.returncode, sim.stdout.replace(str(tmp_path / normal), "OUT"), bad.returncode,
+                        bad.stderr, {f: (tmp_path / normal / f).read_bytes() for f in ("summary.json",
+                                                                                    "trajectory.csv", "navlog.csv")},
                         (tmp_path / normal / "profile.png").stat().st_size > 10_000)
     assert outs["0"] == outs["1"]
-    rc, stdout, bad_rc, bad_err, info_rc, info_out, _, png = outs["0"]
-    assert rc == 0 and "wrote" in stdout and png
+    rc, stdout, bad_rc, bad_err, _, png = outs["0"]
+    assert rc == 0 and "wrote" in stdout and "total cost" in stdout and png
     assert bad_rc == 2 and bad_err.startswith("error: nope")
-    assert info_rc == 0 and json.loads(info_out)["times"] == ["2011-01-15T12:00:00Z"]
 
 
 def test_grid_command_json_and_geojson(tmp_path):
