@@ -144,21 +144,26 @@ def test_rta_certify_per_window(tmp_path, jet_grib):  # noqa: F811
 
 
 def test_rta_polish_keeps_arrivals_inside_and_never_loses_fuel(tmp_path, jet_grib):  # noqa: F811
-    """rta --polish: per window the local search's plan burns no more, arrives inside the window (re-simulated),
-    and the run is reproducible byte for byte."""
+    """rta's local search (the default: vertical moves; --polish: with the DP's routes): per window the plan
+    burns no more than the GA's (local_search=False, the method as published), arrives inside the window
+    (re-simulated), and the run is reproducible byte for byte."""
     from flightopt.workflows.rta import RTARunSettings, rta_options
 
     sc = _scenario(tmp_path, str(jet_grib), 1, cn="4", eoc=5)
     kw = dict(windows=3, window_s=30.0, generations=12, population=16)
-    plain = rta_options(sc, RTARunSettings(**kw), out_dir=str(tmp_path / "a"))
-    runs = [rta_options(sc, RTARunSettings(**kw, polish=True), out_dir=str(tmp_path / d)) for d in ("b", "c")]
-    res, ctx = runs[0].result, runs[0].ctx
-    assert plain.result.filled.sum() >= 3 and runs[0].summary["polish"]["windows_improved"] >= 1
-    for k in np.flatnonzero(plain.result.filled):
-        assert res.ts_fuel[k] <= plain.result.ts_fuel[k] + 1e-9
-        r = simulate.simulate_many(res.ts_lat[k:k + 1], res.ts_vert[k:k + 1], ctx.with_policy("ncfp"), ci=0.0)
-        assert r["valid"][0] and float(r["fuel_kg"][0]) == pytest.approx(res.ts_fuel[k], abs=1e-9)
-        assert res.windows.index(r["time_s"])[0] == k
+    plain = rta_options(sc, RTARunSettings(**kw, local_search=False), out_dir=str(tmp_path / "a"))
+    assert "polish" not in plain.summary and plain.result.filled.sum() >= 3
+    runs = {d: rta_options(sc, RTARunSettings(**kw, polish=d != "v"), out_dir=str(tmp_path / d))
+            for d in ("v", "b", "c")}
+    assert runs["v"].summary["polish"]["routes"] is False and runs["b"].summary["polish"]["routes"] is True
+    for d in ("v", "b"):
+        res, ctx = runs[d].result, runs[d].ctx
+        assert runs[d].summary["polish"]["windows_improved"] >= 1
+        for k in np.flatnonzero(plain.result.filled):
+            assert res.ts_fuel[k] <= plain.result.ts_fuel[k] + 1e-9
+            r = simulate.simulate_many(res.ts_lat[k:k + 1], res.ts_vert[k:k + 1], ctx.with_policy("ncfp"), ci=0.0)
+            assert r["valid"][0] and float(r["fuel_kg"][0]) == pytest.approx(res.ts_fuel[k], abs=1e-9)
+            assert res.windows.index(r["time_s"])[0] == k
     assert (tmp_path / "b" / "rta_options.csv").read_bytes() == (tmp_path / "c" / "rta_options.csv").read_bytes()
 
 

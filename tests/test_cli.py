@@ -259,6 +259,8 @@ def test_demo_writes_a_self_contained_report(tmp_path):
     (["optimize", "--scenario", "demo", "--generations", "-3"], "Invalid value for '--generations'", "flightopt optimize --help"),
     (["optimize", "--frobnicate"], "No such option '--frobnicate'", "flightopt optimize --help"),
     (["nosuch"], "No such command 'nosuch'", "flightopt --help"),
+    (["rta", "--scenario", "demo", "--polish", "--no-polish", "--out", "x"], "--polish and --no-polish: choose one",
+     "flightopt rta --help"),
     (["aircraft", "point", "B77W"], "Missing option '--mass-kg'", "flightopt aircraft point --help"),
     (["simulate", "--scenario", "demo", "--plan", "p.json", "--policy", "maybe", "--out", "o"], "Invalid value for '--policy'",
      "flightopt simulate --help"),

@@ -58,8 +58,10 @@ def test_members_are_listed_and_the_embedded_field_is_not_an_ensemble(ens_scenar
 
 def test_rta_ensemble_confidence_matches_each_member_flown_alone(ens_scenario, tmp_path):
     out = tmp_path / "r"
+    # without the local search: it moves arrivals to within a fraction of a second of a window's edge, and the
+    # windows below are rebuilt from rta_options.csv's whole-second UTC times
     r = CliRunner().invoke(cli, ["rta", "--scenario", str(ens_scenario), "--windows", "5", "--window-s", "60",
-                                 "--generations", "40", "--ensemble", "--out", str(out)])
+                                 "--generations", "40", "--ensemble", "--no-polish", "--out", str(out)])
     assert r.exit_code == 0, r.output
     s = json.loads((out / "summary.json").read_text())["ensemble"]
     assert s["members"] == [0, 1, 2, 3] and s["planned_in_member"] == 0

@@ -197,9 +197,12 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybri
               help="GA + DP: each filled window's vertical plan then gets the DP's minimum-fuel route for that "
                    "window; the window keeps the better plan.")
 @click.option("--polish", is_flag=True, default=None,
-              help="Then a local search per window: steepest descent on the window's fuel [kg] (single speed and "
-                   "level moves, arrivals kept inside the window) alternating with the DP's route for the window; "
-                   "never worse; about 0.4 s per window on demo.")
+              help="The local search per window alternates with the DP's route for the window (default: vertical "
+                   "moves only); about 0.6 s more per window on demo.")
+@click.option("--no-polish", "no_polish", is_flag=True, default=None,
+              help="No local search after the search (the method as published). By default each window's plan "
+                   "gets a steepest descent on its fuel [kg]: speed, level and block moves, arrivals kept inside "
+                   "the window, never worse; about 0.15 s per window on demo.")
 @click.option("--certify", is_flag=True, default=None,
               help="Then prove each window's plan: the label-search DP over every route x the window's plan with "
                    "each section's altitude +-1,000 ft and Mach +-0.002 x the final Mach +-0.002 gives a lower "
@@ -215,7 +218,7 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybri
 @flight_options
 @resumable
 def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, population, generations, hybrid,
-            polish, certify, operators, ensemble, origin, destination, aircraft_type, departure, mass_kg, fuel_kg, weather_files, member,
+            polish, no_polish, certify, operators, ensemble, origin, destination, aircraft_type, departure, mass_kg, fuel_kg, weather_files, member,
             airspace_file, via, out_dir, checkpoint_every,
             resume, max_wall_s, force):
     """One minimum-fuel plan per Required-Time-of-Arrival window at WPT_final
@@ -235,6 +238,9 @@ def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, 
     from flightopt.workflows.common import parse_window_list, run_options, utc_arg
     from flightopt.workflows.rta import RTARunSettings, rta_options
 
+    if polish and no_polish:
+        raise click.UsageError("--polish and --no-polish: choose one (--polish adds the DP's route to the local "
+                               "search, --no-polish leaves the local search out)", ctx=click.get_current_context())
     if windows is not None and windows % 2 == 0:          # refused before any work (and before run.json)
         raise ScenarioError(f"--windows {windows} must be odd (the centre window is RTA0's)")
     if window_list:
@@ -247,17 +253,20 @@ def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, 
     o = run_options(out_dir, resume, {"scenario_name": scenario_name, "windows": windows, "window_s": window_s,
                                        "rta0": rta0, "window_list": window_list, "variant": variant, "seed": seed,
                                        "population": population, "generations": generations, "hybrid": hybrid,
-                                       "polish": polish, "certify": certify, "ensemble": ensemble,
+                                       "polish": polish, "no_polish": no_polish, "certify": certify,
+                                       "ensemble": ensemble,
                                        "operators": operators, "out_dir": out_dir,
                                        **_flight(locals())},
-                     {"variant": 1, "seed": 1, "population": 62, "hybrid": False, "polish": False, "certify": False,
+                     {"variant": 1, "seed": 1, "population": 62, "hybrid": False, "polish": False,
+                      "no_polish": False, "certify": False,
                       "ensemble": False, "operators": "tuned"},
                      "rta",
                      force=force, check=built.check)
     st = RTARunSettings(windows=o["windows"], window_s=o["window_s"], rta0=o["rta0"], window_list=o["window_list"],
                         variant=o["variant"], seed=o["seed"], population=o["population"],
                         generations=o["generations"], hybrid=o.get("hybrid", False),
-                        polish=bool(o.get("polish", False)), certify=bool(o.get("certify", False)),
+                        polish=bool(o.get("polish", False)), local_search=not o.get("no_polish", False),
+                        certify=bool(o.get("certify", False)),
                         ensemble=bool(o.get("ensemble", False)), operators=o.get("operators") or "tuned",
                         checkpoint_every=checkpoint_every,
                         resume=resume is not None, max_wall_s=max_wall_s)
@@ -315,8 +324,8 @@ def _print_rta(summary, rows, variant, seed, out_dir):
                       f"{h['fuel_saved_kg']:,.0f} kg in all ({h['dp_wall_s']:.1f} s)")
     if summary.get("polish"):
         p = summary["polish"]
-        console.print(f"local search: {p['windows_improved']} window(s) improved, {p['fuel_saved_kg']:,.1f} kg in all "
-                      f"({p['wall_s']:.1f} s)")
+        console.print(f"local search{' with DP routes' if p.get('routes') else ''}: {p['windows_improved']} "
+                      f"window(s) improved, {p['fuel_saved_kg']:,.1f} kg in all ({p['wall_s']:.1f} s)")
     if summary.get("certificate"):
         c = summary["certificate"]
         gap = "" if c["max_gap_pct"] is None else f", largest gap {c['max_gap_pct']:.3f} %"

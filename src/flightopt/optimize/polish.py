@@ -175,14 +175,15 @@ def _route(nctx, vert: np.ndarray, ci: float, window: Windows | None) -> tuple[n
 
 def descend(ctx: SimContext, ci: float, lat: np.ndarray, vert: np.ndarray, cost: float, *,
             deadline: float | None = None, res: PolishResult | None = None, window: Windows | None = None,
-            wide_tier: bool = True) -> PolishResult:
+            wide_tier: bool = True, routes: bool = True) -> PolishResult:
     """Steepest descent from the plan (lat row, vert row) of total cost
     ``cost`` [kg] at ``ci``: the best vertical neighbour while one improves,
     then the DP route for the vertical plan, until neither improves (without
     the context's ADM: vertical moves only). With ``window`` (a Windows of
     one window) the objective is the fuel of plans arriving inside it
     (``cost``: the start plan's fuel). ``wide_tier=False``: the cheap
-    neighbours only. Counts into ``res`` if given."""
+    neighbours only; ``routes=False``: vertical moves only (no DP route).
+    Counts into ``res`` if given."""
     from flightopt.optimize import operators as op
 
     t0 = time.perf_counter()
@@ -193,7 +194,7 @@ def descend(ctx: SimContext, ci: float, lat: np.ndarray, vert: np.ndarray, cost:
     alt_lo, alt_hi = int(np.ceil(lo_ft / 1000.0)), int(np.floor(hi_ft / 1000.0))
     out = PolishResult(np.asarray(lat, dtype=np.int64).copy(), np.asarray(vert, dtype=np.int64).copy(),
                        float(cost), float(cost))
-    use_dp = nctx.cf[LY.LEVEL0_FT] > -1e8
+    use_dp = routes and nctx.cf[LY.LEVEL0_FT] > -1e8
     routed = set()
     wide = False
     try:
@@ -322,14 +323,17 @@ def _best_distinct(pool: list, rows: np.ndarray, n: int) -> list:
     return out
 
 
-def polish_windows(ctx: SimContext, res, *, deadline: float | None = None, on_window=None) -> dict:
-    """``rta --polish``: every filled window of an RTA result (in place) gets
-    the steepest descent of :func:`descend` on its fuel, arrivals kept inside
-    the window (the cheap neighbour tier, then the DP's route for the
-    window). Returns {windows_improved, fuel_saved_kg, evaluations,
-    interrupted}."""
+def polish_windows(ctx: SimContext, res, *, deadline: float | None = None, on_window=None,
+                   routes: bool = True) -> dict:
+    """The local search of ``rta``: every filled window of an RTA result (in
+    place) gets the steepest descent of :func:`descend` on its fuel, arrivals
+    kept inside the window: both neighbour tiers, alternating with the DP's
+    route for the window (``routes``, ``rta --polish``) or vertical moves
+    only (``routes=False``, rta's default: the DP route per window is most of
+    the time, about 0.6 s per window on demo). Returns {windows_improved,
+    fuel_saved_kg, evaluations, interrupted, routes, wall_s}."""
     W = res.windows
-    out = {"windows_improved": 0, "fuel_saved_kg": 0.0, "evaluations": 0, "interrupted": False}
+    out = {"windows_improved": 0, "fuel_saved_kg": 0.0, "evaluations": 0, "interrupted": False, "routes": routes}
     t0 = time.perf_counter()
     for k in np.flatnonzero(res.filled):
         if deadline is not None and time.perf_counter() > deadline:
@@ -337,7 +341,7 @@ def polish_windows(ctx: SimContext, res, *, deadline: float | None = None, on_wi
             break
         one = W.one(int(k))
         p = descend(ctx, 0.0, res.ts_lat[k], res.ts_vert[k], float(res.ts_fuel[k]), deadline=deadline,
-                    window=one, wide_tier=False)
+                    window=one, routes=routes)
         out["evaluations"] += p.evaluations
         if p.cost < res.ts_fuel[k] - MIN_GAIN_KG:
             r = simulate.simulate_many(p.lat[None, :], p.vert[None, :], ctx.with_policy("ncfp"), ci=0.0)

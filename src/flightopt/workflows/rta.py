@@ -34,8 +34,10 @@ if TYPE_CHECKING:
 class RTARunSettings:
     """Windows and search of an RTA run. windows/window_s/rta0 (UTC or
     'auto')/window_list: None = the scenario's; generations None = the
-    variant's; polish: a local search per window after the search
-    (optimize.polish.polish_windows); certify: a certificate per window over the space around its
+    variant's; local_search: after the search each window's plan gets a
+    vertical local search on its fuel (optimize.polish.polish_windows,
+    routes=False; False: the method as published); polish: the same
+    alternating with the DP's route for the window (slower); certify: a certificate per window over the space around its
     plan (optimize.certify_rta); ft0: ft_RTA0 [s] when already known (skips rta0 = auto's GA
     run); ensemble: fly each window's plan through every ensemble member
     (workflows.ensemble; rta_options.csv's confidence and spreads, ensemble.csv);
@@ -51,6 +53,7 @@ class RTARunSettings:
     generations: int | None = None
     hybrid: bool = False
     polish: bool = False
+    local_search: bool = True
     certify: bool = False
     ensemble: bool = False          # each window's plan flown through every member of the ensemble forecast
     operators: str = "tuned"        # "published": the NSGA operators as the method states them
@@ -168,13 +171,14 @@ def _rta_options(scenario, settings, out_dir, progress, weather, painter) -> RTA
         dp_gain = {"windows_improved": n_better, "fuel_saved_kg": round(saved, 1),
                    "dp_wall_s": round(time.perf_counter() - t_dp, 3)}
     pol = None
-    if s.polish and not res.interrupted:
+    if (s.polish or s.local_search) and not res.interrupted:
         from flightopt.optimize.polish import polish_windows
 
         with progress("polish-rta", int(res.filled.sum())) as update:
             done = []
             pol = polish_windows(ctx, res, on_window=lambda k: (done.append(k), update(completed=len(done))),
-                                 deadline=None if s.max_wall_s is None else t_wall + s.max_wall_s)
+                                 deadline=None if s.max_wall_s is None else t_wall + s.max_wall_s,
+                                 routes=s.polish)
         res.interrupted = pol["interrupted"]
     cert = None
     if s.certify and not res.interrupted:
@@ -222,7 +226,7 @@ def _rta_options(scenario, settings, out_dir, progress, weather, painter) -> RTA
                **({"operators": s.operators} if s.operators != "tuned" else {}),
                "backend": ctx.aircraft.backend, "backend_version": ctx.aircraft.backend_version,
                "reachable_utc": [utc_iso(t0 + res.reach_range[0]), utc_iso(t0 + res.reach_range[1])],
-               "hybrid": dp_gain, **({"polish": pol} if s.polish else {}),
+               "hybrid": dp_gain, **({"polish": pol} if s.polish or s.local_search else {}),
                **({"certificate": cert} if s.certify else {}),
                **({"airspace": [a.summary() for a in ctx.airspace.areas]} if ctx.airspace is not None else {}),
                **({"ensemble": dict(_ensemble_summary(ens), planned_in_member=sc.weather.member)}
