@@ -124,6 +124,27 @@ def test_rta_mode_and_lat_lon_points(tmp_path):
     assert (out / "plans" / "R1" / "rta_options.json").exists()
 
 
+def test_rta_mode_runs_rtas_local_search_and_never_burns_more(tmp_path):
+    """batch --mode rta searches each flight's windows as `rta` does: the GA, then each window's vertical
+    local search (never more fuel than the GA alone, --no-polish)."""
+    import json
+
+    p = tmp_path / "f.csv"
+    p.write_text("id,aircraft,origin,destination,departure_utc,mass_kg,fuel_kg,ci,windows,window_s\n"
+                 "R1,A320,EGLL,LEMD,2011-01-15T10:00:00Z,66000,9000,20,3,30\n")
+    row = batch.read_flights(str(p))[0]
+    fuel = {}
+    for polish in (False, True):
+        out = tmp_path / str(polish)
+        r = batch.plan_row(row, "demo", "rta", 1, str(out), 30, {}, {"polish": polish})
+        assert r["status"] == "ok", r["error"]
+        fuel[polish] = {w["k"]: w["fuel_kg"] for w in json.loads((out / "plans" / "R1" / "rta_options.json")
+                                                               .read_text())}
+    assert set(fuel[True]) == set(fuel[False]) and fuel[True]
+    assert all(fuel[True][k] <= fuel[False][k] + 1e-9 for k in fuel[True])
+    assert any(fuel[True][k] < fuel[False][k] - 1e-6 for k in fuel[True])
+
+
 def test_a_flight_outside_its_forecast_is_an_error_row(tmp_path):
     import numpy as np
 

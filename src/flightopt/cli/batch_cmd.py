@@ -39,7 +39,7 @@ from flightopt.cli._helpers import OPERATORS_OPTION, FiniteFloatRange, console, 
 @OPERATORS_OPTION
 @click.option("--no-polish", "no_polish", is_flag=True, default=False,
               help="Each flight's GA answer as it is: leave out the local search that follows it by default "
-                   "(as optimize --no-polish).")
+                   "(as optimize --no-polish; in --mode rta each window's, as rta --no-polish).")
 def batch_cmd(flights_csv, out_dir, mode, workers, scheduler, tls_ca_file, tls_cert, tls_key, seed, template,
               generations, initial_cruise_nm, change_every_nm, eoc_before_nm, policy, operators, no_polish):
     """Plan many flights on Dask: one task per row of FLIGHTS_CSV (columns id,

@@ -170,7 +170,8 @@ def plan_row(row: dict, template_name: str, mode: str, seed: int, out_dir: str, 
              places: dict, search: dict | None = None) -> dict:
     """One task: plan one flight, write OUT/plans/ID/, return its result row.
     ``search``: the GA's policy and operators and whether the local search
-    follows it (:data:`SEARCH`, as ``optimize``). Any failure becomes an
+    follows it (:data:`SEARCH`, as ``optimize``; in rta mode each window's
+    vertical local search, as ``rta``). Any failure becomes an
     error row: the batch goes on."""
     import numba
 
@@ -213,6 +214,8 @@ def plan_row(row: dict, template_name: str, mode: str, seed: int, out_dir: str, 
             W = rta.Windows.contiguous(ft0, int(row.get("windows") or 31), float(row.get("window_s") or 20.0))
             r = rta.run(ctx, W, ft0, rta.RTASettings(generations=max(generations * 3 // 5, 1),
                                                          operators=st["operators"]), seed=seed)
+            if st["polish"] and gs.operators == "tuned":    # as rta: each window's vertical local search
+                polish.polish_windows(ctx, r, routes=False)
             out["windows_filled"] = int(r.filled.sum())
             files["rta_options.json"] = json.dumps(
                 [{"k": k, "flight_time_s": float(r.ts_time[k]), "fuel_kg": float(r.ts_fuel[k])}
