@@ -356,3 +356,31 @@ def test_cached_kernels_follow_every_kernel_source(tmp_path):
     assert not _kernel_cache.refresh(pkg) and cached.exists()      # same sources: kept
     (pkg / "simulate" / "steps.py").write_text("X = 2\n")
     assert _kernel_cache.refresh(pkg) and not cached.exists()      # a step changed: dropped
+
+
+def test_kernels_start_without_scipy_linalg_and_scipy_still_imports():
+    """_kernel_cache.skip_blas_probe: the first kernel no longer imports scipy.linalg (numba's BLAS probe,
+    0.2 s), the simulation is the same, and scipy.linalg imports normally afterwards."""
+    import subprocess
+    import sys
+
+    code = """
+import sys
+from flightopt.scenario import load_scenario
+from flightopt.simulate import context, simulate
+from flightopt.workflows.simulate import orthodrome
+sc = load_scenario("demo")
+r = simulate(orthodrome(sc, 35000, 0.84), context(sc))
+assert "scipy.linalg" not in sys.modules, "numba imported scipy.linalg"
+import numba.np.arraymath as am
+assert am._HAVE_BLAS is False
+import scipy.linalg.cython_blas, scipy.linalg
+print(repr(r.fuel_kg))
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    from flightopt.scenario import load_scenario
+    from flightopt.workflows.simulate import orthodrome
+
+    sc = load_scenario("demo")
+    assert float(out.stdout.strip()) == simulate.simulate(orthodrome(sc, 35000, 0.84), simulate.context(sc)).fuel_kg

@@ -40,10 +40,41 @@ def sources_hash(root: Path = ROOT) -> str:
     return h.hexdigest()
 
 
+BLAS_PROBE = "scipy.linalg.cython_blas"
+
+
+def skip_blas_probe() -> bool:
+    """Let numba start without importing scipy.linalg (0.2-0.25 s of every
+    command that runs a kernel, on the project's 2-core machine).
+
+    numba's ``numba.np.arraymath``, imported when the first kernel is compiled
+    or loaded from the cache, probes for a BLAS by importing
+    ``scipy.linalg.cython_blas``; its only use of the answer is whether
+    ``np.correlate`` / ``np.convolve`` call ``np.dot`` or a plain loop. No
+    flightopt kernel uses them (nor ``np.dot``, whose BLAS numba checks again
+    when it types one). The probe's import is made to fail for that one import
+    (the module name mapped to None, then removed: a later import of
+    scipy.linalg works as usual). True when it was skipped here."""
+    import sys
+
+    if "numba.np.arraymath" in sys.modules or BLAS_PROBE in sys.modules:
+        return False
+    sys.modules[BLAS_PROBE] = None
+    try:
+        import numba.np.arraymath  # noqa: F401
+    finally:
+        if sys.modules.get(BLAS_PROBE, 0) is None:
+            del sys.modules[BLAS_PROBE]
+    return True
+
+
 def refresh(root: Path | None = None) -> bool:
     """Delete stale cached kernels (see the module doc); True when it did.
-    Once per process for the package; ``root`` (a package folder) for tests."""
+    Once per process for the package; ``root`` (a package folder) for tests.
+    Also starts numba without its BLAS probe (:func:`skip_blas_probe`)."""
     global _done
+    if root is None and not _done:
+        skip_blas_probe()
     if root is None:
         if _done or os.environ.get("NUMBA_CACHE_DIR") or os.environ.get("NUMBA_DISABLE_JIT") == "1":
             _done = True
