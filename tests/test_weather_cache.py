@@ -69,6 +69,15 @@ def test_a_changed_file_or_request_is_read_again(cache_dir, tmp_path):
     b = cache.load([str(f)], read, bbox=None)
     assert len(calls) == 3
     _same(a, b)
+    other = tmp_path / "other.grib2"                    # same size, same modification time, other contents
+    data = bytearray(f.read_bytes())
+    data[-100] ^= 0x01
+    other.write_bytes(bytes(data))
+    st = os.stat(f)
+    os.utime(other, ns=(st.st_atime_ns, st.st_mtime_ns))
+    os.replace(other, f)                                # what cp -p / rsync -t of a new forecast do
+    cache.load([str(f)], read, bbox=None)
+    assert len(calls) == 4
 
 
 def test_off_unwritable_and_corrupt_caches_only_read_the_files(tmp_path, monkeypatch):

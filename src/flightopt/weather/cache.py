@@ -4,7 +4,7 @@ Decoding a GRIB file's area costs ecCodes' import and the decoding itself
 (about 0.5 s for the embedded forecast on the project's 2-core machine), in
 every command. The normalised result (a :class:`WeatherGrid`) is kept as an
 uncompressed ``.npz`` keyed by everything that decides it: each file's real
-path, size and modification time (ns), the area, times, member and pressure
+path, size, modification and change times (ns) and inode, the area, times, member and pressure
 range asked for, and the source text of the readers (a changed reader reads
 again). The values come back bit for bit, so every output is the same with or
 without the cache.
@@ -72,7 +72,9 @@ def key(files: list[str], **request) -> str | None:
             return None
         if not os.path.isfile(f):
             return None
-        stamps.append([os.path.realpath(f), st.st_size, st.st_mtime_ns])
+        # the inode and the change time too: a file replaced by another of the same size and modification
+        # time (cp -p, rsync -t) is another file (a new inode, or a new change time that no tool can set back)
+        stamps.append([os.path.realpath(f), st.st_size, st.st_mtime_ns, st.st_ino, st.st_ctime_ns])
     text = json.dumps([FORMAT, _readers_digest(), stamps, request], sort_keys=True, default=repr)
     return hashlib.sha256(text.encode()).hexdigest()
 
