@@ -71,6 +71,60 @@ def test_neighbours_stay_in_the_template():
     assert narrow < {tuple(r) for r in nb}
 
 
+def _reference_neighbours(row, K, bounds, alt_lo, alt_hi, wide=True):
+    """polish.neighbours as first written (one row at a time, np.unique): the reference the vectorised one
+    must equal row for row."""
+    from flightopt.plan import V_CLIMB_MACH, v_alt, v_mach
+
+    out = []
+    for pos, lo, hi in polish._speed_ranges(K, bounds):
+        for st in polish.STEPS:
+            for sgn in (1, -1):
+                r = row.copy()
+                r[pos] = r[pos] + sgn * st
+                if (r[pos] >= lo).all() and (r[pos] <= hi).all():
+                    out.append(r)
+    alts = [v_alt(K, k) for k in range(K)]
+    for k in range(K):
+        for lv in polish.ALT_STEPS if wide else polish.ALT_STEPS[:1]:
+            for r in polish._altitude_moves(row, alts, k, lv):
+                if r[alts].min() >= alt_lo and r[alts].max() <= alt_hi:
+                    out.append(r)
+                    if not wide:
+                        continue
+                    moved = [(v_mach(K, k), bounds.cruise_mach)] + ([(V_CLIMB_MACH, bounds.climb_mach)] if k == 0 else [])
+                    for pos, (lo, hi) in moved:
+                        for st in (2, 5, 10, 20, 50):
+                            for sgn in (1, -1):
+                                q = r.copy()
+                                q[pos] += sgn * st
+                                if lo <= q[pos] <= hi:
+                                    out.append(q)
+    if not out:
+        return np.zeros((0, row.size), dtype=row.dtype)
+    arr = np.array(out)
+    _, first = np.unique(arr, axis=0, return_index=True)
+    return arr[np.sort(first)]
+
+
+def test_neighbours_equal_the_reference_row_for_row():
+    ctx = sim.context(load_scenario("demo"))
+    b = op.bounds_for(ctx)
+    rng = np.random.default_rng(5)
+    for _ in range(40):
+        K = int(rng.integers(1, 12))
+        alts = np.sort(rng.integers(28, 44, K))
+        row = np.concatenate([[rng.integers(b.climb_cas[0], b.climb_cas[1] + 1),
+                               rng.integers(b.climb_mach[0], b.climb_mach[1] + 1)], alts,
+                              rng.integers(b.cruise_mach[0], b.cruise_mach[1] + 1, K + 1),
+                              [rng.integers(b.descent_mach[0], b.descent_mach[1] + 1),
+                               rng.integers(b.descent_cas[0], b.descent_cas[1] + 1)]]).astype(np.int64)
+        for wide in (True, False):
+            for lo_hi in ((28, 43), (int(alts.min()), int(alts.max()))):
+                got, want = polish.neighbours(row, K, b, *lo_hi, wide), _reference_neighbours(row, K, b, *lo_hi, wide)
+                assert got.dtype == want.dtype and np.array_equal(got, want)
+
+
 def test_polish_stops_at_the_deadline_with_the_start_plan(demo):
     ctx, res = demo
     p = polish.polish(ctx, 30.0, res.best_lat, res.best_vert, res.best_cost, deadline=time.perf_counter() - 1)

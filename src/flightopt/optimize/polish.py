@@ -107,41 +107,44 @@ def _altitude_moves(row, alts, k, lv):
     return moves
 
 
+_SPEED_DELTAS = np.array([sgn * st for st in STEPS for sgn in (1, -1)], dtype=np.int64)
+_COMBO_DELTAS = np.array([sgn * st for st in (2, 5, 10, 20, 50) for sgn in (1, -1)], dtype=np.int64)
+
+
+def _shifted(row: np.ndarray, pos: list[int], deltas: np.ndarray, lo: int, hi: int) -> np.ndarray:
+    """``row`` with the genes at ``pos`` moved by each of ``deltas`` (in that
+    order), those staying inside [lo, hi]."""
+    r = np.repeat(row[None, :], deltas.size, axis=0)
+    r[:, pos] += deltas[:, None].astype(row.dtype)
+    g = r[:, pos]
+    return r[((g >= lo) & (g <= hi)).all(axis=1)]
+
+
 def neighbours(row: np.ndarray, K: int, bounds: Bounds, alt_lo: int, alt_hi: int, wide: bool = True) -> np.ndarray:
     """The vertical neighbours of the encoded row (see the module doc); rows
     outside the bounds are left out, duplicates removed (first kept).
     ``wide=False``: without the level changes of 2 and 3 levels and those
-    combined with a Mach move (the cheap first tier)."""
-    out = []
-    for pos, lo, hi in _speed_ranges(K, bounds):
-        for st in STEPS:
-            for sgn in (1, -1):
-                r = row.copy()
-                r[pos] = r[pos] + sgn * st
-                if (r[pos] >= lo).all() and (r[pos] <= hi).all():
-                    out.append(r)
+    combined with a Mach move (the cheap first tier). The moves of one gene
+    group are built as one array (tests/test_polish.py holds the loop this
+    replaced and checks the same rows in the same order)."""
+    out = [_shifted(row, pos, _SPEED_DELTAS, lo, hi) for pos, lo, hi in _speed_ranges(K, bounds)]
     alts = [v_alt(K, k) for k in range(K)]
     for k in range(K):
+        # the same level change with the section's Mach (the first section: or the climb Mach) moved
+        moved = [(v_mach(K, k), bounds.cruise_mach)] + ([(V_CLIMB_MACH, bounds.climb_mach)] if k == 0 else [])
         for lv in ALT_STEPS if wide else ALT_STEPS[:1]:
             for r in _altitude_moves(row, alts, k, lv):
                 if r[alts].min() >= alt_lo and r[alts].max() <= alt_hi:
-                    out.append(r)
-                    if not wide:
-                        continue
-                    # the same level change with the section's Mach (the first section: or the climb Mach) moved
-                    moved = [(v_mach(K, k), bounds.cruise_mach)] + ([(V_CLIMB_MACH, bounds.climb_mach)] if k == 0 else [])
-                    for pos, (lo, hi) in moved:
-                        for st in (2, 5, 10, 20, 50):
-                            for sgn in (1, -1):
-                                q = r.copy()
-                                q[pos] += sgn * st
-                                if lo <= q[pos] <= hi:
-                                    out.append(q)
-    if not out:
-        return np.zeros((0, row.size), dtype=row.dtype)
-    arr = np.array(out)
-    _, first = np.unique(arr, axis=0, return_index=True)
-    return arr[np.sort(first)]
+                    out.append(r[None, :])
+                    if wide:
+                        out.extend(_shifted(r, [pos], _COMBO_DELTAS, lo, hi) for pos, (lo, hi) in moved)
+    arr = np.concatenate(out) if out else np.zeros((0, row.size), dtype=row.dtype)
+    first: dict[bytes, int] = {}
+    for i, key in enumerate(map(bytes, arr)):
+        first.setdefault(key, i)
+    if len(first) == arr.shape[0]:
+        return arr
+    return arr[np.fromiter(first.values(), dtype=np.int64, count=len(first))]
 
 
 def _score(r: dict, window: Windows | None) -> np.ndarray:
