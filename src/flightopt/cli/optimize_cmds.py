@@ -218,9 +218,8 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybri
 @flight_options
 @resumable
 def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, population, generations, hybrid,
-            polish, no_polish, certify, operators, ensemble, origin, destination, aircraft_type, departure, mass_kg, fuel_kg, weather_files, member,
-            airspace_file, via, out_dir, checkpoint_every,
-            resume, max_wall_s, force):
+            polish, no_polish, certify, operators, ensemble, origin, destination, aircraft_type, departure, mass_kg,
+            fuel_kg, weather_files, member, airspace_file, via, out_dir, checkpoint_every, resume, max_wall_s, force):
     """One minimum-fuel plan per Required-Time-of-Arrival window at WPT_final
     (the thesis' NSGA-II variant): a dispatcher can pick the next window's plan
     when ATC refuses one. Writes rta_options.csv (window, arrival UTC, fuel kg,
