@@ -89,7 +89,8 @@ def test_optimize_killed_in_its_local_search_resumes_byte_identical(tmp_path):
 
 
 def test_rta_killed_and_resumed_is_byte_identical(tmp_path):
-    args = ["rta", "--scenario", "demo", "--generations", 150, "--checkpoint-every", 10]
+    # the GA's checkpoints; a kill anywhere in the default rta (its local search too): test_kill_anywhere_check
+    args = ["rta", "--scenario", "demo", "--generations", 150, "--checkpoint-every", 10, "--no-polish"]
     full, cut = tmp_path / "full", tmp_path / "cut"
     assert run(*args, "--out", full).exit_code == 0
     at = random.Random(7).randint(20, 120)
