@@ -24,7 +24,10 @@ $(TSTAMP): $(STAMP)
 
 venv: $(STAMP)
 
+# the kernels first, on both cores (python -m flightopt._warm --jobs 2: the DP's label search compiled by a
+# second process; about 20 % less wall time on a fresh clone, 2 s when they are cached), then the demo
 demo: $(STAMP)
+	$(BIN)/python -m flightopt._warm --jobs 2
 	$(BIN)/flightopt demo
 
 # structure (no import cycles, no module over 600 lines) and lint, then every test

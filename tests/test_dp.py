@@ -398,3 +398,15 @@ def test_gap_experiment_against_the_certified_optimum(small, tmp_path):
         assert float(x["default_vs_bound_pct"]) >= -1e-9
     md = (tmp_path / "g" / "gap_experiment.md").read_text()
     assert "certified optimum (route AND profile)" in md and "Certified in 2 of 2 runs" in md
+
+
+def test_the_two_process_warm_up_runs(tmp_path):
+    """`python -m flightopt._warm --jobs 2` (make demo's first step): a second process compiles the DP's label
+    search from dp.kernel_args while this one compiles the rest; both end cleanly (kernels cached here: fast)."""
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-m", "flightopt._warm", "--jobs", "2"], capture_output=True, text=True,
+                         timeout=600)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.startswith("kernels compiled or loaded in ")

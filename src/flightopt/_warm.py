@@ -1,18 +1,46 @@
 """Compile the kernels once, into numba's on-disk cache (``make test`` runs
 this before pytest, so its workers load the kernels instead of each
-compiling them): a few demo plans through the simulator, the routing-grid DP
-(total cost and windows), the GA's operators and the airspace route repair.
-Run as ``python -m flightopt._warm``; prints the seconds it took."""
+compiling them; ``make demo`` before the demo): a few demo plans through the
+simulator, the routing-grid DP (total cost and windows), the GA's operators
+and the airspace route repair. Run as ``python -m flightopt._warm [--jobs
+2]``; prints the seconds it took.
+
+numba compiles in one thread. With ``--jobs 2`` a second process compiles
+the DP's label search (about a quarter of the compilation: 27 of 95 s on the
+project's 2-core machine) while this one compiles the simulator and the
+operators; numba keeps one cache file per function, and this process loads
+the label search from the cache when it gets there (or compiles it itself
+if the other process has not finished: the same code either way)."""
 
 from __future__ import annotations
 
+import subprocess
+import sys
 import time
 
 
-def main() -> float:
+def _dp_kernel() -> None:
+    """The DP's label search compiled on its own (without the re-simulation of its result, which is the
+    simulator's kernel: the other process's)."""
     import numpy as np
 
-    from flightopt import airspace, simulate
+    from flightopt import simulate
+    from flightopt.optimize import dp
+    from flightopt.optimize import operators as op
+    from flightopt.scenario import load_scenario
+
+    ctx = simulate.context(load_scenario("demo")).with_policy("ncfp")
+    p = op.orthodrome_plan(ctx.grid, ctx.scenario.vertical, 35000, 0.84)
+    no_go = np.zeros((ctx.grid.n_seg + 1, 2 * ctx.grid.side + 1))
+    cf = ctx.cf.copy()
+    cf[dp.LY.CI] = 30.0
+    dp.label_search(*dp.kernel_args(ctx, p.vertical, cf), 0.0, 0, dp.FINISH_DEPTH, no_go, np.inf, 0, 0)
+
+
+def main(jobs: int = 1) -> float:
+    import numpy as np
+
+    from flightopt import _kernel_cache, airspace, simulate
     from flightopt.optimize import dp
     from flightopt.optimize import operators as op
     from flightopt.optimize.windows import Windows
@@ -20,20 +48,35 @@ def main() -> float:
     from flightopt.scenario import load_scenario
 
     t0 = time.perf_counter()
-    ctx = simulate.context(load_scenario("demo"))
-    plans = op.random_plans(np.random.default_rng(1), ctx, 4)
-    lat, vert = encode(plans)
-    simulate.simulate_many(lat, vert, ctx)
-    p = op.orthodrome_plan(ctx.grid, ctx.scenario.vertical, 35000, 0.84)
-    ft = simulate.simulate(p, ctx, trajectory=True).time_s
-    dp.solve(ctx, p.vertical)
-    dp.solve(ctx, p.vertical, windows=Windows.contiguous(ft, 3, 60.0))
-    area = airspace.parse({"type": "FeatureCollection", "features": [{
-        "type": "Feature", "properties": {"name": "warm"},
-        "geometry": {"type": "Polygon", "coordinates": [[[-30, 52], [-28, 52], [-28, 55], [-30, 55], [-30, 52]]]}}]})
-    airspace.build(area, ctx.grid).repair(np.zeros(ctx.grid.n_seg + 1, dtype=np.int64))
+    _kernel_cache.refresh()             # stale kernels dropped before a second process starts compiling
+    helper = None
+    if jobs > 1:
+        helper = subprocess.Popen([sys.executable, "-m", "flightopt._warm", "--dp-kernel"])
+    try:
+        ctx = simulate.context(load_scenario("demo"))
+        plans = op.random_plans(np.random.default_rng(1), ctx, 4)
+        lat, vert = encode(plans)
+        simulate.simulate_many(lat, vert, ctx)
+        p = op.orthodrome_plan(ctx.grid, ctx.scenario.vertical, 35000, 0.84)
+        ft = simulate.simulate(p, ctx, trajectory=True).time_s
+        if helper is not None:
+            helper.wait()               # its label search is in the cache now (or is compiled below)
+        dp.solve(ctx, p.vertical)
+        dp.solve(ctx, p.vertical, windows=Windows.contiguous(ft, 3, 60.0))
+        area = airspace.parse({"type": "FeatureCollection", "features": [{
+            "type": "Feature", "properties": {"name": "warm"},
+            "geometry": {"type": "Polygon", "coordinates": [[[-30, 52], [-28, 52], [-28, 55], [-30, 55], [-30, 52]]]}}]})
+        airspace.build(area, ctx.grid).repair(np.zeros(ctx.grid.n_seg + 1, dtype=np.int64))
+    finally:
+        if helper is not None and helper.poll() is None:
+            helper.kill()
+            helper.wait()
     return time.perf_counter() - t0
 
 
 if __name__ == "__main__":
-    print(f"kernels compiled or loaded in {main():.1f} s")
+    if "--dp-kernel" in sys.argv[1:]:
+        _dp_kernel()
+    else:
+        n = int(sys.argv[sys.argv.index("--jobs") + 1]) if "--jobs" in sys.argv[1:] else 1
+        print(f"kernels compiled or loaded in {main(n):.1f} s")

@@ -304,6 +304,17 @@ def solve(ctx: SimContext, vertical: VerticalPlan, *, ci: float | None = None, w
     return res
 
 
+def kernel_args(ctx: SimContext, vertical: VerticalPlan, cf: np.ndarray) -> tuple:
+    """The label search's arguments before its search settings, for one
+    vertical plan with the flight constants ``cf`` (the context's, with the
+    objective's CI)."""
+    ac = ctx.aircraft
+    _, vert = encode([FlightPlan(LateralPlan([0] * (ctx.grid.n_seg + 1)), vertical)])
+    kind, sec_of, sec_end = _node_tables(ctx)
+    return (ac.backend_id, ac.params, ctx.w4, ctx.adm_args, ctx.grid_args, edge_table(ctx), kind, sec_of, sec_end,
+            *one_plan_space(vert[0]), cf, ctx.ic, ctx.cn)
+
+
 def _solve(ctx: SimContext, vertical: VerticalPlan, *, ci: float | None, windows: Windows | None,
            bucket_s: float | None, cap: int, finish_depth: int) -> DPResult:
     """:func:`solve` under areas that apply at every level and always."""
@@ -332,10 +343,7 @@ def _solve(ctx: SimContext, vertical: VerticalPlan, *, ci: float | None, windows
         raise PlanError(f"dp: label cap {cap} must be >= 0 (0: no cap)")
     cf = ctx.cf.copy()
     cf[LY.CI] = ci if ci is not None else 0.0
-    _, vert = encode([FlightPlan(LateralPlan([0] * (ctx.grid.n_seg + 1)), vertical)])
-    kind, sec_of, sec_end = _node_tables(ctx)
-    args = (ac.backend_id, ac.params, ctx.w4, ctx.adm_args, ctx.grid_args, edge_table(ctx), kind, sec_of, sec_end,
-            *one_plan_space(vert[0]), cf, ctx.ic, ctx.cn)
+    args = kernel_args(ctx, vertical, cf)
     n1 = ctx.grid.n_seg + 1
     no_go = np.zeros((n1, 2 * ctx.grid.side + 1))
     lab, n_lab, fin, n_fin, fpath, st = label_search(*args, 0.0, int(cap) if windows is None else 0, int(finish_depth),
