@@ -495,11 +495,9 @@ def _load_weather(paths: tuple | None, stamps: tuple, bbox: tuple, time_window: 
     from flightopt import weather
     from flightopt.weather import cache
 
+    request = {"bbox": bbox, "time_window": time_window, "member": member, "pressure_range": pressure_range}
     files = [weather.embedded_forecast_path()] if paths is None else list(paths)
-    return cache.load(files, lambda: weather.load(None if paths is None else list(paths), bbox=bbox,
-                                                  time_window=time_window, member=member,
-                                                  pressure_range=pressure_range),
-                      bbox=bbox, time_window=time_window, member=member, pressure_range=pressure_range)
+    return cache.load(files, lambda: weather.load(None if paths is None else list(paths), **request), **request)
 
 
 def _loc(loc) -> str:
