@@ -90,6 +90,8 @@ def test_fuel_grows_with_mass_and_a_lighter_flight_flies_where_a_heavier_does(tm
     assert ok.sum() > 100
     assert rl["valid"][ok].all()
     assert (rl["fuel_kg"][ok] <= rh["fuel_kg"][ok] + 1e-6).all()
+    # what the certificate's pruning by cost so far rests on: the lighter flight's total cost is no higher
+    assert (rl["total_cost_kg"][ok] <= rh["total_cost_kg"][ok] + 1e-6).all()
 
 
 def test_bound_refuses_what_it_does_not_model(tmp_path, jet_grib):  # noqa: F811

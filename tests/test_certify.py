@@ -53,6 +53,11 @@ def test_certified_optimum_equals_exhaustive_enumeration(tmp_path, jet_grib, wx)
     assert c.certified, c.reasons
     assert best - 1e-9 <= c.best_kg <= best + TOL_KG, (c.best_kg, best)
     assert SPACE.contains(c.vert)
+    # pruning by cost so far too (the default) keeps fewer labels and the same optimum as pruning by
+    # (time, mass) alone
+    c0 = certify.solve(ctx, 30.0, SPACE, cost_dom=False)
+    assert c0.certified and c0.best_kg == c.best_kg and (tuple(c0.lat), tuple(c0.vert)) == (tuple(c.lat), tuple(c.vert))
+    assert c.stats["labels"] <= c0.stats["labels"] and c.stats["pruned"] >= c0.stats["pruned"]
     # the certificate's plan is a plan of the space, and the simulator gives it the certificate's number
     rr = simulate.simulate_many(c.lat[None, :], c.vert[None, :], ctx.with_policy("ncfp"), ci=30.0)
     assert rr["valid"][0] and float(rr["total_cost_kg"][0]) == c.best_kg
@@ -167,15 +172,25 @@ def test_rta_polish_keeps_arrivals_inside_and_never_loses_fuel(tmp_path, jet_gri
     assert (tmp_path / "b" / "rta_options.csv").read_bytes() == (tmp_path / "c" / "rta_options.csv").read_bytes()
 
 
-def test_the_ladder_falls_back_to_fixed_levels_at_the_label_limit(tmp_path, jet_grib):  # noqa: F811
+def test_the_ladder_returns_the_largest_certified_space(tmp_path, jet_grib):  # noqa: F811
     ctx = simulate.context(_scenario(tmp_path, str(jet_grib), 2, cn="4", eoc=5))
     row = np.array([310, 840, 33, 35, 840, 850, 840, 840, 290])
-    big = certify.solve(ctx, 30.0, certify.default_space(ctx, row))
-    small = certify.solve(ctx, 30.0, certify.default_space(ctx, row, alt_levels=0))
-    assert big.certified and small.certified and big.best_kg <= small.best_kg + 1e-9
-    limit = (small.stats["labels"] + big.stats["labels"]) // 2          # between the two searches' sizes
-    c, space, stopped = certify.solve_ladder(ctx, 30.0, row, max_labels=limit)
-    assert len(stopped) == 1 and "labels" in stopped[0]["not_certified_because"][0]
-    assert c.certified and c.best_kg == small.best_kg and len(space.sections[0]) == 3
-    c, space, stopped = certify.solve_ladder(ctx, 30.0, row)
-    assert not stopped and c.best_kg == big.best_kg
+    spaces = [certify.default_space(ctx, row, **kw) for kw in certify.LADDER]
+    certs = [certify.solve(ctx, 30.0, sp) for sp in spaces]
+    assert all(c.certified for c in certs)
+    assert spaces[0].vertical_plans() < spaces[1].vertical_plans() < spaces[2].vertical_plans()
+    assert certs[2].best_kg <= certs[1].best_kg <= certs[0].best_kg        # each space holds the one before
+    plain = certify.solve(ctx, 30.0, spaces[1], cost_dom=False)              # pruning by (time, mass) alone
+    assert plain.certified and plain.best_kg == certs[1].best_kg and plain.stats["pruned"] < certs[1].stats["pruned"]
+    c, space, tried = certify.solve_ladder(ctx, 30.0, row)
+    assert space == spaces[2] and c.best_kg == certs[2].best_kg and [a["certified"] for a in tried] == [True] * 3
+    # a label limit between the first two searches' sizes: the smallest space's certificate, the next one
+    # reported as not certified
+    limit = (certs[0].stats["labels"] + certs[1].stats["labels"]) // 2
+    c, space, tried = certify.solve_ladder(ctx, 30.0, row, max_labels=limit)
+    assert space == spaces[0] and c.certified and c.best_kg == certs[0].best_kg
+    assert [a["certified"] for a in tried] == [True, False] and "labels" in tried[1]["not_certified_because"][0]
+    assert tried[1]["vertical_plans"] == spaces[1].vertical_plans()
+    # not even the smallest: its certificate, not certified
+    c, space, tried = certify.solve_ladder(ctx, 30.0, row, max_labels=certs[0].stats["labels"] // 2)
+    assert space == spaces[0] and not c.certified and len(tried) == 1

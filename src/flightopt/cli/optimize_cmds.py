@@ -83,9 +83,10 @@ def _flight(given: dict) -> dict:
                    "on the vertical plan alternating with the exact DP route; about 1-5 s, never worse).")
 @click.option("--certify", is_flag=True, default=None,
               help="Then prove the answer: the exact optimum (label-search DP over routes and profiles) of every "
-                   "route x each section's altitude +-1,000 ft and Mach +-0.002 x the final Mach +-0.002 (when "
-                   "that search passes the label limit: with the levels fixed); summary.json 'certificate' gives "
-                   "lower_bound_kg, gap_pct and the space. About 20-40 s and 1-2 GB on demo, 100 s on swr40.")
+                   "route x each section's Mach +-0.002 and altitude (fixed, then +-1,000 ft, then +-2,000 ft: "
+                   "the largest of these spaces that is certified) x the final Mach +-0.002; summary.json "
+                   "'certificate' gives lower_bound_kg, gap_pct, the space and every space tried. About 50 s and "
+                   "3.4 GB on demo and on swr40.")
 @OPERATORS_OPTION
 @click.option("--no-closure-cost", "no_closure_cost", is_flag=True, default=None,
               help="With airspace constraints: skip the second, unconstrained search that gives the constraints' "
@@ -162,9 +163,10 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybri
                       f"{s['polish']['dp_routes']} DP routes)")
     if s.get("certificate"):
         c = s["certificate"]
-        for a in c.get("larger_spaces_stopped", []):
-            console.print(f"not certified over {a['space']['vertical_plans']:,} vertical plans x every route: "
-                          f"{'; '.join(a['not_certified_because'])}; a smaller space follows")
+        for a in c.get("spaces_tried", []):
+            if a["vertical_plans"] > c["space"]["vertical_plans"]:
+                console.print(f"not certified over a larger space ({a['vertical_plans']:,} vertical plans x every "
+                              f"route): {'; '.join(a['not_certified_because'])}")
         if c["certified"]:
             console.print(f"certified: no plan of the space ({c['space']['vertical_plans']:,} vertical plans x every "
                           f"route) costs less than {c['lower_bound_kg']:,.1f} kg; gap {c['gap_pct']:.3f} %")

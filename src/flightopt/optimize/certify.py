@@ -8,9 +8,12 @@ section to section, step climbs flown as the simulator flies them), a set of
 climb laws, final Machs and descents. Labels (time, mass) live per node,
 column and vertical state; a label is pruned only by one at the same node,
 column and state that is no later and no lighter, as in the lateral DP (same
-exactness argument and the same reasons a result is not certified). So the
-best plan found is the optimum of the space, and its total cost is a lower
-bound for every plan in it: ``lower_bound_kg`` = ``best_kg``, gap 0.
+exactness argument and the same reasons a result is not certified), or --
+for total cost, by default -- by one no later and of no more cost so far
+though lighter (a lighter flight continues at no more cost: fuel burn grows
+with mass; :data:`PRUNING`). So the best plan found is the optimum of the
+space, and its total cost is a lower bound for every plan in it:
+``lower_bound_kg`` = ``best_kg``, gap 0.
 
 What the certificate does not cover, it says: the space is listed in full
 (``space``), plans whose speed change or step climb at a change node reaches
@@ -63,6 +66,12 @@ if TYPE_CHECKING:
     from flightopt.simulate.context import SimContext
 
 MAX_LABELS = 40_000_000          # about 4 GB of labels; more aborts the search (not certified)
+PRUNING = ("a label is pruned only by one at the same node, column and vertical state that is no later and "
+           "either no lighter or no costlier so far (fuel + CI x time + avoid cost); exact when a heavier flight "
+           "ends no lighter along the same continuation (fuel burn grows with mass by less than the mass "
+           "difference), a lighter one continues at no more cost (fuel burn grows with mass), and a pruning "
+           "flight never fails where the pruned one flies (checked: a pruning flight that fails anywhere makes "
+           "the result not certified)")
 
 
 @dataclass(frozen=True)
@@ -176,7 +185,7 @@ class Certificate:
              "best_kg": None if self.lat is None else round(self.best_kg, 3),
              "gap_pct": None if gap is None else round(gap, 5), "certified": self.certified,
              "not_certified_because": self.reasons, "space": self.space.describe(grid),
-             "excluded_manoeuvres": self.stats.get("excluded_manoeuvres", 0),
+             "excluded_manoeuvres": self.stats.get("excluded_manoeuvres", 0), "pruning": PRUNING,
              "labels": self.stats.get("labels", 0), "wall_s": round(self.wall_s, 3), "stats": self.stats}
         if incumbent_kg is not None:
             d["incumbent_kg"] = round(incumbent_kg, 3)
@@ -238,7 +247,7 @@ class _Front:
 
 
 def _search(ctx: SimContext, ci: float, space: Space, max_labels: int, merge: bool = False,
-            mass_bin_kg: float = 0.0) -> _Front:
+            mass_bin_kg: float = 0.0, cost_dom: bool = False) -> _Front:
     """The label search over ``space``: every (time, mass) final no other
     plan of the space beats in both (see the module doc); ``merge``: the
     relaxed search of :mod:`flightopt.optimize.bound` (finals that bound,
@@ -259,7 +268,7 @@ def _search(ctx: SimContext, ci: float, space: Space, max_labels: int, merge: bo
     lab, n_lab, fin, n_fin, fpath, st = label_search(
         ac.backend_id, ac.params, ctx.w4, ctx.adm_args, ctx.grid_args, edge_ok, kind, sec_of, sec_end, *arrays, cf,
         ctx.ic, ctx.cn, float(mass_bin_kg) if merge else 0.0, 0, dp.FINISH_DEPTH, np.zeros((g.n_seg + 1, 2 * g.side + 1)),
-        np.inf, int(max_labels), int(bool(merge)))
+        np.inf, int(max_labels), int(bool(merge)), int(bool(cost_dom)))
     if st[S_ERROR]:
         raise PlanError(f"certify: space not supported: {ERRORS[int(st[S_ERROR])]} (from node {int(st[S_ERR_NODE])})")
     stats = {"labels": int(n_lab), "expansions": int(st[S_EXPANSIONS]), "pruned": int(st[S_PRUNED]),
@@ -271,19 +280,22 @@ def _search(ctx: SimContext, ci: float, space: Space, max_labels: int, merge: bo
     return _Front(ctx, cf, arrays, lab, fin, int(n_fin), fpath, sec_end, K, stats, reasons, bool(st[S_ABORTED]))
 
 
-def solve(ctx: SimContext, ci: float, space: Space, max_labels: int = MAX_LABELS, candidates=()) -> Certificate:
+def solve(ctx: SimContext, ci: float, space: Space, max_labels: int = MAX_LABELS, candidates=(),
+          cost_dom: bool = True) -> Certificate:
     """The optimum over ``space`` at cost index ``ci`` (see the module doc);
     the best plan re-simulated and checked against the search's numbers.
     Under areas with a level band or an active period: the best valid plan
     of the relaxed search, the restricted search and ``candidates`` (encoded
     (lat row, vert row) plans of the space, e.g. the optimiser's answer),
     with the relaxed optimum as ``lower_bound_kg``
-    (:mod:`flightopt.optimize.dp_bounds`)."""
+    (:mod:`flightopt.optimize.dp_bounds`). ``cost_dom``: a label is also
+    pruned by an earlier one of no more cost so far, lighter or not
+    (:data:`PRUNING`); False: only by one no later and no lighter."""
     pair = dp_bounds.split(ctx)
     if pair is None:
-        return _solve(ctx, ci, space, max_labels)
+        return _solve(ctx, ci, space, max_labels, cost_dom)
     t0 = time.perf_counter()
-    lo, hi = (_solve(c, ci, space, max_labels) for c in pair)
+    lo, hi = (_solve(c, ci, space, max_labels, cost_dom) for c in pair)
     rows = [None if c.lat is None else (c.lat, c.vert) for c in (lo, hi)] + _in(space, candidates)
     k, best, _ = dp_bounds.fly(ctx, rows, ci)
     lower = lo.best_kg if lo.certified else None
@@ -298,10 +310,10 @@ def solve(ctx: SimContext, ci: float, space: Space, max_labels: int = MAX_LABELS
     return out
 
 
-def _solve(ctx: SimContext, ci: float, space: Space, max_labels: int) -> Certificate:
+def _solve(ctx: SimContext, ci: float, space: Space, max_labels: int, cost_dom: bool = False) -> Certificate:
     """:func:`solve` under areas that apply at every level and always."""
     t0 = time.perf_counter()
-    f = _search(ctx, ci, space, max_labels)
+    f = _search(ctx, ci, space, max_labels, cost_dom=cost_dom)
     out = Certificate(space, float(ci))
     out.stats, out.reasons, out.aborted = f.stats, f.reasons, f.aborted
     if f.n_fin == 0 or f.aborted:
@@ -434,25 +446,32 @@ def _plan_of(lab, fin, fpath, gi, side, K, sec_end, climbs, states, finals, desc
     return offsets, vert
 
 
-LADDER = ({"alt_levels": 1}, {"alt_levels": 0})   # optimize --certify: the default space, then levels fixed
+LADDER = ({"alt_levels": 0}, {"alt_levels": 1}, {"alt_levels": 2})   # optimize --certify: smallest first
 
 
 def solve_ladder(ctx: SimContext, ci: float, row: np.ndarray, max_labels: int = MAX_LABELS,
                  lat: np.ndarray | None = None) -> tuple:
-    """``optimize --certify``: the certificate of the largest space of
-    :data:`LADDER` around the encoded vertical row whose search finishes
-    within the label limit: (Certificate, its space, the attempts that
-    stopped at the limit as summary dicts). ``lat``: the answer's route (a
-    candidate under areas with a level band or an active period)."""
-    stopped = []
+    """``optimize --certify``: the spaces of :data:`LADDER` around the
+    encoded vertical row (each holding the one before), smallest first, until
+    one is not certified (the label limit, a marked failure): (the largest
+    certified space's Certificate, that space, every space tried as a summary
+    dict: vertical plans, certified, reasons, labels, wall_s). When even the
+    smallest is not certified, its certificate. ``lat``: the answer's route
+    (a candidate under areas with a level band or an active period)."""
+    done = None
+    tried = []
     for kw in LADDER:
         space = default_space(ctx, row, **kw)
+        if done is not None and space == done[1]:
+            continue                            # clipped to the same space (narrow altitude range)
         c = solve(ctx, ci, space, max_labels=max_labels, candidates=() if lat is None else [(lat, row)])
-        if not c.aborted or kw is LADDER[-1]:
-            return c, space, stopped
-        stopped.append({"space": space.describe(ctx.grid), "not_certified_because": c.reasons,
-                        "labels": c.stats.get("labels", 0), "wall_s": round(c.wall_s, 3)})
-    raise AssertionError("unreachable")
+        tried.append({"vertical_plans": space.vertical_plans(), "certified": c.certified,
+                      "not_certified_because": c.reasons, "labels": c.stats.get("labels", 0),
+                      "wall_s": round(c.wall_s, 3)})
+        if not c.certified:
+            return (c, space, tried) if done is None else (*done, tried)
+        done = (c, space)
+    return (*done, tried)
 
 
 def plan_rows(cert: Certificate):

@@ -121,7 +121,7 @@ def _add(lab, n_lab, head, i, j, parent, s, t, m, flag, st, cl, fm, edge, nw):
 
 @njit(cache=True, error_model='numpy', fastmath=LY.FAST)
 def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, states, allowed, finals, descents, cf,
-                 ic, cn, bucket_s, cap, fd, rnode, deadline, max_labels, merge):
+                 ic, cn, bucket_s, cap, fd, rnode, deadline, max_labels, merge, cost_dom):
     """The label search over the plans of a space: every lateral plan of the
     grid; climb laws ``climbs`` (rows: CAS kt, Mach x1000); per section k the
     (altitude / 1000 ft, Mach x1000) rows of ``states`` that ``allowed[k]``
@@ -133,7 +133,11 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
     ``max_labels`` labels (0: no limit) aborts the search. ``merge`` (the
     whole-space bound, :mod:`flightopt.optimize.bound`): every pruning group
     becomes one optimistic label per mass bin (``bucket_s`` then holds the
-    bin width [kg], 0: one bin; no time buckets) instead of its Pareto front."""
+    bin width [kg], 0: one bin; no time buckets) instead of its Pareto front.
+    ``cost_dom`` (total cost, no time buckets): a label is also pruned by an
+    earlier-or-equal one of no more cost so far (fuel + CI x time + avoid
+    cost), lighter or not -- exact when a lighter flight continues at no more
+    cost; the pruning label is marked as for the other rule."""
     n = ic[LY.IC_N]
     side = ic[LY.IC_SIDE]
     nw = ic[LY.IC_NW]
@@ -188,7 +192,7 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
         if i == 0:
             todo = np.zeros(1, dtype=np.int64)          # the root
         else:
-            todo = _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline, n_st, n_fm, merge)
+            todo = _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline, n_st, n_fm, merge, cost_dom)
         if max_labels > 0 and n_lab > max_labels:
             stats[S_ABORTED] = 1
             break
@@ -362,13 +366,14 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
 
 
 @njit(cache=True, error_model='numpy', fastmath=LY.FAST)
-def _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline, n_st, n_fm, merge):
+def _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline, n_st, n_fm, merge, cost_dom):
     """The labels at stage i that survive: per node, vertical state (section
     state and final Mach) and time bucket, those no other label is
     earlier-or-equal, heavier-or-equal and no costlier in avoid areas than; at most ``cap``
     per node (the lowest cost so far) when cap > 0; none whose time plus the
     node's estimated time to go (``rnode``) is after ``deadline``. Survivors
-    that pruned a label are marked. With ``merge`` each mass bin of
+    that pruned a label are marked. With ``cost_dom`` also those an
+    earlier-or-equal label of no more cost so far is. With ``merge`` each mass bin of
     ``bucket_s`` kg (0: the whole group) leaves one label: the one of least
     cost so far, given the bin's least mass and earliest time and, as a
     credit in its avoid cost, that least cost (no real flight: a relaxation,
@@ -391,10 +396,12 @@ def _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline, n_st, 
     mm = np.empty(cnt)
     av = np.empty(cnt)
     key = np.empty(cnt, dtype=np.int64)
+    gg = np.empty(cnt)
     for k in range(cnt):
         tt[k] = lab[ids[k], L_T]
         mm[k] = lab[ids[k], L_M]
         av[k] = lab[ids[k], L_AV]
+        gg[k] = total_cost(cf[LY.M0] - mm[k], tt[k] - cf[LY.T0], cf[LY.CI]) + av[k]
         bk = 0
         if bucket_s > 0.0 and bucket_s < 1e30 and not merge:
             bk = int(math.floor((tt[k] - cf[LY.T0]) / bucket_s))
@@ -460,6 +467,8 @@ def _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline, n_st, 
             continue
         best = -1.0
         dom = -1
+        best_g = np.inf                 # cost_dom: the least cost so far of the kept labels, and its label
+        gdom = -1
         flat = True                     # no avoid cost in the group: the (time, mass) sweep
         for r in range(start, end):
             if av[o[r]] != av[o[start]]:
@@ -477,7 +486,7 @@ def _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline, n_st, 
                 # latest such first)
                 dom = -1
                 for q in range(n_kept - 1, -1, -1):
-                    if mm[kept[q]] >= mm[k] and av[kept[q]] <= av[k]:
+                    if (mm[kept[q]] >= mm[k] and av[kept[q]] <= av[k]) or (cost_dom and gg[kept[q]] <= gg[k]):
                         dom = kept[q]
                         break
                 if dom < 0:
@@ -485,11 +494,16 @@ def _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline, n_st, 
                     kept[n_kept] = k
                     n_kept += 1
                     continue
-            elif mm[k] > best:
+            elif mm[k] > best and not (cost_dom and gg[k] >= best_g):
                 keep[k] = True
                 best = mm[k]
                 dom = k
+                if gg[k] < best_g:
+                    best_g = gg[k]
+                    gdom = k
                 continue
+            elif mm[k] > best:
+                dom = gdom                  # earlier and no costlier so far, though lighter (cost_dom)
             stats[S_PRUNED] += 1
             lab[ids[dom], L_FLAG] = int(lab[ids[dom], L_FLAG]) | F_MARKED
             lab[ids[k], L_FLAG] = int(lab[ids[k], L_FLAG]) | F_PRUNED

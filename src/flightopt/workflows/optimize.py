@@ -155,13 +155,13 @@ def _optimize(sc, s: OptimizeSettings, ctx, deadline, out_dir, progress, painter
 
         incumbent, row = res.best_cost, res.best_vert.copy()
         with progress("certify", 1, best=incumbent, valid=1.0) as update:
-            c, space, stopped = certify.solve_ladder(ctx, ci, row, lat=res.best_lat)
+            c, space, tried = certify.solve_ladder(ctx, ci, row, lat=res.best_lat)
             update(completed=1, best=c.best_kg, valid=1.0)
         cert = c.summary(ctx.grid, incumbent_kg=incumbent, incumbent_in_space=space.contains(row))
-        cert["larger_spaces_stopped"] = stopped
+        cert["spaces_tried"] = tried
         if c.lat is not None and c.best_kg < res.best_cost:
             res.best_lat, res.best_vert, res.best_cost = c.lat, c.vert, c.best_kg
-        res.wall_s += c.wall_s + sum(a["wall_s"] for a in stopped)
+        res.wall_s += sum(a["wall_s"] for a in tried)
     base = ga.baseline(ctx, ci)
     summary = {"scenario": sc.name, "aircraft": ctx.aircraft.type, "backend": ctx.aircraft.backend,
                "backend_version": ctx.aircraft.backend_version, "ci": ci, "seed": s.seed, "policy": s.policy,
