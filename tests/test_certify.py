@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from flightopt import simulate
-from flightopt.optimize import certify, dp
+from flightopt.optimize import certify, certify_wide, dp
 from flightopt.optimize.windows import Windows
 from flightopt.plan import decode
 
@@ -175,22 +175,24 @@ def test_rta_polish_keeps_arrivals_inside_and_never_loses_fuel(tmp_path, jet_gri
 def test_the_ladder_returns_the_largest_certified_space(tmp_path, jet_grib):  # noqa: F811
     ctx = simulate.context(_scenario(tmp_path, str(jet_grib), 2, cn="4", eoc=5))
     row = np.array([310, 840, 33, 35, 840, 850, 840, 840, 290])
-    spaces = [certify.default_space(ctx, row, **kw) for kw in certify.LADDER]
+    spaces = [certify.default_space(ctx, row, **kw) for kw in certify_wide.LADDER]
     certs = [certify.solve(ctx, 30.0, sp) for sp in spaces]
     assert all(c.certified for c in certs)
-    assert spaces[0].vertical_plans() < spaces[1].vertical_plans() < spaces[2].vertical_plans()
-    assert certs[2].best_kg <= certs[1].best_kg <= certs[0].best_kg        # each space holds the one before
+    sizes = [sp.vertical_plans() for sp in spaces]
+    assert sizes == sorted(set(sizes))                                       # each space larger ...
+    assert all(a.best_kg >= b.best_kg for a, b in zip(certs, certs[1:]))     # ... and holding the one before
     plain = certify.solve(ctx, 30.0, spaces[1], cost_dom=False)              # pruning by (time, mass) alone
     assert plain.certified and plain.best_kg == certs[1].best_kg and plain.stats["pruned"] < certs[1].stats["pruned"]
-    c, space, tried = certify.solve_ladder(ctx, 30.0, row)
-    assert space == spaces[2] and c.best_kg == certs[2].best_kg and [a["certified"] for a in tried] == [True] * 3
+    c, space, tried = certify_wide.solve_ladder(ctx, 30.0, row)
+    assert space == spaces[-1] and c.best_kg == certs[-1].best_kg
+    assert [a["certified"] for a in tried] == [True] * len(spaces)
     # a label limit between the first two searches' sizes: the smallest space's certificate, the next one
     # reported as not certified
     limit = (certs[0].stats["labels"] + certs[1].stats["labels"]) // 2
-    c, space, tried = certify.solve_ladder(ctx, 30.0, row, max_labels=limit)
+    c, space, tried = certify_wide.solve_ladder(ctx, 30.0, row, max_labels=limit)
     assert space == spaces[0] and c.certified and c.best_kg == certs[0].best_kg
     assert [a["certified"] for a in tried] == [True, False] and "labels" in tried[1]["not_certified_because"][0]
     assert tried[1]["vertical_plans"] == spaces[1].vertical_plans()
     # not even the smallest: its certificate, not certified
-    c, space, tried = certify.solve_ladder(ctx, 30.0, row, max_labels=certs[0].stats["labels"] // 2)
+    c, space, tried = certify_wide.solve_ladder(ctx, 30.0, row, max_labels=certs[0].stats["labels"] // 2)
     assert space == spaces[0] and not c.certified and len(tried) == 1

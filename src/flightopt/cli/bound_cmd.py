@@ -33,25 +33,31 @@ def _levels(value: str | None) -> tuple[int, int] | None:
               help="Cruise levels LOW-HIGH [thousands of ft], e.g. 31-41 (default: the template's range).")
 @click.option("--max-labels", type=click.IntRange(1000, 200_000_000), default=20_000_000, show_default=True,
               help="The search stops past this many labels (then nothing is proven).")
+@click.option("--certify", is_flag=True, default=False,
+              help="Also prove it (needs --plan with a route): branch and bound over the same space with the "
+                   "plan's total cost as upper bound; the space's optimum when it is cheaper (then written as "
+                   "OUT/plan.json), else the plan proven optimal over the space; under 'certificate'.")
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Output folder.")
-def bound_cmd(scenario_name, plan_path, ci, mach_step, speed_step, levels, max_labels, out_dir):
+def bound_cmd(scenario_name, plan_path, ci, mach_step, speed_step, levels, max_labels, certify, out_dir):
     """A proven lower bound on the total cost [kg] of every plan of a wide
     space: every route of the grid x every cruise level of the template in
     every section (altitudes never decreasing) x cruise and final Machs every
     MACH-STEP thousandths x climb laws and descents every SPEED-STEP (kt,
     thousandths), by a relaxed label search (docs/optimality.md): one
     optimistic label per node, column and state instead of a Pareto front.
-    With --plan, the gap of that plan to the bound. Writes OUT/bound.json.
-    Needs a forecast of one time.
+    With --plan, the gap of that plan to the bound; with --certify, the
+    branch-and-bound certificate of the plan over the space (exact where the
+    relaxation is not). Writes OUT/bound.json. Needs a forecast of one time.
 
-    Example: flightopt bound --scenario demo --plan opt/plan.json --out bound/
+    Example: flightopt bound --scenario demo --plan opt/plan.json --certify --out bound/
     """
     from flightopt.workflows.bound import BoundSettings, whole_space_bound
 
     sc = scenario_named(scenario_name)
     with console.status("relaxed label search over the wide space"):
         d = whole_space_bound(sc, plan_path, BoundSettings(ci=ci, mach_step=mach_step, speed_step=speed_step,
-                                                           levels=_levels(levels), max_labels=max_labels),
+                                                           levels=_levels(levels), max_labels=max_labels,
+                                                           certify=certify),
                               out_dir=out_dir)
     vp = d["space"]["vertical_plans"]
     if d["proven"]:
@@ -62,4 +68,17 @@ def bound_cmd(scenario_name, plan_path, ci, mach_step, speed_step, levels, max_l
     if d.get("gap_pct") is not None:
         console.print(f"plan {d['plan']}: {d['plan_total_cost_kg']:,.3f} kg, within {d['gap_pct']:.4f} % of the bound"
                       f"{'' if d['plan_in_space'] else ' (the plan itself lies off the grid)'}")
+    c = d.get("certificate")
+    if c is not None:
+        if c["found_better"]:
+            console.print(f"a cheaper plan of the space: {c['best_kg']:,.3f} kg (written as {out_dir}/plan.json)")
+        if c["exact"]:
+            console.print(f"certified by branch and bound: no plan of the space costs less than "
+                          f"{c['lower_bound_kg']:,.3f} kg; gap {c['gap_pct']:.4f} % ({c['wall_s']:.1f} s)")
+        elif c["proven"]:
+            console.print(f"branch and bound not exact ({'; '.join(c['not_exact_because'])}); its backward bound "
+                          f"proves no plan of the space costs less than {c['lower_bound_kg']:,.3f} kg; gap "
+                          f"{c['gap_pct']:.4f} % ({c['wall_s']:.1f} s)")
+        else:
+            console.print(f"branch and bound proves nothing: {'; '.join(c['not_proven_because'])}")
     console.print(f"wrote {out_dir}/bound.json")

@@ -82,11 +82,12 @@ def _flight(given: dict) -> dict:
               help="The GA's own answer: leave out the local search that follows it by default (steepest descent "
                    "on the vertical plan alternating with the exact DP route; about 1-5 s, never worse).")
 @click.option("--certify", is_flag=True, default=None,
-              help="Then prove the answer: the exact optimum (label-search DP over routes and profiles) of every "
-                   "route x each section's Mach +-0.002 and altitude (fixed, then +-1,000 ft, then +-2,000 ft: "
-                   "the largest of these spaces that is certified) x the final Mach +-0.002; summary.json "
-                   "'certificate' gives lower_bound_kg, gap_pct, the space and every space tried. About 50 s and "
-                   "3.4 GB on demo and on swr40.")
+              help="Then prove the answer: the exact optimum (label-search DP over routes and profiles, by branch "
+                   "and bound below the answer on a forecast of one time) of every route x each section's altitude "
+                   "and Mach around the answer (level fixed, +-1,000 ft, +-2,000 ft with Mach +-0.002, then "
+                   "+-2,000 ft with Mach +-0.004: the largest of these spaces that is certified) x the final Mach; "
+                   "summary.json 'certificate' gives lower_bound_kg, gap_pct, the space and every space tried. "
+                   "About 60 s and 2 GB on demo, 25 s on swr40.")
 @OPERATORS_OPTION
 @click.option("--no-closure-cost", "no_closure_cost", is_flag=True, default=None,
               help="With airspace constraints: skip the second, unconstrained search that gives the constraints' "
@@ -165,8 +166,11 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybri
         c = s["certificate"]
         for a in c.get("spaces_tried", []):
             if a["vertical_plans"] > c["space"]["vertical_plans"]:
+                lb = ("" if a.get("lower_bound_kg") is None else
+                      f"; proven over it: no plan costs less than {a['lower_bound_kg']:,.1f} kg (gap "
+                      f"{a['gap_pct']:.3f} %)")
                 console.print(f"not certified over a larger space ({a['vertical_plans']:,} vertical plans x every "
-                              f"route): {'; '.join(a['not_certified_because'])}")
+                              f"route): {'; '.join(a['not_certified_because'])}{lb}")
         if c["certified"]:
             console.print(f"certified: no plan of the space ({c['space']['vertical_plans']:,} vertical plans x every "
                           f"route) costs less than {c['lower_bound_kg']:,.1f} kg; gap {c['gap_pct']:.3f} %")

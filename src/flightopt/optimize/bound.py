@@ -111,6 +111,16 @@ class Bound:
         return d
 
 
+def check_modelled(ctx: SimContext, what: str) -> None:
+    """Refuse (PlanError) what the relaxation does not model: a forecast of
+    several times, areas with a level band or an active period."""
+    if ctx.weather.time_s.size != 1:
+        raise PlanError(f"{what} needs a forecast of one time (a later flight meets other winds; the relaxation "
+                        f"flies the earliest time)")
+    if ctx.airspace is not None and ctx.airspace.dynamic.size:
+        raise PlanError(f"{what}: areas with a level band or an active period are not modelled")
+
+
 def solve(ctx: SimContext, ci: float, space: certify.Space, max_labels: int = MAX_LABELS,
           mass_bin_kg: float = MASS_BIN_KG) -> Bound:
     """The relaxed label search over ``space`` at cost index ``ci``: its least
@@ -119,12 +129,7 @@ def solve(ctx: SimContext, ci: float, space: certify.Space, max_labels: int = MA
     a group), a lighter bin's label pruning a heavier one that costs no less;
     narrower bins, tighter bound, more labels."""
     t0 = time.perf_counter()
-    if ctx.weather.time_s.size != 1:
-        raise PlanError("bound: the whole-space bound needs a forecast of one time (a later flight meets other "
-                        "winds; the relaxation flies the earliest time)")
-    if ctx.airspace is not None and ctx.airspace.dynamic.size:
-        raise PlanError("bound: areas with a level band or an active period are not modelled by the whole-space "
-                        "bound")
+    check_modelled(ctx, "bound: the whole-space bound")
     import dataclasses
 
     from flightopt.simulate import layout as LY

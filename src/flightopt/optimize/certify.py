@@ -49,14 +49,18 @@ from flightopt.optimize.dp_paths import (
     L_I,
     L_PAR,
     L_ST,
+    NO_TOGO,
     S_ABORTED,
     S_ERR_NODE,
     S_ERROR,
     S_EXPANSIONS,
     S_FALLBACKS,
     S_MARKED_FAILS,
+    S_OVER_UB,
     S_PRUNED,
+    S_ROOT_H,
     S_SPILL_EXCLUDED,
+    S_ZONE_FAILS,
 )
 from flightopt.plan import V_CLIMB_CAS, V_CLIMB_MACH, decode, v_alt, v_descent_cas, v_descent_mach, v_final_mach, \
     v_mach, v_sections, v_width
@@ -247,7 +251,7 @@ class _Front:
 
 
 def _search(ctx: SimContext, ci: float, space: Space, max_labels: int, merge: bool = False,
-            mass_bin_kg: float = 0.0, cost_dom: bool = False) -> _Front:
+            mass_bin_kg: float = 0.0, cost_dom: bool = False, togo=None) -> _Front:
     """The label search over ``space``: every (time, mass) final no other
     plan of the space beats in both (see the module doc); ``merge``: the
     relaxed search of :mod:`flightopt.optimize.bound` (finals that bound,
@@ -268,12 +272,14 @@ def _search(ctx: SimContext, ci: float, space: Space, max_labels: int, merge: bo
     lab, n_lab, fin, n_fin, fpath, st = label_search(
         ac.backend_id, ac.params, ctx.w4, ctx.adm_args, ctx.grid_args, edge_ok, kind, sec_of, sec_end, *arrays, cf,
         ctx.ic, ctx.cn, float(mass_bin_kg) if merge else 0.0, 0, dp.FINISH_DEPTH, np.zeros((g.n_seg + 1, 2 * g.side + 1)),
-        np.inf, int(max_labels), int(bool(merge)), int(bool(cost_dom)))
+        np.inf, int(max_labels), int(bool(merge)), int(bool(cost_dom)),
+        *((0, NO_TOGO, NO_TOGO, NO_TOGO, np.inf) if togo is None else togo))
     if st[S_ERROR]:
         raise PlanError(f"certify: space not supported: {ERRORS[int(st[S_ERROR])]} (from node {int(st[S_ERR_NODE])})")
     stats = {"labels": int(n_lab), "expansions": int(st[S_EXPANSIONS]), "pruned": int(st[S_PRUNED]),
              "finals": int(n_fin), "excluded_manoeuvres": int(st[S_SPILL_EXCLUDED]), "states": int(arrays[1].shape[0]),
-             "marked_fails": int(st[S_MARKED_FAILS]), "tod_fallbacks": int(st[S_FALLBACKS])}
+             "marked_fails": int(st[S_MARKED_FAILS]), "tod_fallbacks": int(st[S_FALLBACKS]),
+             "over_ub": int(st[S_OVER_UB]), "root_bound_kg": float(st[S_ROOT_H]), "zone_fails": int(st[S_ZONE_FAILS])}
     reasons = dp.uncertified_because(st)
     if st[S_ABORTED]:
         reasons.append(f"more than {max_labels:,} labels: the search stopped (a smaller space would finish)")
@@ -444,34 +450,6 @@ def _plan_of(lab, fin, fpath, gi, side, K, sec_end, climbs, states, finals, desc
     vert[v_final_mach(K)] = finals[int(fin[gi, G_FM])]
     vert[v_descent_mach(K)], vert[v_descent_cas(K)] = descents[int(fin[gi, G_DESC])]
     return offsets, vert
-
-
-LADDER = ({"alt_levels": 0}, {"alt_levels": 1}, {"alt_levels": 2})   # optimize --certify: smallest first
-
-
-def solve_ladder(ctx: SimContext, ci: float, row: np.ndarray, max_labels: int = MAX_LABELS,
-                 lat: np.ndarray | None = None) -> tuple:
-    """``optimize --certify``: the spaces of :data:`LADDER` around the
-    encoded vertical row (each holding the one before), smallest first, until
-    one is not certified (the label limit, a marked failure): (the largest
-    certified space's Certificate, that space, every space tried as a summary
-    dict: vertical plans, certified, reasons, labels, wall_s). When even the
-    smallest is not certified, its certificate. ``lat``: the answer's route
-    (a candidate under areas with a level band or an active period)."""
-    done = None
-    tried = []
-    for kw in LADDER:
-        space = default_space(ctx, row, **kw)
-        if done is not None and space == done[1]:
-            continue                            # clipped to the same space (narrow altitude range)
-        c = solve(ctx, ci, space, max_labels=max_labels, candidates=() if lat is None else [(lat, row)])
-        tried.append({"vertical_plans": space.vertical_plans(), "certified": c.certified,
-                      "not_certified_because": c.reasons, "labels": c.stats.get("labels", 0),
-                      "wall_s": round(c.wall_s, 3)})
-        if not c.certified:
-            return (c, space, tried) if done is None else (*done, tried)
-        done = (c, space)
-    return (*done, tried)
 
 
 def plan_rows(cert: Certificate):

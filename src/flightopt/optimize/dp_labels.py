@@ -7,22 +7,18 @@ paths and finishing: :mod:`flightopt.optimize.dp_paths`. Internal API of
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 from numba import njit
 
-from flightopt.objective import total_cost
 from flightopt.plan import V_CLIMB_CAS, V_CLIMB_MACH, v_alt, v_width
 from flightopt.simulate import engine as E
 from flightopt.simulate import layout as LY
 from flightopt.optimize.dp_paths import (
     F_MARKED,
-    F_PRUNED,
+    F_MARKED_L,
     F_SPILL,
     F_VIRTUAL,
-    G_LAB,
-    G_T,
     K_EOC,
     K_FINAL,
     K_START,
@@ -43,23 +39,23 @@ from flightopt.optimize.dp_paths import (
     N_L,
     N_S,
     S_ABORTED,
-    S_CAPPED,
     S_ERR_NODE,
     S_ERROR,
     S_EXPANSIONS,
     S_FINAL_KILLS,
     S_LABELS,
-    S_LATE,
     S_MARKED_FAILS,
-    S_MAX_LABELS,
-    S_PRUNED,
+    S_ROOT_H,
     S_SPILL_EXCLUDED,
+    S_SPILL_FAILS,
     _dfs_next,
     breaks,
     _finish_all,
     _grow,
     _set_node,
 )
+from flightopt.optimize import dp_togo as TG
+from flightopt.optimize.dp_prune import _prune
 from flightopt.units import FT
 
 # ---------------------------------------------------------------- compiled kernel
@@ -121,7 +117,7 @@ def _add(lab, n_lab, head, i, j, parent, s, t, m, flag, st, cl, fm, edge, nw):
 
 @njit(cache=True, error_model='numpy', fastmath=LY.FAST)
 def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, states, allowed, finals, descents, cf,
-                 ic, cn, bucket_s, cap, fd, rnode, deadline, max_labels, merge, cost_dom):
+                 ic, cn, bucket_s, cap, fd, rnode, deadline, max_labels, merge, cost_dom, mode, hc, mlo, tlo, ub):
     """The label search over the plans of a space: every lateral plan of the
     grid; climb laws ``climbs`` (rows: CAS kt, Mach x1000); per section k the
     (altitude / 1000 ft, Mach x1000) rows of ``states`` that ``allowed[k]``
@@ -137,7 +133,17 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
     ``cost_dom`` (total cost, no time buckets): a label is also pruned by an
     earlier-or-equal one of no more cost so far (fuel + CI x time + avoid
     cost), lighter or not -- exact when a lighter flight continues at no more
-    cost; the pruning label is marked as for the other rule."""
+    cost; the pruning label is marked as for the other rule. ``ub`` < inf: no
+    label whose cost so far plus ``hc[node, column, state]`` (a lower bound
+    of its cost to go) passes ``ub`` is kept. ``mode`` 1, the backward pass
+    (:mod:`flightopt.optimize.dp_togo`): from the last node to the first, one
+    label per group the forward relaxation reached (``mlo``, ``tlo``: its
+    least mass and earliest time per node, column and state; inf: not
+    reached), flown twice (from the lightest mass a flight of the group that
+    ends below ``ub`` can have, then from the mass the first bound gives);
+    the least cost of its continuations, through the bounds of the groups
+    they reach, is written into ``hc``, the root's into stats[S_ROOT_H] (a
+    lower bound of every plan of the space below ``ub``)."""
     n = ic[LY.IC_N]
     side = ic[LY.IC_SIDE]
     nw = ic[LY.IC_NW]
@@ -188,17 +194,74 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
 
     # the root: WPT_init
     lab, n_lab = _add(lab, n_lab, head, 0, side, -1, 0.0, cf[LY.T0], cf[LY.M0], F_VIRTUAL, -1, -1, -1, edge_ok, nw)
-    for i in range(n):
-        if i == 0:
+    hnode = np.full(n + 1, np.inf)          # backward: per node the least bound of its groups
+    pend = -1                               # backward: the label whose expansion is being settled
+    fin0 = fp0 = handled = 0
+    fails0 = spill0 = 0.0
+    fb = np.inf
+    gj = gv = np.zeros(1, dtype=np.int64)
+    z0 = 0                                  # backward: the first of the zone's labels at the EOC
+    for ii in range(n):
+        # backward (mode 1): the zone from the EOC on forward (fallbacks to the EOC as in the search), then the
+        # nodes before the EOC backward
+        i = ii if mode == 0 else (eoc + ii if ii < n - eoc else n - 1 - ii)
+        bw = mode == 1 and i < eoc
+        if mode == 1 and i == eoc:
+            # one label per group the relaxation reached at the EOC, then the search on to WPT_final
+            gj, gv = TG.groups(mlo, i)
+            z0 = n_lab
+            for q in range(gj.size):
+                ms = TG.start_mass(cf, mlo, tlo, hc, hnode, kind, i, gj[q], gv[q], n, fd, eoc, ub, False)
+                lab, n_lab = _add(lab, n_lab, head, i, gj[q], -1, 0.0, cf[LY.T0], ms, 0, gv[q] // (n_fm + 1), 0,
+                                  gv[q] % (n_fm + 1) - 1, edge_ok, nw)
+            todo = np.arange(z0, n_lab)
+        elif bw:
+            if i > 0:
+                gj, gv = TG.groups(mlo, i)
+            todo = np.zeros(1 if i == 0 else 2 * gj.size, dtype=np.int64)
+        elif i == 0:
             todo = np.zeros(1, dtype=np.int64)          # the root
         else:
-            todo = _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline, n_st, n_fm, merge, cost_dom)
-        if max_labels > 0 and n_lab > max_labels:
+            todo = _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline, n_st, n_fm, merge, cost_dom,
+                          hc, ub if mode == 0 else np.inf)
+        if mode == 0 and max_labels > 0 and n_lab > max_labels:
             stats[S_ABORTED] = 1
             break
-        for li in todo:
+        for it in range(todo.size + (1 if bw else 0)):
+            if bw:
+                if pend >= 0:
+                    val = TG.settle(cf, ic, lab, n_lab, pend, hc, fin, n_fin, fin0, stats, fb, fails0, handled,
+                                    spill0, n_fm)
+                    n_fin, n_fp = fin0, fp0
+                    if pend == 0:
+                        stats[S_ROOT_H] = val
+                        n_lab = 1
+                    else:
+                        q = (it - 1) // 2
+                        if (it - 1) % 2 == 0 or val > hc[i, gj[q], gv[q]]:
+                            hc[i, gj[q], gv[q]] = val
+                        n_lab = pend
+                    pend = -1
+                if it == todo.size:
+                    break
+                if i == 0:
+                    li = 0
+                else:
+                    q = it // 2
+                    if it % 2 == 1 and not hc[i, gj[q], gv[q]] < np.inf:
+                        continue                                    # no continuation: nothing to fly again
+                    ms = TG.start_mass(cf, mlo, tlo, hc, hnode, kind, i, gj[q], gv[q], n, fd, eoc, ub, it % 2 == 1)
+                    lab, n_lab = _add(lab, n_lab, head, i, gj[q], -1, 0.0, cf[LY.T0], ms, F_MARKED,
+                                      gv[q] // (n_fm + 1), 0, gv[q] % (n_fm + 1) - 1, edge_ok, nw)
+                    li = n_lab - 1
+                pend = li
+                fin0, fp0, handled = n_fin, n_fp, 0
+                fails0, spill0 = stats[S_MARKED_FAILS], stats[S_SPILL_FAILS]
+                fb = np.inf
+            else:
+                li = todo[it]
             j0 = int(lab[li, L_J])
-            flag = int(lab[li, L_FLAG]) & F_MARKED
+            flag = int(lab[li, L_FLAG]) & (F_MARKED | F_MARKED_L)
             s0 = lab[li, L_S]
             t0 = lab[li, L_T]
             m0 = lab[li, L_M]
@@ -320,8 +383,11 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
                             if code and cs == K and s >= c1[d] - 1e-3:
                                 stats[S_FINAL_KILLS] += 1
                         if code:
-                            if flag and breaks(code, merge):
+                            if flag and breaks(code, merge, flag):
                                 stats[S_MARKED_FAILS] += 1
+                            if mode == 1 and flag and breaks(code, merge, flag):   # a heavier flight might fly it on
+                                handled += 1
+                                fb = min(fb, TG.floor_after(hnode, kind, i, n, fd, eoc))
                         else:
                             par = li
                             for q in range(1, d):               # the nodes passed during the manoeuvre
@@ -357,231 +423,24 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
                 if code:
                     if kd == K_FINAL:
                         stats[S_FINAL_KILLS] += 1
-                    if flag and breaks(code, merge):
+                    if flag and breaks(code, merge, flag):
                         stats[S_MARKED_FAILS] += 1
+                    if mode == 1 and flag and breaks(code, merge, flag):
+                        handled += 1
+                        fb = min(fb, 0.0 if TG.is_finish(kind, i + 1, n, fd, eoc)
+                                 else hc[i + 1, jj, st0 * (n_fm + 1) + fm0 + 1])
                     continue
                 lab, n_lab = _add(lab, n_lab, head, i + 1, jj, li, s, t, m, flag, st0, cl0, fm0, edge_ok, nw)
+        if mode == 1 and i == n - 1:
+            # the zone searched: each EOC label's bound from the least final cost through it
+            TG.zone_bounds(cf, lab, n_lab, fin, n_fin, z0, hc, n_fm, eoc, stats)
+            n_lab, n_fin, n_fp = 1, 0, 0
+            for r in range(n + 1):
+                head[r] = -1
+            gj, gv = TG.groups(mlo, eoc)
+            i = eoc
+        if mode == 1 and 0 < i <= eoc:
+            for q in range(gj.size):
+                hnode[i] = min(hnode[i], hc[i, gj[q], gv[q]])
     stats[S_LABELS] = n_lab
     return lab, n_lab, fin, n_fin, fpath, stats
-
-
-@njit(cache=True, error_model='numpy', fastmath=LY.FAST)
-def _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline, n_st, n_fm, merge, cost_dom):
-    """The labels at stage i that survive: per node, vertical state (section
-    state and final Mach) and time bucket, those no other label is
-    earlier-or-equal, heavier-or-equal and no costlier in avoid areas than; at most ``cap``
-    per node (the lowest cost so far) when cap > 0; none whose time plus the
-    node's estimated time to go (``rnode``) is after ``deadline``. Survivors
-    that pruned a label are marked. With ``cost_dom`` also those an
-    earlier-or-equal label of no more cost so far is. With ``merge`` each mass bin of
-    ``bucket_s`` kg (0: the whole group) leaves one label: the one of least
-    cost so far, given the bin's least mass and earliest time and, as a
-    credit in its avoid cost, that least cost (no real flight: a relaxation,
-    for lower bounds only); a bin whose least cost is no lower than a
-    lighter bin's is pruned by that bin's label."""
-    cnt = 0
-    q = head[i]
-    while q >= 0:
-        cnt += 1
-        q = int(lab[q, L_NEXT])
-    ids = np.empty(cnt, dtype=np.int64)
-    q = head[i]
-    k = 0
-    while q >= 0:
-        ids[k] = q
-        k += 1
-        q = int(lab[q, L_NEXT])
-    ids = ids[::-1].copy()                       # creation order
-    tt = np.empty(cnt)
-    mm = np.empty(cnt)
-    av = np.empty(cnt)
-    key = np.empty(cnt, dtype=np.int64)
-    gg = np.empty(cnt)
-    for k in range(cnt):
-        tt[k] = lab[ids[k], L_T]
-        mm[k] = lab[ids[k], L_M]
-        av[k] = lab[ids[k], L_AV]
-        gg[k] = total_cost(cf[LY.M0] - mm[k], tt[k] - cf[LY.T0], cf[LY.CI]) + av[k]
-        bk = 0
-        if bucket_s > 0.0 and bucket_s < 1e30 and not merge:
-            bk = int(math.floor((tt[k] - cf[LY.T0]) / bucket_s))
-        vs = int(lab[ids[k], L_ST]) * (n_fm + 1) + int(lab[ids[k], L_FM]) + 1
-        key[k] = (int(lab[ids[k], L_J]) * (n_st * (n_fm + 1)) + vs) * 1000003 + bk
-    o = np.argsort(-mm, kind='mergesort')
-    o = o[np.argsort(tt[o], kind='mergesort')]
-    o = o[np.argsort(key[o], kind='mergesort')]
-    keep = np.zeros(cnt, dtype=np.bool_)
-    start = 0
-    while start < cnt:
-        end = start
-        while end < cnt and key[o[end]] == key[o[start]]:
-            end += 1
-        if merge:
-            # mass bins of bucket_s kg (0: one bin), each merged into one optimistic label (least cost so far,
-            # least mass, earliest time); a bin's label survives only if it costs less than every lighter one
-            g = np.empty(end - start, dtype=np.int64)
-            for r in range(start, end):
-                g[r - start] = o[r]
-            g = g[np.argsort(mm[g], kind='mergesort')]
-            run_c = np.inf
-            run_k = g[0]
-            a = 0
-            while a < g.size:
-                e = a + 1
-                if bucket_s > 0.0:
-                    while e < g.size and math.floor(mm[g[e]] / bucket_s) == math.floor(mm[g[a]] / bucket_s):
-                        e += 1
-                else:
-                    e = g.size
-                kb = g[a]
-                cb = np.inf
-                t_lo = np.inf
-                for r in range(a, e):
-                    k = g[r]
-                    c = total_cost(cf[LY.M0] - mm[k], tt[k] - cf[LY.T0], cf[LY.CI]) + av[k]
-                    if c < cb:
-                        cb = c
-                        kb = k
-                    t_lo = min(t_lo, tt[k])
-                m_lo = mm[g[a]]
-                if cb < run_c:
-                    run_c = cb
-                    run_k = kb
-                    lab[ids[kb], L_M] = m_lo
-                    lab[ids[kb], L_T] = t_lo
-                    lab[ids[kb], L_AV] = cb - total_cost(cf[LY.M0] - m_lo, t_lo - cf[LY.T0], cf[LY.CI])
-                    keep[kb] = True
-                    if e - a > 1:
-                        lab[ids[kb], L_FLAG] = int(lab[ids[kb], L_FLAG]) | F_MARKED
-                    for r in range(a, e):
-                        if g[r] != kb:
-                            stats[S_PRUNED] += 1
-                            lab[ids[g[r]], L_FLAG] = int(lab[ids[g[r]], L_FLAG]) | F_PRUNED
-                else:                   # a lighter bin costs no more: it bounds this one's flights
-                    for r in range(a, e):
-                        stats[S_PRUNED] += 1
-                        lab[ids[g[r]], L_FLAG] = int(lab[ids[g[r]], L_FLAG]) | F_PRUNED
-                    lab[ids[run_k], L_FLAG] = int(lab[ids[run_k], L_FLAG]) | F_MARKED
-                a = e
-            start = end
-            continue
-        best = -1.0
-        dom = -1
-        best_g = np.inf                 # cost_dom: the least cost so far of the kept labels, and its label
-        gdom = -1
-        flat = True                     # no avoid cost in the group: the (time, mass) sweep
-        for r in range(start, end):
-            if av[o[r]] != av[o[start]]:
-                flat = False
-        kept = np.empty(end - start, dtype=np.int64)
-        n_kept = 0
-        for r in range(start, end):
-            k = o[r]
-            if tt[k] + rnode[i, int(lab[ids[k], L_J])] > deadline:
-                stats[S_LATE] += 1
-                lab[ids[k], L_FLAG] = int(lab[ids[k], L_FLAG]) | F_PRUNED
-                continue
-            if not flat:
-                # dominated by an earlier-or-equal kept label no lighter and with no more avoid cost (the
-                # latest such first)
-                dom = -1
-                for q in range(n_kept - 1, -1, -1):
-                    if (mm[kept[q]] >= mm[k] and av[kept[q]] <= av[k]) or (cost_dom and gg[kept[q]] <= gg[k]):
-                        dom = kept[q]
-                        break
-                if dom < 0:
-                    keep[k] = True
-                    kept[n_kept] = k
-                    n_kept += 1
-                    continue
-            elif mm[k] > best and not (cost_dom and gg[k] >= best_g):
-                keep[k] = True
-                best = mm[k]
-                dom = k
-                if gg[k] < best_g:
-                    best_g = gg[k]
-                    gdom = k
-                continue
-            elif mm[k] > best:
-                dom = gdom                  # earlier and no costlier so far, though lighter (cost_dom)
-            stats[S_PRUNED] += 1
-            lab[ids[dom], L_FLAG] = int(lab[ids[dom], L_FLAG]) | F_MARKED
-            lab[ids[k], L_FLAG] = int(lab[ids[k], L_FLAG]) | F_PRUNED
-        start = end
-    if cap > 0:
-        jj = np.empty(cnt, dtype=np.int64)
-        for k in range(cnt):
-            jj[k] = int(lab[ids[k], L_J])
-        cost = total_cost(cf[LY.M0] - mm, tt - cf[LY.T0], cf[LY.CI]) + av
-        o = np.argsort(cost, kind='mergesort')
-        o = o[np.argsort(jj[o], kind='mergesort')]
-        r = 0
-        while r < cnt:
-            e = r
-            n_kept = 0
-            while e < cnt and jj[o[e]] == jj[o[r]]:
-                k = o[e]
-                if keep[k]:
-                    n_kept += 1
-                    if n_kept > cap:
-                        keep[k] = False
-                        stats[S_CAPPED] = 1
-                        lab[ids[k], L_FLAG] = int(lab[ids[k], L_FLAG]) | F_PRUNED
-                e += 1
-            r = e
-    n_keep = 0
-    for k in range(cnt):
-        if keep[k]:
-            n_keep += 1
-    out = np.empty(n_keep, dtype=np.int64)
-    r = 0
-    per = np.zeros(2 * side + 1, dtype=np.int64)
-    for k in range(cnt):
-        if keep[k]:
-            out[r] = ids[k]
-            r += 1
-            j = int(lab[ids[k], L_J])
-            per[j] += 1
-            if per[j] > stats[S_MAX_LABELS]:
-                stats[S_MAX_LABELS] = per[j]
-    return out
-
-
-@njit(cache=True, error_model='numpy', fastmath=LY.FAST)
-def time_to_go(lab, n_lab, fin, n_fin, n, side):
-    """Per node, the shortest time from a label there to WPT_final among the
-    flights a (total-cost) DP pass simulated: finals give their labels' times
-    to go, and a label's is the least over its continuations of the time to
-    the next node plus that node's time to go (so a continuation whose label
-    was pruned still counts, through the label that pruned it)."""
-    r_lab = np.full(n_lab, np.inf)
-    r_node = np.full((n + 1, 2 * side + 1), np.inf)
-    for g in range(n_fin):
-        a = int(fin[g, G_LAB])
-        r_lab[a] = min(r_lab[a], fin[g, G_T] - lab[a, L_T])
-    order = np.argsort(-lab[:n_lab, L_I], kind='mergesort')
-    r = 0
-    while r < n_lab:
-        e = r
-        i = lab[order[r], L_I]
-        while e < n_lab and lab[order[e], L_I] == i:
-            e += 1
-        for q in range(r, e):
-            c = order[q]
-            if not int(lab[c, L_FLAG]) & F_VIRTUAL:
-                j = int(lab[c, L_J])
-                r_node[int(i), j] = min(r_node[int(i), j], r_lab[c])
-        for q in range(r, e):
-            c = order[q]
-            if int(lab[c, L_FLAG]) & F_VIRTUAL:
-                continue
-            p = int(lab[c, L_PAR])
-            while p >= 0 and int(lab[p, L_FLAG]) & F_VIRTUAL:
-                p = int(lab[p, L_PAR])
-            if p >= 0:
-                r_lab[p] = min(r_lab[p], lab[c, L_T] - lab[p, L_T] + r_node[int(i), int(lab[c, L_J])])
-        r = e
-    return r_node
-
-
-# ---------------------------------------------------------------- Python API

@@ -17,6 +17,7 @@ from flightopt.units import FT, KT_4DP
 
 FINISH_DEPTH = 3          # labels this many segments before WPT_final are finished along every remaining path
 MAX_SUPER = 6             # deepest continuation of a manoeuvre (segments)
+NO_TOGO = np.zeros((1, 1, 1))   # no cost-to-go bounds (the label search's hc, mlo, tlo when unused)
 LATE_MARGIN_S = 60.0      # windows: labels later than the last window by more than their time to go + this are dropped
 
 # label columns: node, column, parent, distance, time, mass, flags, next label at the node, and the vertical
@@ -24,12 +25,14 @@ LATE_MARGIN_S = 60.0      # windows: labels later than the last window by more t
 # and the cost [kg] of the avoid areas flown through so far
 (L_I, L_J, L_PAR, L_S, L_T, L_M, L_FLAG, L_NEXT, L_ST, L_CL, L_FM, L_AV, N_L) = range(13)
 F_VIRTUAL, F_PRUNED, F_MARKED, F_SPILL = 1, 2, 4, 8       # F_SPILL: landed past the EOC by a manoeuvre
+F_MARKED_L = 16           # pruned a heavier label by its lower cost so far (it or a label it continues)
 # final columns: start label, arrival time, final mass, path pointer, path length, final-Mach and descent indices,
 # the avoid areas' cost [kg] of the whole route
 (G_LAB, G_T, G_M, G_PTR, G_LEN, G_FM, G_DESC, G_AV, N_G) = range(9)
 # statistics
 (S_ERROR, S_ERR_NODE, S_EXPANSIONS, S_PRUNED, S_CAPPED, S_FINAL_KILLS, S_MARKED_FAILS, S_MAX_LABELS, S_FINISHES,
- S_FALLBACKS, S_LABELS, S_LATE, S_SPILL_FAILS, S_SPILL_EXCLUDED, S_ABORTED, N_S) = range(16)
+ S_FALLBACKS, S_LABELS, S_LATE, S_SPILL_FAILS, S_SPILL_EXCLUDED, S_ABORTED, S_OVER_UB, S_ROOT_H,
+ S_ZONE_FAILS, N_S) = range(19)
 ERRORS = {1: "a manoeuvre (speed change / step climb) reaches WPT_final's segment",
           2: f"a manoeuvre (speed change / step climb) reaches more than {MAX_SUPER} segments"}
 # node kinds
@@ -48,6 +51,21 @@ def _grow1(a):
     out = np.empty(a.size * 2, dtype=a.dtype)
     out[:a.size] = a
     return out
+
+
+@njit(cache=True, error_model='numpy', fastmath=LY.FAST)
+def by_node_desc(lab, lo, hi):
+    """Labels lo..hi-1 by node, the last node first: (their indices in that
+    order, the bounds of each node's run: run k is order[runs[k]:runs[k + 1]])."""
+    order = np.argsort(-lab[lo:hi, L_I], kind='mergesort') + lo
+    runs = np.empty(order.size + 1, dtype=np.int64)
+    n_runs = 0
+    for r in range(order.size):
+        if r == 0 or lab[order[r], L_I] != lab[order[r - 1], L_I]:
+            runs[n_runs] = r
+            n_runs += 1
+    runs[n_runs] = order.size
+    return order, runs[:n_runs + 1]
 
 
 @njit(cache=True, error_model='numpy', fastmath=LY.FAST, _nrt=False)
@@ -113,15 +131,17 @@ _FUEL, _TOD_EARLY, _TOD_LOOP, _NO_DESCENT = (int(LY.Reason.FUEL), int(LY.Reason.
 
 
 @njit(cache=True)
-def breaks(code, merge):
-    """Does a marked flight's failure (reason ``code``) break the search's
-    argument? Always for the Pareto search (the pruned flight might not have
-    failed); for the merged search of :mod:`flightopt.optimize.bound` (a
-    lighter flight standing for heavier ones) only the failures a lighter
-    flight can meet where a heavier one does not: fuel, and the descent's
-    (TOD before the EOC, no convergence, cannot descend), whose dependence on
-    mass is not one-signed."""
-    if merge == 0:
+def breaks(code, merge, flag):
+    """Does a marked flight's failure (reason ``code``; ``flag``: its marks)
+    break the search's argument? For a flight that pruned a lighter one (or
+    continues one that did) in the Pareto search, always (the pruned flight
+    might not have failed); for the merged search of
+    :mod:`flightopt.optimize.bound` (a lighter flight standing for heavier
+    ones) and a flight that pruned only heavier ones by its cost so far, only
+    the failures a lighter flight can meet where a heavier one does not:
+    fuel, and the descent's (TOD before the EOC, no convergence, cannot
+    descend), whose dependence on mass is not one-signed."""
+    if merge == 0 and flag & F_MARKED:
         return True
     return code == _FUEL or code == _TOD_EARLY or code == _TOD_LOOP or code == _NO_DESCENT
 
@@ -178,6 +198,9 @@ def _finish_all(b, P, w4, adm, grid, edge_ok, cf, ic, lab, li, i, j0, n, side, n
                     if int(lab[a, L_FLAG]) & F_SPILL:       # its EOC lies inside the manoeuvre that brought it here
                         stats[S_SPILL_FAILS] += 1
                         break
+                    if int(lab[a, L_PAR]) < 0:            # a cost-to-go label: no past to fall back to
+                        stats[S_SPILL_FAILS] += 1
+                        break
                     # the TOD lies before this label's node: start from the label before it
                     a = int(lab[a, L_PAR])
                     n_back += 1
@@ -206,7 +229,7 @@ def _finish_all(b, P, w4, adm, grid, edge_ok, cf, ic, lab, li, i, j0, n, side, n
                         fpath[n_fp + r] = chain[r]
                     n_fp += npth
                     n_fin += 1
-                elif flag and breaks(int(res[LY.R_REASON]), merge):
+                elif flag and breaks(int(res[LY.R_REASON]), merge, flag):
                     stats[S_MARKED_FAILS] += 1
         cur[d] += 1
     return fin, n_fin, fpath, n_fp

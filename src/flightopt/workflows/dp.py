@@ -126,7 +126,7 @@ def _full(sc, ctx, vertical, lateral, s: DPSettings, ci: float, out_dir: str) ->
     """``dp --full``: the certified optimum over routes and profiles of the
     space around the plan (total cost, or minimum fuel per window)."""
     from flightopt import simulate as sim
-    from flightopt.optimize import certify
+    from flightopt.optimize import certify, certify_wide
     from flightopt.optimize.outputs import write_optimum
     from flightopt.plan import encode
 
@@ -136,10 +136,10 @@ def _full(sc, ctx, vertical, lateral, s: DPSettings, ci: float, out_dir: str) ->
     head = {"scenario": sc.name, "aircraft": ctx.aircraft.type, "backend": ctx.aircraft.backend,
             "backend_version": ctx.aircraft.backend_version, "method": "dp --full"}
     if not s.rta:
-        c = certify.solve(ctx, ci, space, candidates=[] if lateral is None else
-                          [(encode([FlightPlan(lateral, vertical)])[0][0], row)])
         given = sim.simulate(FlightPlan(lateral, vertical), ctx, ci=ci) if lateral is not None else None
         inc = given.total_cost_kg if given is not None and given.valid else None
+        lat = None if inc is None else encode([FlightPlan(lateral, vertical)])[0][0].astype("int64")
+        c = certify_wide.solve_space(ctx, ci, space, row, lat, inc)        # branch and bound below a valid plan
         cert = c.summary(ctx.grid, incumbent_kg=inc, incumbent_in_space=True if inc is not None else None)
         summary = dict(head, ci=ci, certified=c.certified, not_certified_because=c.reasons, wall_s=round(c.wall_s, 3),
                        valid=c.lat is not None, start_mass_kg=ctx.mass_kg, fuel_on_board_kg=ctx.fuel_kg,

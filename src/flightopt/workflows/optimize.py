@@ -151,11 +151,11 @@ def _optimize(sc, s: OptimizeSettings, ctx, deadline, out_dir, progress, painter
     res, pol = _search(ctx, ci, s, deadline, progress, out_dir)
     cert = None
     if s.certify and not res.interrupted and res.best_valid:
-        from flightopt.optimize import certify
+        from flightopt.optimize import certify_wide
 
         incumbent, row = res.best_cost, res.best_vert.copy()
         with progress("certify", 1, best=incumbent, valid=1.0) as update:
-            c, space, tried = certify.solve_ladder(ctx, ci, row, lat=res.best_lat)
+            c, space, tried = certify_wide.solve_ladder(ctx, ci, row, lat=res.best_lat, incumbent_kg=incumbent)
             update(completed=1, best=c.best_kg, valid=1.0)
         cert = c.summary(ctx.grid, incumbent_kg=incumbent, incumbent_in_space=space.contains(row))
         cert["spaces_tried"] = tried

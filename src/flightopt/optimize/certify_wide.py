@@ -1,0 +1,228 @@
+"""The exact optimum over a wide space of whole plans, by branch and bound:
+the certificate's label search (:mod:`flightopt.optimize.certify`) with every
+label whose cost so far plus a lower bound of its cost to go passes an upper
+bound (the optimiser's answer) dropped.
+
+The cost-to-go bounds come from two passes over the space before the search:
+
+1. the relaxation of :mod:`flightopt.optimize.bound` forward: per node,
+   column and vertical state (a *group*) the least mass and earliest time of
+   any flight of the space there;
+2. backward (:mod:`flightopt.optimize.dp_togo`): from the EOC on, one label
+   per group at the EOC and the search on to WPT_final as the certificate
+   flies it (TOD fallbacks back to the EOC included), each EOC group bounded
+   by the least final cost through its label; then node by node towards the
+   start, one label per group, flown from the least mass a flight of the
+   group can have and still end below the upper bound (its least mass in the
+   relaxation, or its cost so far at its earliest time plus its cost to go,
+   the bound of a first flight), its bound the least over its steps of what
+   the step costs plus the bound of the group it reaches. A step that fails
+   for this lighter flight counts at no cost (a heavier one might fly it).
+
+The bounds are lower bounds when a lighter flight continues at no more cost
+(fuel burn grows with mass) -- the physics of the whole-space relaxation
+(:mod:`flightopt.optimize.bound`, checked in its tests). Every plan of the
+space cheaper than the upper bound keeps all its labels, so the search's best
+final, or the upper bound when none is cheaper, is a lower bound of the space
+and the best plan of the space is found when it is cheaper: the certificate
+is *exact*. When the search is not (a flight that pruned a lighter one
+failed later, near the envelope), the backward pass's bound at the start
+still bounds every plan of the space from below (it does not rest on the
+search's pruning). The certificate needs the forecast of one time (the
+bounds fly the earliest time) and no areas with a level band or an active
+period.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from flightopt.objective import total_cost
+from flightopt.optimize import bound, certify
+from flightopt.optimize.dp_paths import F_VIRTUAL, L_FLAG, L_FM, L_I, L_J, L_M, L_ST, L_T, NO_TOGO
+from flightopt.simulate import layout as LY
+
+if TYPE_CHECKING:
+    from flightopt.simulate.context import SimContext
+
+UB_TOL_KG = 1.0     # labels up to this above the upper bound are kept (the simulator's TOD loop converges to 1 kg)
+
+
+@dataclasses.dataclass
+class WideCertificate:
+    """The result: ``lower_bound_kg`` (None: nothing proven) -- the search's
+    when it is exact (``exact``), else the backward bound's when that is
+    proven; the best plan of the space found below the upper bound (``lat``,
+    ``vert``, ``best_kg``; None: none cheaper); the backward bound
+    (``root_bound_kg``), why the backward bound (``reasons``) or the search
+    (``search_reasons``) proves nothing, and statistics per pass."""
+
+    space: certify.Space
+    ci: float
+    upper_bound_kg: float
+    lower_bound_kg: float | None = None
+    exact: bool = False
+    root_bound_kg: float | None = None
+    best_kg: float | None = None
+    lat: np.ndarray | None = None
+    vert: np.ndarray | None = None
+    reasons: list = dataclasses.field(default_factory=list)
+    search_reasons: list = dataclasses.field(default_factory=list)
+    stats: dict = dataclasses.field(default_factory=dict)
+    wall_s: float = 0.0
+
+    def summary(self, grid) -> dict:
+        lb = self.lower_bound_kg
+        best = self.upper_bound_kg if self.best_kg is None else min(self.best_kg, self.upper_bound_kg)
+        return {"lower_bound_kg": None if lb is None else round(lb, 3), "proven": lb is not None,
+                "exact": self.exact, "not_proven_because": self.reasons,
+                "not_exact_because": self.search_reasons, "upper_bound_kg": round(self.upper_bound_kg, 3),
+                "best_kg": round(best, 3), "found_better": self.best_kg is not None
+                and self.best_kg < self.upper_bound_kg - UB_TOL_KG,
+                "gap_pct": None if lb is None else round(max(0.0, (best - lb) / best * 100.0), 5),
+                "backward_bound_kg": None if self.root_bound_kg is None else round(self.root_bound_kg, 3),
+                "space": self.space.describe(grid), "pruning": certify.PRUNING,
+                "bounds": "cost to go bounded from below by flights no heavier than any flight of their group that "
+                          "can end below the upper bound (a lighter flight continues at no more cost)",
+                "wall_s": round(self.wall_s, 3), "stats": self.stats}
+
+
+def _groups(ctx: SimContext, space: certify.Space, f) -> tuple[np.ndarray, np.ndarray]:
+    """Per (node, column, vertical state) the least mass and earliest time of
+    the relaxation's labels (inf where it has none)."""
+    g = ctx.grid
+    n_fm = len(space.finals)
+    n_vs = f.arrays[1].shape[0] * (n_fm + 1)
+    lab = f.lab[:f.stats["labels"]]
+    lab = lab[(lab[:, L_FLAG].astype(np.int64) & F_VIRTUAL) == 0]
+    idx = (lab[:, L_I].astype(np.int64), lab[:, L_J].astype(np.int64),
+           lab[:, L_ST].astype(np.int64) * (n_fm + 1) + lab[:, L_FM].astype(np.int64) + 1)
+    mlo = np.full((g.n_seg + 1, 2 * g.side + 1, n_vs), np.inf)
+    tlo = np.full_like(mlo, np.inf)
+    np.minimum.at(mlo, idx, lab[:, L_M])
+    np.minimum.at(tlo, idx, lab[:, L_T])
+    return mlo, tlo
+
+
+def solve(ctx: SimContext, ci: float, space: certify.Space, upper_bound_kg: float,
+          max_labels: int = certify.MAX_LABELS) -> WideCertificate:
+    """The branch-and-bound certificate over ``space`` at cost index ``ci``
+    below ``upper_bound_kg`` (the total cost of a valid plan, e.g. the
+    optimiser's answer); see the module doc."""
+    t0 = time.perf_counter()
+    bound.check_modelled(ctx, "certify: the branch-and-bound certificate")
+    ub = float(upper_bound_kg) + UB_TOL_KG
+    out = WideCertificate(space, float(ci), float(upper_bound_kg))
+    cf = ctx.cf.copy()
+    cf[LY.FUEL0] = np.inf                       # the bounds drop the fuel on board (more plans, lower bounds)
+    relaxed = dataclasses.replace(ctx, cf=cf)
+    t = time.perf_counter()
+    f = certify._search(relaxed, ci, space, max_labels, merge=True)
+    out.stats["relaxation"] = {**f.stats, "wall_s": round(time.perf_counter() - t, 3)}
+    if f.aborted:
+        out.reasons.append(f"the relaxation passed {max_labels:,} labels")
+        out.search_reasons.append("not run")
+        out.wall_s = time.perf_counter() - t0
+        return out
+    mlo, tlo = _groups(ctx, space, f)
+    del f
+    hc = np.zeros_like(mlo)
+    t = time.perf_counter()
+    b = certify._search(relaxed, ci, space, 0, merge=True, togo=(1, hc, mlo, tlo, ub))
+    out.stats["backward"] = {"expansions": b.stats["expansions"], "zone_labels": b.stats["labels"],
+                             "failed_steps_at_no_cost": b.stats["marked_fails"] - b.stats["zone_fails"],
+                             "zone_fails": b.stats["zone_fails"], "wall_s": round(time.perf_counter() - t, 3)}
+    out.root_bound_kg = min(b.stats["root_bound_kg"], float(upper_bound_kg))
+    if b.stats["zone_fails"]:
+        out.reasons.append(f"{b.stats['zone_fails']} flights standing for others failed in the search from the "
+                           f"EOC (its bounds are not proven)")
+    del b
+    t = time.perf_counter()
+    e = certify._search(ctx, ci, space, max_labels, cost_dom=True, togo=(0, hc, NO_TOGO, NO_TOGO, ub))
+    out.stats["search"] = {**e.stats, "wall_s": round(time.perf_counter() - t, 3)}
+    out.search_reasons = list(e.reasons)
+    if e.n_fin:
+        cost = total_cost(e.fuel_kg, e.time_s, float(ci)) + e.avoid_kg
+        k = int(np.argmin(cost))
+        if cost[k] < ub:
+            out.lat, out.vert, r = e.plan(k, ci)
+            out.best_kg = float(r["total_cost_kg"][0])
+    if not out.reasons and not out.search_reasons:
+        out.exact = True
+        out.lower_bound_kg = min(out.upper_bound_kg, out.best_kg if out.best_kg is not None else np.inf)
+    elif not out.reasons:
+        out.lower_bound_kg = out.root_bound_kg
+    out.wall_s = time.perf_counter() - t0
+    return out
+
+
+# optimize --certify's spaces around the answer, smallest first: levels fixed, +-1,000 ft, +-2,000 ft (Mach
+# +-0.002), then +-2,000 ft and Mach +-0.004
+LADDER = ({"alt_levels": 0}, {"alt_levels": 1}, {"alt_levels": 2}, {"alt_levels": 2, "mach_steps": 2})
+
+
+def applies(ctx: SimContext) -> bool:
+    """Does the branch-and-bound certificate model the scenario (a forecast
+    of one time, no areas with a level band or an active period)?"""
+    return ctx.weather.time_s.size == 1 and not (ctx.airspace is not None and ctx.airspace.dynamic.size)
+
+
+def solve_space(ctx: SimContext, ci: float, space: certify.Space, row: np.ndarray, lat: np.ndarray | None,
+                incumbent_kg: float | None, max_labels: int = certify.MAX_LABELS) -> certify.Certificate:
+    """The certificate of ``space`` (which holds the answer ``lat``, ``row``
+    of total cost ``incumbent_kg``): by branch and bound below the answer
+    where it applies, else by the plain label search; as a
+    :class:`~flightopt.optimize.certify.Certificate`."""
+    if lat is None or incumbent_kg is None or not applies(ctx):
+        c = certify.solve(ctx, ci, space, max_labels=max_labels, candidates=() if lat is None else [(lat, row)])
+        c.stats["method"] = "label search"
+        return c
+    w = solve(ctx, ci, space, incumbent_kg, max_labels=max_labels)
+    c = certify.Certificate(space, float(ci))
+    if w.best_kg is not None and w.best_kg < incumbent_kg:
+        c.lat, c.vert, c.best_kg = w.lat, w.vert, w.best_kg
+    else:
+        c.lat, c.vert, c.best_kg = np.asarray(lat, dtype=np.int64), np.asarray(row, dtype=np.int64), incumbent_kg
+    c.certified = w.exact
+    c.reasons = w.reasons + [r for r in w.search_reasons if r != "not run"]
+    if not w.exact and w.lower_bound_kg is not None:
+        c.lower_bound_kg = w.lower_bound_kg         # the backward bound: proven, with a gap
+    search = w.stats.get("search", {})
+    c.aborted = any("labels" in r for r in c.reasons)
+    c.stats = {"method": "branch and bound below the answer", "labels": search.get("labels", 0),
+               "excluded_manoeuvres": search.get("excluded_manoeuvres", 0),
+               "backward_bound_kg": w.root_bound_kg, "passes": w.stats}
+    c.wall_s = w.wall_s
+    return c
+
+
+def solve_ladder(ctx: SimContext, ci: float, row: np.ndarray, max_labels: int = certify.MAX_LABELS,
+                 lat: np.ndarray | None = None, incumbent_kg: float | None = None) -> tuple:
+    """``optimize --certify``: the spaces of :data:`LADDER` around the
+    encoded vertical row (each holding the one before), smallest first, until
+    one is not certified (the label limit, a marked failure): (the largest
+    certified space's Certificate, that space, every space tried as a summary
+    dict: vertical plans, certified, reasons, labels, wall_s). When even the
+    smallest is not certified, its certificate. ``lat``, ``incumbent_kg``:
+    the answer's route and total cost (with both, branch and bound where it
+    applies: :func:`solve_space`)."""
+    done = None
+    tried = []
+    for kw in LADDER:
+        space = certify.default_space(ctx, row, **kw)
+        if done is not None and space == done[1]:
+            continue                            # clipped to the same space (narrow altitude range)
+        c = solve_space(ctx, ci, space, row, lat, incumbent_kg, max_labels=max_labels)
+        lb = c.bound_kg
+        tried.append({"vertical_plans": space.vertical_plans(), "certified": c.certified,
+                      "not_certified_because": c.reasons, "lower_bound_kg": None if lb is None else round(lb, 3),
+                      "gap_pct": None if lb is None else round(max(0.0, (c.best_kg - lb) / c.best_kg * 100.0), 5),
+                      "labels": c.stats.get("labels", 0), "method": c.stats["method"], "wall_s": round(c.wall_s, 3)})
+        if not c.certified:
+            return (c, space, tried) if done is None else (*done, tried)
+        done = (c, space)
+    return (*done, tried)

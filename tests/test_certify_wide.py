@@ -1,0 +1,86 @@
+"""The branch-and-bound certificate over wide spaces
+(flightopt.optimize.certify_wide): against exhaustive enumeration of a small
+space (every lateral x every vertical plan simulated) on the real GFS field
+and on an analytic jet of one time, against the plain label search on a
+wider space, below every upper bound; what it refuses."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from test_certify import SPACE, enumerate_space
+from test_dp import T_START, T_START_S, _scenario, moving_jet, write_grib2
+from test_dp import jet_grib as jet_grib  # noqa: F401  (the fixture)
+
+from flightopt import simulate
+from flightopt.errors import PlanError
+from flightopt.optimize import certify, certify_wide
+
+ROW = np.array([310, 840, 33, 35, 840, 850, 840, 840, 290])
+
+
+@pytest.fixture(scope="module", params=["gfs", "jet"])
+def ctx1(request, tmp_path_factory):
+    """The small route in a forecast of one time: the real GFS field, or a jet."""
+    d = tmp_path_factory.mktemp("w")
+    wx = "embedded"
+    if request.param == "jet":
+        wx = str(d / "jet1.grib2")
+        write_grib2(wx, [T_START], [150, 200, 250, 300, 400, 500, 700, 750], np.arange(62.0, 38.0, -1.0),
+                    np.arange(-30.0, 0.1, 1.0), moving_jet(T_START_S, lat0=50.0, drift_deg_per_h=2.0))
+    return simulate.context(_scenario(d, wx, 1, cn="4", eoc=5))
+
+
+def test_wide_certificate_equals_exhaustive_enumeration(ctx1):
+    r, best = enumerate_space(ctx1, SPACE)
+    assert r["valid"].sum() > 500
+    for ub in (best + 40.0, best):
+        w = certify_wide.solve(ctx1, 30.0, SPACE, ub)
+        assert w.reasons == [] and w.search_reasons == [] and w.exact and w.lower_bound_kg is not None
+        assert w.best_kg is not None and abs(w.best_kg - best) < 1e-6, (w.best_kg, best)
+        assert w.lower_bound_kg == min(w.best_kg, ub)
+        assert w.root_bound_kg <= best + 1e-9                   # the backward bound alone is below the optimum
+        rr = simulate.simulate_many(w.lat[None, :], w.vert[None, :], ctx1.with_policy("ncfp"), ci=30.0)
+        assert rr["valid"][0] and float(rr["total_cost_kg"][0]) == w.best_kg and SPACE.contains(w.vert)
+        s = w.summary(ctx1.grid)
+        assert s["proven"] and s["gap_pct"] == 0.0 and s["space"]["vertical_plans"] == 48
+    # an upper bound below the optimum: nothing cheaper exists, and the bound says no more than that
+    w = certify_wide.solve(ctx1, 30.0, SPACE, best - 25.0)
+    assert w.exact and w.best_kg is None and w.lower_bound_kg == best - 25.0
+    assert w.stats["search"]["over_ub"] > 0
+
+
+def test_wide_certificate_equals_the_label_search_on_a_wider_space(ctx1):
+    space = certify.default_space(ctx1, ROW, alt_levels=2, mach_steps=2)
+    exact = certify.solve(ctx1, 30.0, space)
+    assert exact.certified
+    start = certify.solve(ctx1, 30.0, certify.default_space(ctx1, ROW, alt_levels=0, mach_steps=0))
+    assert start.best_kg > exact.best_kg            # the row's own best route: an upper bound, not the optimum
+    w = certify_wide.solve(ctx1, 30.0, space, start.best_kg)
+    assert w.exact and w.best_kg == exact.best_kg and w.lower_bound_kg == exact.best_kg
+    assert w.stats["search"]["labels"] < exact.stats["labels"]      # the bounds pruned
+    assert exact.best_kg * (1 - 0.01) < w.root_bound_kg <= exact.best_kg + 1e-9
+
+
+def test_wide_certificate_refuses_what_it_does_not_model(tmp_path, jet_grib):  # noqa: F811
+    ctx = simulate.context(_scenario(tmp_path, str(jet_grib), 1, cn="4", eoc=5))      # 3-hourly: several times
+    with pytest.raises(PlanError, match="one time"):
+        certify_wide.solve(ctx, 30.0, SPACE, 1e9)
+
+
+def test_the_ladder_by_branch_and_bound(ctx1):
+    """optimize --certify's spaces by branch and bound below the answer: the same certificates as the plain label
+    search, fewer labels."""
+    start = certify.solve(ctx1, 30.0, certify.default_space(ctx1, ROW, alt_levels=0, mach_steps=0))
+    c, space, tried = certify_wide.solve_ladder(ctx1, 30.0, ROW, lat=start.lat, incumbent_kg=start.best_kg)
+    plain = certify.solve(ctx1, 30.0, space)
+    assert space == certify.default_space(ctx1, ROW, **certify_wide.LADDER[-1])
+    assert c.certified and c.best_kg == plain.best_kg and plain.certified
+    assert [a["method"] for a in tried] == ["branch and bound below the answer"] * len(certify_wide.LADDER)
+    assert all(a["certified"] and a["gap_pct"] == 0.0 for a in tried)
+    assert tried[-1]["labels"] < plain.stats["labels"]
+    rr = simulate.simulate_many(c.lat[None, :], c.vert[None, :], ctx1.with_policy("ncfp"), ci=30.0)
+    assert float(rr["total_cost_kg"][0]) == c.best_kg
+    # without the answer's route: the plain search
+    c2, _, tried2 = certify_wide.solve_ladder(ctx1, 30.0, ROW)
+    assert c2.best_kg == c.best_kg and tried2[-1]["method"] == "label search"
