@@ -9,9 +9,11 @@ The cost-to-go bounds come from two passes over the space before the search:
    column and vertical state (a *group*) the least mass and earliest time of
    any flight of the space there;
 2. backward (:mod:`flightopt.optimize.dp_togo`): from the EOC on, one label
-   per group at the EOC and the search on to WPT_final as the certificate
-   flies it (TOD fallbacks back to the EOC included), each EOC group bounded
-   by the least final cost through its label; then node by node towards the
+   per group at the EOC, its cost so far counted from 0, and the relaxation's
+   search on to WPT_final (TOD fallbacks back to the EOC included; flights
+   merged only with flights of the same EOC label), each EOC group bounded by
+   the least final cost through its label -- twice, the second time from the
+   masses the first bounds give; then node by node towards the
    start, one label per group, flown from the least mass a flight of the
    group can have and still end below the upper bound (its least mass in the
    relaxation, or its cost so far at its earliest time plus its cost to go,

@@ -11,6 +11,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from flightopt.objective import total_cost
+
 from flightopt.plan import V_CLIMB_CAS, V_CLIMB_MACH, v_alt, v_width
 from flightopt.simulate import engine as E
 from flightopt.simulate import layout as LY
@@ -201,19 +203,26 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
     fb = np.inf
     gj = gv = np.zeros(1, dtype=np.int64)
     z0 = 0                                  # backward: the first of the zone's labels at the EOC
-    for ii in range(n):
-        # backward (mode 1): the zone from the EOC on forward (fallbacks to the EOC as in the search), then the
-        # nodes before the EOC backward
-        i = ii if mode == 0 else (eoc + ii if ii < n - eoc else n - 1 - ii)
+    nz = n - eoc                            # backward: the zone's stages
+    for ii in range(n if mode == 0 else n + nz):
+        # backward (mode 1): the zone from the EOC on forward (fallbacks to the EOC as in the search), twice (the
+        # second time from the masses the first bounds give), then the nodes before the EOC backward
+        i = ii if mode == 0 else (eoc + ii % nz if ii < 2 * nz else n + nz - 1 - ii)
         bw = mode == 1 and i < eoc
         if mode == 1 and i == eoc:
             # one label per group the relaxation reached at the EOC, then the search on to WPT_final
             gj, gv = TG.groups(mlo, i)
             z0 = n_lab
             for q in range(gj.size):
-                ms = TG.start_mass(cf, mlo, tlo, hc, hnode, kind, i, gj[q], gv[q], n, fd, eoc, ub, False)
-                lab, n_lab = _add(lab, n_lab, head, i, gj[q], -1, 0.0, cf[LY.T0], ms, 0, gv[q] // (n_fm + 1), 0,
-                                  gv[q] % (n_fm + 1) - 1, edge_ok, nw)
+                if ii >= nz and not hc[i, gj[q], gv[q]] < np.inf:
+                    continue                                    # no continuation: nothing to fly again
+                ms = TG.start_mass(cf, mlo, tlo, hc, hnode, kind, i, gj[q], gv[q], n, fd, eoc, ub, ii >= nz)
+                lab, n_lab = _add(lab, n_lab, head, i, gj[q], -1, 0.0, cf[LY.T0], ms, 0, gv[q] // (n_fm + 1),
+                                  gj[q], gv[q] % (n_fm + 1) - 1, edge_ok, nw)
+                # its cost so far set to 0 (a credit in its avoid cost): the zone's labels then carry their cost
+                # since their EOC label, whose column they keep in the climb-index field (the zone merges only
+                # flights of one EOC label: a merged label bounds each of its flights' cost to go)
+                lab[n_lab - 1, L_AV] = -total_cost(cf[LY.M0] - ms, 0.0, cf[LY.CI])
             todo = np.arange(z0, n_lab)
         elif bw:
             if i > 0:
@@ -223,7 +232,7 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
             todo = np.zeros(1, dtype=np.int64)          # the root
         else:
             todo = _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline, n_st, n_fm, merge, cost_dom,
-                          hc, ub if mode == 0 else np.inf)
+                          hc, ub if mode == 0 else np.inf, mode == 1)
         if mode == 0 and max_labels > 0 and n_lab > max_labels:
             stats[S_ABORTED] = 1
             break
@@ -433,12 +442,13 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
                 lab, n_lab = _add(lab, n_lab, head, i + 1, jj, li, s, t, m, flag, st0, cl0, fm0, edge_ok, nw)
         if mode == 1 and i == n - 1:
             # the zone searched: each EOC label's bound from the least final cost through it
-            TG.zone_bounds(cf, lab, n_lab, fin, n_fin, z0, hc, n_fm, eoc, stats)
+            TG.zone_bounds(cf, lab, n_lab, fin, n_fin, z0, hc, n_fm, eoc, stats, ii >= nz)
             n_lab, n_fin, n_fp = 1, 0, 0
             for r in range(n + 1):
                 head[r] = -1
             gj, gv = TG.groups(mlo, eoc)
             i = eoc
+            hnode[eoc] = np.inf
         if mode == 1 and 0 < i <= eoc:
             for q in range(gj.size):
                 hnode[i] = min(hnode[i], hc[i, gj[q], gv[q]])

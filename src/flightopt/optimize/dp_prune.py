@@ -19,6 +19,7 @@ from flightopt.optimize.dp_paths import (
     G_LAB,
     G_T,
     L_AV,
+    L_CL,
     L_FLAG,
     L_FM,
     L_I,
@@ -38,14 +39,17 @@ from flightopt.optimize.dp_paths import (
 
 
 @njit(cache=True, error_model='numpy', fastmath=LY.FAST)
-def _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline, n_st, n_fm, merge, cost_dom, hc, ub):
+def _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline, n_st, n_fm, merge, cost_dom, hc, ub,
+           by_origin):
     """The labels at stage i that survive: per node, vertical state (section
     state and final Mach) and time bucket, those no other label is
     earlier-or-equal, heavier-or-equal and no costlier in avoid areas than; at most ``cap``
     per node (the lowest cost so far) when cap > 0; none whose time plus the
     node's estimated time to go (``rnode``) is after ``deadline``. Survivors
     that pruned a label are marked. None whose cost so far plus the cost-to-go
-    bound ``hc[i, column, state]`` passes ``ub`` (inf: off). With ``cost_dom`` also those an
+    bound ``hc[i, column, state]`` passes ``ub`` (inf: off). ``by_origin``:
+    groups are also split by the label's climb-index field (the backward
+    pass's zone keeps its EOC label's column there). With ``cost_dom`` also those an
     earlier-or-equal label of no more cost so far is. With ``merge`` each mass bin of
     ``bucket_s`` kg (0: the whole group) leaves one label: the one of least
     cost so far, given the bin's least mass and earliest time and, as a
@@ -76,7 +80,9 @@ def _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline, n_st, 
         av[k] = lab[ids[k], L_AV]
         gg[k] = total_cost(cf[LY.M0] - mm[k], tt[k] - cf[LY.T0], cf[LY.CI]) + av[k]
         bk = 0
-        if bucket_s > 0.0 and bucket_s < 1e30 and not merge:
+        if by_origin:
+            bk = int(lab[ids[k], L_CL])             # the backward pass's zone: the column of its EOC label
+        elif bucket_s > 0.0 and bucket_s < 1e30 and not merge:
             bk = int(math.floor((tt[k] - cf[LY.T0]) / bucket_s))
         vs = int(lab[ids[k], L_ST]) * (n_fm + 1) + int(lab[ids[k], L_FM]) + 1
         key[k] = (int(lab[ids[k], L_J]) * (n_st * (n_fm + 1)) + vs) * 1000003 + bk

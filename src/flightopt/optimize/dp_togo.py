@@ -112,14 +112,15 @@ def settle(cf, ic, lab, n_lab, li, hc, fin, n_fin, fin0, stats, fb, fails0, hand
 
 
 @njit(cache=True, error_model='numpy', fastmath=LY.FAST)
-def zone_bounds(cf, lab, n_lab, fin, n_fin, z0, hc, n_fm, eoc, stats):
+def zone_bounds(cf, lab, n_lab, fin, n_fin, z0, hc, n_fm, eoc, stats, second):
     """After the search from the EOC labels ``z0``.. to WPT_final: each EOC
     label's bound, the least final cost through it minus its cost so far.
     Through a label: its own finals (falling back to it included) and its
     labels'; a pruned label's least is bounded by its group's kept labels'
     least (the one that pruned it ends no better than it could have).
-    Written into ``hc`` at the EOC; a failed marked flight makes a group's
-    least unsafe: stats[S_ZONE_FAILS] counts them."""
+    Written into ``hc`` at the EOC (``second``: the second pass, from the
+    first's masses; the larger bound kept); a failed marked flight makes a
+    group's least unsafe: stats[S_ZONE_FAILS] counts them."""
     stats[S_ZONE_FAILS] = stats[S_MARKED_FAILS] + stats[S_SPILL_FAILS]
     C = np.full(n_lab, np.inf)
     for f in range(n_fin):
@@ -158,4 +159,4 @@ def zone_bounds(cf, lab, n_lab, fin, n_fin, z0, hc, n_fm, eoc, stats):
             v = int(lab[c, L_ST]) * (n_fm + 1) + int(lab[c, L_FM]) + 1
             if j < nj and v < nv:
                 g0 = total_cost(cf[LY.M0] - lab[c, L_M], lab[c, L_T] - cf[LY.T0], cf[LY.CI]) + lab[c, L_AV]
-                hc[eoc, j, v] = C[c] - g0
+                hc[eoc, j, v] = max(hc[eoc, j, v], C[c] - g0) if second else C[c] - g0
