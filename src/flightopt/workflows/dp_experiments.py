@@ -128,11 +128,12 @@ def gap_experiment(scenario: Scenario, runs: int = 10, ci: float | None = None, 
 
 def _certified_run(ctx, ci: float, g) -> dict:
     """The default answer from GA run ``g`` (its local search) and the
-    certificate of the space around it (optimize.certify.default_space)."""
-    from flightopt.optimize import certify, polish
+    certificate of the space around it (optimize.certify.default_space; by
+    branch and bound below the answer where it applies)."""
+    from flightopt.optimize import certify, certify_wide, polish
 
     pol = polish.polish(ctx, ci, g.best_lat, g.best_vert, g.best_cost)
-    c = certify.solve(ctx, ci, certify.default_space(ctx, pol.vert), candidates=[(pol.lat, pol.vert)])
+    c = certify_wide.solve_space(ctx, ci, certify.default_space(ctx, pol.vert), pol.vert, pol.lat, pol.cost)
     lb = c.bound_kg
     out = {"default_tc_kg": pol.cost, "polish_wall_s": pol.wall_s, "lower_bound_kg": lb,
            "not_certified_because": "; ".join(c.reasons), "certify_wall_s": c.wall_s, "certify_labels":
