@@ -87,7 +87,7 @@ def _flight(given: dict) -> dict:
                    "and Mach around the answer (level fixed, +-1,000 ft, +-2,000 ft with Mach +-0.002, then "
                    "+-2,000 ft with Mach +-0.004: the largest of these spaces that is certified) x the final Mach; "
                    "summary.json 'certificate' gives lower_bound_kg, gap_pct, the space and every space tried. "
-                   "About 60 s and 0.8 GB on demo, 25 s on swr40.")
+                   "About 50 s and 0.8 GB on demo, 2 min and 3.6 GB on swr40.")
 @OPERATORS_OPTION
 @click.option("--no-closure-cost", "no_closure_cost", is_flag=True, default=None,
               help="With airspace constraints: skip the second, unconstrained search that gives the constraints' "

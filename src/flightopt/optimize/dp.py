@@ -79,6 +79,7 @@ from flightopt.optimize.dp_paths import (
     LATE_MARGIN_S,
     NO_TOGO,
     S_CAPPED,
+    S_FAIL0,
     S_ERR_NODE,
     S_ERROR,
     S_EXPANSIONS,
@@ -194,8 +195,11 @@ def uncertified_because(st: np.ndarray, cap: int = 0) -> list[str]:
     if st[S_CAPPED]:
         reasons.append(f"the label cap ({cap} per node) dropped labels")
     if st[S_MARKED_FAILS]:
+        codes = [(int(st[S_FAIL0 + c]), LY.Reason(c).name.lower().replace("_", " ")) for c in range(len(LY.Reason))
+                 if st[S_FAIL0 + c]]
         reasons.append(f"{int(st[S_MARKED_FAILS])} flights that had pruned another failed later "
-                       "(the pruned one might not have)")
+                       f"(the pruned one might not have): "
+                       + ", ".join(f"{name} {k:,}" for k, name in sorted(codes, reverse=True)))
     if st[S_SPILL_FAILS]:
         reasons.append(f"{int(st[S_SPILL_FAILS])} flights had their TOD inside the manoeuvre that passed the EOC "
                        "(not represented by the DP)")

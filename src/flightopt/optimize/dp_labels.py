@@ -44,6 +44,7 @@ from flightopt.optimize.dp_paths import (
     S_ERR_NODE,
     S_ERROR,
     S_EXPANSIONS,
+    S_FAIL0,
     S_FINAL_KILLS,
     S_LABELS,
     S_MARKED_FAILS,
@@ -394,6 +395,7 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
                         if code:
                             if flag and breaks(code, merge, flag):
                                 stats[S_MARKED_FAILS] += 1
+                                stats[S_FAIL0 + code] += 1
                             if mode == 1 and flag and breaks(code, merge, flag):   # a heavier flight might fly it on
                                 handled += 1
                                 fb = min(fb, TG.floor_after(hnode, kind, i, n, fd, eoc))
@@ -434,6 +436,7 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
                         stats[S_FINAL_KILLS] += 1
                     if flag and breaks(code, merge, flag):
                         stats[S_MARKED_FAILS] += 1
+                        stats[S_FAIL0 + code] += 1
                     if mode == 1 and flag and breaks(code, merge, flag):
                         handled += 1
                         fb = min(fb, 0.0 if TG.is_finish(kind, i + 1, n, fd, eoc)

@@ -32,7 +32,8 @@ F_MARKED_L = 16           # pruned a heavier label by its lower cost so far (it 
 # statistics
 (S_ERROR, S_ERR_NODE, S_EXPANSIONS, S_PRUNED, S_CAPPED, S_FINAL_KILLS, S_MARKED_FAILS, S_MAX_LABELS, S_FINISHES,
  S_FALLBACKS, S_LABELS, S_LATE, S_SPILL_FAILS, S_SPILL_EXCLUDED, S_ABORTED, S_OVER_UB, S_ROOT_H,
- S_ZONE_FAILS, N_S) = range(19)
+ S_ZONE_FAILS, S_FAIL0) = range(19)
+N_S = S_FAIL0 + 16        # S_FAIL0 + reason code: the marked flights' failures by reason (simulate.layout.Reason)
 ERRORS = {1: "a manoeuvre (speed change / step climb) reaches WPT_final's segment",
           2: f"a manoeuvre (speed change / step climb) reaches more than {MAX_SUPER} segments"}
 # node kinds
@@ -128,6 +129,7 @@ def _path_from(lab, li, n_back, cols, depth, out):
 
 _FUEL, _TOD_EARLY, _TOD_LOOP, _NO_DESCENT = (int(LY.Reason.FUEL), int(LY.Reason.TOD_EARLY),
                                              int(LY.Reason.TOD_NOT_CONVERGED), int(LY.Reason.CANNOT_DESCEND))
+_SPEED_LIMIT, _MAX_ALT = int(LY.Reason.SPEED_LIMIT), int(LY.Reason.ABOVE_MAX_ALT)
 
 
 @njit(cache=True)
@@ -140,7 +142,13 @@ def breaks(code, merge, flag):
     ones) and a flight that pruned only heavier ones by its cost so far, only
     the failures a lighter flight can meet where a heavier one does not:
     fuel, and the descent's (TOD before the EOC, no convergence, cannot
-    descend), whose dependence on mass is not one-signed."""
+    descend), whose dependence on mass is not one-signed. Never the speed
+    and altitude limits (MMO, VMO, the maximum altitude): they depend on the
+    altitudes and scheduled speeds flown only (the CAS of a Mach on pressure
+    only, the extremes at the schedule's fixed altitudes), the same for every
+    mass and time along the same plan."""
+    if code == _SPEED_LIMIT or code == _MAX_ALT:
+        return False
     if merge == 0 and flag & F_MARKED:
         return True
     return code == _FUEL or code == _TOD_EARLY or code == _TOD_LOOP or code == _NO_DESCENT
@@ -231,5 +239,6 @@ def _finish_all(b, P, w4, adm, grid, edge_ok, cf, ic, lab, li, i, j0, n, side, n
                     n_fin += 1
                 elif flag and breaks(int(res[LY.R_REASON]), merge, flag):
                     stats[S_MARKED_FAILS] += 1
+                    stats[S_FAIL0 + int(res[LY.R_REASON])] += 1
         cur[d] += 1
     return fin, n_fin, fpath, n_fp
