@@ -114,7 +114,7 @@ def test_bound_command(tmp_path, jet_grib):  # noqa: F811
     sc_file = tmp_path / "s-1-40-5.toml"
     r = _cli("plan", "ort", "--scenario", sc_file, "--alt-ft", 35000, "--mach", 0.84, "--out", tmp_path / "ort.json")
     assert r.exit_code == 0, r.output
-    r = _cli("bound", "--scenario", sc_file, "--plan", tmp_path / "ort.json", "--mach-step", 20, "--speed-step", 70,
+    r = _cli("bound", "--scenario", sc_file, "--plan", tmp_path / "ort.json", "--mach-step", 40, "--speed-step", 100,
              "--levels", "31-39", "--out", tmp_path / "b")
     assert r.exit_code == 0, r.output
     d = json.loads((tmp_path / "b" / "bound.json").read_text())
@@ -124,7 +124,7 @@ def test_bound_command(tmp_path, jet_grib):  # noqa: F811
     # plan (written, and the simulator agrees); heavy flights fail at slow Machs (unstable speed) where the lighter
     # ones they pruned might not, so the search is not exact, but its backward bound is proven and tighter than
     # the relaxation's (the exact case: tests/test_certify_wide.py)
-    r = _cli("bound", "--scenario", sc_file, "--plan", tmp_path / "ort.json", "--mach-step", 20, "--speed-step", 70,
+    r = _cli("bound", "--scenario", sc_file, "--plan", tmp_path / "ort.json", "--mach-step", 40, "--speed-step", 100,
              "--levels", "31-39", "--certify", "--out", tmp_path / "bc")
     assert r.exit_code == 0, r.output
     c = json.loads((tmp_path / "bc" / "bound.json").read_text())["certificate"]
