@@ -111,14 +111,21 @@ class Bound:
         return d
 
 
-def check_modelled(ctx: SimContext, what: str) -> None:
-    """Refuse (PlanError) what the relaxation does not model: a forecast of
-    several times, areas with a level band or an active period."""
+def unmodelled(ctx: SimContext) -> str | None:
+    """What the relaxation does not model in ``ctx`` (None: nothing): a
+    forecast of several times, areas with a level band or an active period."""
     if ctx.weather.time_s.size != 1:
-        raise PlanError(f"{what} needs a forecast of one time (a later flight meets other winds; the relaxation "
-                        f"flies the earliest time)")
+        return "needs a forecast of one time (a later flight meets other winds; the relaxation flies the earliest time)"
     if ctx.airspace is not None and ctx.airspace.dynamic.size:
-        raise PlanError(f"{what}: areas with a level band or an active period are not modelled")
+        return "areas with a level band or an active period are not modelled"
+    return None
+
+
+def check_modelled(ctx: SimContext, what: str) -> None:
+    """Refuse (PlanError) what the relaxation does not model (:func:`unmodelled`)."""
+    why = unmodelled(ctx)
+    if why is not None:
+        raise PlanError(f"{what}{' ' if why.startswith('needs') else ': '}{why}")
 
 
 def solve(ctx: SimContext, ci: float, space: certify.Space, max_labels: int = MAX_LABELS,

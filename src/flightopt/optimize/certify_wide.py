@@ -19,7 +19,8 @@ The cost-to-go bounds come from two passes over the space before the search:
    relaxation, or its cost so far at its earliest time plus its cost to go,
    the bound of a first flight), its bound the least over its steps of what
    the step costs plus the bound of the group it reaches. A step that fails
-   for this lighter flight counts at no cost (a heavier one might fly it).
+   for this lighter flight with a reason a heavier one might not meet (fuel,
+   the descent's) counts at no cost.
 
 The bounds are lower bounds when a lighter flight continues at no more cost
 (fuel burn grows with mass) -- the physics of the whole-space relaxation
@@ -170,7 +171,7 @@ LADDER = ({"alt_levels": 0}, {"alt_levels": 1}, {"alt_levels": 2}, {"alt_levels"
 def applies(ctx: SimContext) -> bool:
     """Does the branch-and-bound certificate model the scenario (a forecast
     of one time, no areas with a level band or an active period)?"""
-    return ctx.weather.time_s.size == 1 and not (ctx.airspace is not None and ctx.airspace.dynamic.size)
+    return bound.unmodelled(ctx) is None
 
 
 def solve_space(ctx: SimContext, ci: float, space: certify.Space, row: np.ndarray, lat: np.ndarray | None,
