@@ -183,9 +183,10 @@ def test_ctrl_c_in_the_rta0_phase_stops_the_run(tmp_path, monkeypatch):
 
 
 def test_kill_anywhere_check(tmp_path):
-    """`flightopt bench kill` (10 kills of optimize and of rta: docs/hardening.md) at one moment here."""
+    """`flightopt bench kill` (10 kills of optimize and of rta: docs/hardening.md) at one moment here (5 of
+    the bench's 11 windows: each window's local search is most of an rta's time)."""
     from flightopt.killtest import kill_anywhere
 
-    d = kill_anywhere("rta", kills=1, seed=3, generations=30, out_root=str(tmp_path))
+    d = kill_anywhere("rta", kills=1, seed=3, generations=30, out_root=str(tmp_path), extra=("--windows", "5"))
     assert d["identical"] == d["kills"] == 1, d["runs"]
 
