@@ -84,3 +84,45 @@ def test_the_ladder_by_branch_and_bound(ctx1):
     # without the answer's route: the plain search
     c2, _, tried2 = certify_wide.solve_ladder(ctx1, 30.0, ROW)
     assert c2.best_kg == c.best_kg and tried2[-1]["method"] == "label search"
+
+
+
+# demo's default answer at CI 30 (seed 1): climb, levels and Machs of its 10 sections, final Mach, descent
+DEMO_ROW = np.array([320, 880, 29, 32, 32, 33, 33, 33, 33, 34, 34, 34, 822, 832, 832, 832, 832, 831, 831, 831, 831,
+                     831, 830, 760, 306])
+
+
+def test_the_zone_bound_at_the_eoc_is_the_cost_to_go_from_the_optimums_own_mass():
+    """Flown from the optimum's own mass at its EOC label (demo, every route, the answer's vertical plan), the
+    backward pass's bound there (the zone searched on to WPT_final) is at most the optimum's real cost to go and
+    within 0.05 % of it: a label the zone pruned is bounded by the labels of its own EOC label only (counting
+    the labels of other EOC labels, which start from other masses, made it 2.3 % low)."""
+    import dataclasses
+
+    from flightopt.objective import total_cost
+    from flightopt.optimize.dp_paths import F_VIRTUAL, G_LAB, L_FLAG, L_FM, L_I, L_J, L_M, L_PAR, L_ST, L_T
+    from flightopt.scenario import load_scenario
+    from flightopt.simulate import layout as LY
+
+    ctx = simulate.context(load_scenario("demo"))
+    space = certify.default_space(ctx, DEMO_ROW, alt_levels=0, mach_steps=0)
+    cf = ctx.cf.copy()
+    cf[LY.FUEL0] = np.inf
+    relaxed = dataclasses.replace(ctx, cf=cf)
+    mlo, tlo = certify_wide._groups(ctx, space, certify._search(relaxed, 30.0, space, certify.MAX_LABELS, merge=True))
+    e = certify._search(ctx, 30.0, space, certify.MAX_LABELS, cost_dom=True)
+    cost = total_cost(e.fuel_kg, e.time_s, 30.0) + e.avoid_kg
+    k = int(np.argmin(cost))
+    n_fm, eoc = len(space.finals), int(ctx.ic[LY.IC_EOC])
+    a, at_eoc = int(e.fin[k, G_LAB]), None
+    while a >= 0:
+        if int(e.lab[a, L_I]) == eoc and not int(e.lab[a, L_FLAG]) & F_VIRTUAL:
+            at_eoc = e.lab[a].copy()
+        a = int(e.lab[a, L_PAR])
+    j, v = int(at_eoc[L_J]), int(at_eoc[L_ST]) * (n_fm + 1) + int(at_eoc[L_FM]) + 1
+    togo = cost[k] - total_cost(ctx.cf[LY.M0] - at_eoc[L_M], at_eoc[L_T] - ctx.cf[LY.T0], 30.0)
+    own = mlo.copy()
+    own[eoc, j, v] = at_eoc[L_M]            # with no upper bound every group flies from the mass given here
+    hc = np.zeros_like(mlo)
+    certify._search(relaxed, 30.0, space, 0, merge=True, togo=(1, hc, own, tlo, np.inf))
+    assert togo * (1 - 0.0005) < hc[eoc, j, v] <= togo + 1e-6, (hc[eoc, j, v], togo)

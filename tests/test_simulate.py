@@ -358,6 +358,47 @@ def test_cached_kernels_follow_every_kernel_source(tmp_path):
     assert _kernel_cache.refresh(pkg) and not cached.exists()      # a step changed: dropped
 
 
+def test_every_kernel_module_another_kernel_module_imports_is_hashed():
+    """A kernel module whose functions another module's cached kernels call or inline must be in
+    _kernel_cache.KERNEL_SOURCES (numba does not notice an edit to a callee's file: the callers' cached
+    kernels would run the old code; dp_prune.py and dp_togo.py were missing once)."""
+    import ast
+    from pathlib import Path
+
+    from flightopt import _kernel_cache
+
+    root = _kernel_cache.ROOT
+    kern = {f for f in root.rglob("*.py") if "__pycache__" not in f.parts
+            and ("@njit" in (t := f.read_text()) or "register_jitable" in t or "@vectorize" in t)}
+    listed = set()
+    for entry in _kernel_cache.KERNEL_SOURCES:
+        p = root / entry
+        listed |= set(p.rglob("*.py")) if p.is_dir() else {p}
+
+    def module_file(dotted):
+        if "." not in dotted:
+            return None
+        rel = Path(*dotted.split(".")[1:])
+        for cand in (root / rel.with_suffix(".py"), root / rel / "__init__.py"):
+            if cand.exists():
+                return cand
+        return None
+
+    missing = set()
+    for f in kern:
+        for node in ast.walk(ast.parse(f.read_text())):
+            names = []
+            if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("flightopt"):
+                names = [node.module] + [f"{node.module}.{a.name}" for a in node.names]
+            elif isinstance(node, ast.Import):
+                names = [a.name for a in node.names if a.name.startswith("flightopt")]
+            for name in names:
+                g = module_file(name)
+                if g is not None and g != f and g in kern and g not in listed:
+                    missing.add(str(g.relative_to(root)))
+    assert not missing, f"kernel modules called from other kernel modules, not in KERNEL_SOURCES: {sorted(missing)}"
+
+
 def test_kernels_start_without_scipy_linalg_and_scipy_still_imports():
     """_kernel_cache.skip_blas_probe: the first kernel no longer imports scipy.linalg (numba's BLAS probe,
     0.2 s), the simulation is the same, and scipy.linalg imports normally afterwards."""

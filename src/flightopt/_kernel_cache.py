@@ -24,7 +24,8 @@ ROOT = Path(__file__).resolve().parent
 # the modules whose functions are compiled into (or called by) other modules' cached kernels
 KERNEL_SOURCES = ("_jit.py", "atmosphere.py", "objective.py", "plan.py", "grid.py", "aircraft", "simulate/__init__.py",
                   "simulate/engine.py", "simulate/cfp.py", "simulate/layout.py", "simulate/segments.py", "simulate/steps.py",
-                  "weather/adm.py", "weather/interp.py", "optimize/dp_labels.py", "optimize/dp_paths.py", "optimize/operators.py")
+                  "weather/adm.py", "weather/interp.py", "optimize/dp_labels.py", "optimize/dp_paths.py", "optimize/dp_prune.py",
+                  "optimize/dp_togo.py", "optimize/operators.py")
 MARKER = ROOT / "__pycache__" / "flightopt-kernels.sha256"
 _done = False
 

@@ -22,6 +22,7 @@ from flightopt.optimize.dp_paths import (
     K_EOC,
     K_FINAL,
     L_AV,
+    L_CL,
     L_FM,
     L_FLAG,
     L_I,
@@ -111,13 +112,23 @@ def settle(cf, ic, lab, n_lab, li, hc, fin, n_fin, fin0, stats, fb, fails0, hand
     return best
 
 
+@njit(cache=True, error_model='numpy', fastmath=LY.FAST, _nrt=False)
+def _zone_key(lab, c, nj, nv, n_fm):
+    """A zone label's pruning group: its column and vertical state and the
+    column of its EOC label (kept in the climb-index field)."""
+    vs = int(lab[c, L_ST]) * (n_fm + 1) + int(lab[c, L_FM]) + 1
+    return (int(lab[c, L_J]) * nv + vs) * nj + int(lab[c, L_CL])
+
+
 @njit(cache=True, error_model='numpy', fastmath=LY.FAST)
 def zone_bounds(cf, lab, n_lab, fin, n_fin, z0, hc, n_fm, eoc, stats, second):
     """After the search from the EOC labels ``z0``.. to WPT_final: each EOC
     label's bound, the least final cost through it minus its cost so far.
     Through a label: its own finals (falling back to it included) and its
     labels'; a pruned label's least is bounded by its group's kept labels'
-    least (the one that pruned it ends no better than it could have).
+    least (the one that pruned it ends no better than it could have) -- the
+    group of its own EOC label (the zone prunes only within one: a label
+    of another EOC label counts its cost from another mass and time).
     Written into ``hc`` at the EOC (``second``: the second pass, from the
     first's masses; the larger bound kept); a failed marked flight makes a
     group's least unsafe: stats[S_ZONE_FAILS] counts them."""
@@ -129,14 +140,14 @@ def zone_bounds(cf, lab, n_lab, fin, n_fin, z0, hc, n_fm, eoc, stats, second):
     nj = hc.shape[1]
     nv = hc.shape[2]
     order, runs = by_node_desc(lab, z0, n_lab)
-    best = np.full(nj * nv, np.inf)         # per (column, state) of the node: the kept labels' least
+    best = np.full(nj * nv * nj, np.inf)    # per (column, state, EOC label's column) of the node: the kept labels' least
     for b in range(runs.size - 1):
         r, e = runs[b], runs[b + 1]
         for q in range(r, e):
             c = order[q]
             if int(lab[c, L_FLAG]) & (F_VIRTUAL | F_PRUNED):
                 continue
-            key = int(lab[c, L_J]) * nv + int(lab[c, L_ST]) * (n_fm + 1) + int(lab[c, L_FM]) + 1
+            key = _zone_key(lab, c, nj, nv, n_fm)
             best[key] = min(best[key], C[c])
         for q in range(r, e):
             c = order[q]
@@ -144,15 +155,14 @@ def zone_bounds(cf, lab, n_lab, fin, n_fin, z0, hc, n_fm, eoc, stats, second):
                 continue
             v = C[c]
             if int(lab[c, L_FLAG]) & F_PRUNED:
-                v = best[int(lab[c, L_J]) * nv + int(lab[c, L_ST]) * (n_fm + 1) + int(lab[c, L_FM]) + 1]
+                v = best[_zone_key(lab, c, nj, nv, n_fm)]
             p = int(lab[c, L_PAR])
             while p >= 0 and int(lab[p, L_FLAG]) & F_VIRTUAL:
                 p = int(lab[p, L_PAR])
             if p >= z0:
                 C[p] = min(C[p], v)
         for q in range(r, e):
-            c = order[q]
-            best[int(lab[c, L_J]) * nv + int(lab[c, L_ST]) * (n_fm + 1) + int(lab[c, L_FM]) + 1] = np.inf
+            best[_zone_key(lab, order[q], nj, nv, n_fm)] = np.inf
     for c in range(z0, n_lab):
         if int(lab[c, L_I]) == eoc and int(lab[c, L_PAR]) < 0:
             j = int(lab[c, L_J])
