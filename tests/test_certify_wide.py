@@ -34,6 +34,8 @@ def ctx1(request, tmp_path_factory):
 def test_wide_certificate_equals_exhaustive_enumeration(ctx1):
     r, best = enumerate_space(ctx1, SPACE)
     assert r["valid"].sum() > 500
+    loose = certify_wide.solve(ctx1, 30.0, SPACE, 1e9)
+    assert loose.exact and loose.best_kg is not None and abs(loose.best_kg - best) < 1e-6
     for ub in (best + 40.0, best):
         w = certify_wide.solve(ctx1, 30.0, SPACE, ub)
         assert w.reasons == [] and w.search_reasons == [] and w.exact and w.lower_bound_kg is not None
@@ -44,6 +46,8 @@ def test_wide_certificate_equals_exhaustive_enumeration(ctx1):
         assert rr["valid"][0] and float(rr["total_cost_kg"][0]) == w.best_kg and SPACE.contains(w.vert)
         s = w.summary(ctx1.grid)
         assert s["proven"] and s["gap_pct"] == 0.0 and s["space"]["vertical_plans"] == 48
+        # groups no plan below the upper bound passes are not flown backward
+        assert w.stats["backward"]["expansions"] < loose.stats["backward"]["expansions"]
     # an upper bound below the optimum: nothing cheaper exists, and the bound says no more than that
     w = certify_wide.solve(ctx1, 30.0, SPACE, best - 25.0)
     assert w.exact and w.best_kg is None and w.lower_bound_kg == best - 25.0
@@ -109,7 +113,7 @@ def test_the_zone_bound_at_the_eoc_is_the_cost_to_go_from_the_optimums_own_mass(
     cf = ctx.cf.copy()
     cf[LY.FUEL0] = np.inf
     relaxed = dataclasses.replace(ctx, cf=cf)
-    mlo, tlo = certify_wide._groups(ctx, space, certify._search(relaxed, 30.0, space, certify.MAX_LABELS, merge=True))
+    mlo, tlo, glo = certify_wide._groups(ctx, space, certify._search(relaxed, 30.0, space, certify.MAX_LABELS, merge=True))
     e = certify._search(ctx, 30.0, space, certify.MAX_LABELS, cost_dom=True)
     cost = total_cost(e.fuel_kg, e.time_s, 30.0) + e.avoid_kg
     k = int(np.argmin(cost))
@@ -124,5 +128,5 @@ def test_the_zone_bound_at_the_eoc_is_the_cost_to_go_from_the_optimums_own_mass(
     own = mlo.copy()
     own[eoc, j, v] = at_eoc[L_M]            # with no upper bound every group flies from the mass given here
     hc = np.zeros_like(mlo)
-    certify._search(relaxed, 30.0, space, 0, merge=True, togo=(1, hc, own, tlo, np.inf))
+    certify._search(relaxed, 30.0, space, 0, merge=True, togo=(1, hc, own, tlo, glo, np.inf))
     assert togo * (1 - 0.0005) < hc[eoc, j, v] <= togo + 1e-6, (hc[eoc, j, v], togo)

@@ -35,7 +35,7 @@ def _dp_kernel() -> None:
     cf = ctx.cf.copy()
     cf[dp.LY.CI] = 30.0
     dp.label_search(*dp.kernel_args(ctx, p.vertical, cf), 0.0, 0, dp.FINISH_DEPTH, no_go, np.inf, 0, 0, 0, 0,
-                    dp.NO_TOGO, dp.NO_TOGO, dp.NO_TOGO, np.inf)
+                    dp.NO_TOGO, dp.NO_TOGO, dp.NO_TOGO, dp.NO_TOGO, np.inf)
 
 
 def main(jobs: int = 1) -> float:

@@ -46,7 +46,7 @@ import numpy as np
 
 from flightopt.objective import total_cost
 from flightopt.optimize import bound, certify
-from flightopt.optimize.dp_paths import F_VIRTUAL, L_FLAG, L_FM, L_I, L_J, L_M, L_ST, L_T, NO_TOGO
+from flightopt.optimize.dp_paths import F_VIRTUAL, L_AV, L_FLAG, L_FM, L_I, L_J, L_M, L_ST, L_T, NO_TOGO
 from flightopt.simulate import layout as LY
 
 if TYPE_CHECKING:
@@ -94,9 +94,9 @@ class WideCertificate:
                 "wall_s": round(self.wall_s, 3), "stats": self.stats}
 
 
-def _groups(ctx: SimContext, space: certify.Space, f) -> tuple[np.ndarray, np.ndarray]:
-    """Per (node, column, vertical state) the least mass and earliest time of
-    the relaxation's labels (inf where it has none)."""
+def _groups(ctx: SimContext, space: certify.Space, f) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per (node, column, vertical state) the least mass, earliest time and
+    least cost so far of the relaxation's labels (inf where it has none)."""
     g = ctx.grid
     n_fm = len(space.finals)
     n_vs = f.arrays[1].shape[0] * (n_fm + 1)
@@ -108,7 +108,10 @@ def _groups(ctx: SimContext, space: certify.Space, f) -> tuple[np.ndarray, np.nd
     tlo = np.full_like(mlo, np.inf)
     np.minimum.at(mlo, idx, lab[:, L_M])
     np.minimum.at(tlo, idx, lab[:, L_T])
-    return mlo, tlo
+    glo = np.full_like(mlo, np.inf)
+    np.minimum.at(glo, idx, total_cost(ctx.cf[LY.M0] - lab[:, L_M], lab[:, L_T] - ctx.cf[LY.T0], f.cf[LY.CI])
+                  + lab[:, L_AV])
+    return mlo, tlo, glo
 
 
 def solve(ctx: SimContext, ci: float, space: certify.Space, upper_bound_kg: float,
@@ -131,11 +134,11 @@ def solve(ctx: SimContext, ci: float, space: certify.Space, upper_bound_kg: floa
         out.search_reasons.append("not run")
         out.wall_s = time.perf_counter() - t0
         return out
-    mlo, tlo = _groups(ctx, space, f)
+    mlo, tlo, glo = _groups(ctx, space, f)
     del f
     hc = np.zeros_like(mlo)
     t = time.perf_counter()
-    b = certify._search(relaxed, ci, space, 0, merge=True, togo=(1, hc, mlo, tlo, ub))
+    b = certify._search(relaxed, ci, space, 0, merge=True, togo=(1, hc, mlo, tlo, glo, ub))
     out.stats["backward"] = {"expansions": b.stats["expansions"], "zone_labels": b.stats["labels"],
                              "failed_steps_at_no_cost": b.stats["marked_fails"] - b.stats["zone_fails"],
                              "zone_fails": b.stats["zone_fails"], "wall_s": round(time.perf_counter() - t, 3)}
@@ -145,7 +148,7 @@ def solve(ctx: SimContext, ci: float, space: certify.Space, upper_bound_kg: floa
                            f"EOC (its bounds are not proven)")
     del b
     t = time.perf_counter()
-    e = certify._search(ctx, ci, space, max_labels, cost_dom=True, togo=(0, hc, NO_TOGO, NO_TOGO, ub))
+    e = certify._search(ctx, ci, space, max_labels, cost_dom=True, togo=(0, hc, NO_TOGO, NO_TOGO, NO_TOGO, ub))
     out.stats["search"] = {**e.stats, "wall_s": round(time.perf_counter() - t, 3)}
     out.search_reasons = list(e.reasons)
     if e.n_fin:

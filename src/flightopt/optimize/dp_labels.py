@@ -120,7 +120,7 @@ def _add(lab, n_lab, head, i, j, parent, s, t, m, flag, st, cl, fm, edge, nw):
 
 @njit(cache=True, error_model='numpy', fastmath=LY.FAST)
 def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, states, allowed, finals, descents, cf,
-                 ic, cn, bucket_s, cap, fd, rnode, deadline, max_labels, merge, cost_dom, mode, hc, mlo, tlo, ub):
+                 ic, cn, bucket_s, cap, fd, rnode, deadline, max_labels, merge, cost_dom, mode, hc, mlo, tlo, glo, ub):
     """The label search over the plans of a space: every lateral plan of the
     grid; climb laws ``climbs`` (rows: CAS kt, Mach x1000); per section k the
     (altitude / 1000 ft, Mach x1000) rows of ``states`` that ``allowed[k]``
@@ -140,10 +140,13 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
     label whose cost so far plus ``hc[node, column, state]`` (a lower bound
     of its cost to go) passes ``ub`` is kept. ``mode`` 1, the backward pass
     (:mod:`flightopt.optimize.dp_togo`): from the last node to the first, one
-    label per group the forward relaxation reached (``mlo``, ``tlo``: its
-    least mass and earliest time per node, column and state; inf: not
-    reached), flown twice (from the lightest mass a flight of the group that
-    ends below ``ub`` can have, then from the mass the first bound gives);
+    label per group the forward relaxation reached (``mlo``, ``tlo``,
+    ``glo``: its least mass, earliest time and least cost so far per node,
+    column and state; inf: not reached), flown twice (from the lightest mass
+    a flight of the group that ends below ``ub`` can have, then from the mass
+    the first bound gives), never for a group no plan below ``ub`` passes
+    (its least cost so far plus a bound of its cost to go above ``ub``: its
+    bound is then inf, which prunes exactly what no such plan needs);
     the least cost of its continuations, through the bounds of the groups
     they reach, is written into ``hc``, the root's into stats[S_ROOT_H] (a
     lower bound of every plan of the space below ``ub``)."""
@@ -215,8 +218,9 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
             gj, gv = TG.groups(mlo, i)
             z0 = n_lab
             for q in range(gj.size):
-                if ii >= nz and not hc[i, gj[q], gv[q]] < np.inf:
-                    continue                                    # no continuation: nothing to fly again
+                if ii >= nz and TG.dead(glo, hc[i, gj[q], gv[q]], i, gj[q], gv[q], ub):
+                    hc[i, gj[q], gv[q]] = np.inf                # no plan below ub through it: nothing to fly again
+                    continue
                 ms = TG.start_mass(cf, mlo, tlo, hc, hnode, kind, i, gj[q], gv[q], n, fd, eoc, ub, ii >= nz)
                 lab, n_lab = _add(lab, n_lab, head, i, gj[q], -1, 0.0, cf[LY.T0], ms, 0, gv[q] // (n_fm + 1),
                                   gj[q], gv[q] % (n_fm + 1) - 1, edge_ok, nw)
@@ -258,8 +262,12 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
                     li = 0
                 else:
                     q = it // 2
-                    if it % 2 == 1 and not hc[i, gj[q], gv[q]] < np.inf:
-                        continue                                    # no continuation: nothing to fly again
+                    # no plan below ub through the group (by the floor of the nodes after, or after the first
+                    # flight by its bound): nothing to fly, and its bound inf
+                    h = TG.floor_after(hnode, kind, i, n, fd, eoc) if it % 2 == 0 else hc[i, gj[q], gv[q]]
+                    if TG.dead(glo, h, i, gj[q], gv[q], ub):
+                        hc[i, gj[q], gv[q]] = np.inf
+                        continue
                     ms = TG.start_mass(cf, mlo, tlo, hc, hnode, kind, i, gj[q], gv[q], n, fd, eoc, ub, it % 2 == 1)
                     lab, n_lab = _add(lab, n_lab, head, i, gj[q], -1, 0.0, cf[LY.T0], ms, F_MARKED,
                                       gv[q] // (n_fm + 1), 0, gv[q] % (n_fm + 1) - 1, edge_ok, nw)

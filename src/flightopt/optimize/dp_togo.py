@@ -77,6 +77,14 @@ def floor_after(hnode, kind, i, n, fd, eoc):
 
 
 @njit(cache=True, error_model='numpy', fastmath=LY.FAST, _nrt=False)
+def dead(glo, h, i, j, v, ub):
+    """No plan below ``ub`` passes group (i, j, v): its least cost so far
+    (``glo``, the forward relaxation's) plus ``h``, a lower bound of its cost
+    to go, is above ``ub``."""
+    return not glo[i, j, v] + h <= ub
+
+
+@njit(cache=True, error_model='numpy', fastmath=LY.FAST, _nrt=False)
 def start_mass(cf, mlo, tlo, hc, hnode, kind, i, j, v, n, fd, eoc, ub, second):
     """The mass a backward label at (i, j, v) flies from: the group's least
     mass in the forward relaxation, or the least mass a flight of the group
