@@ -73,21 +73,31 @@ def test_wide_certificate_refuses_what_it_does_not_model(tmp_path, jet_grib):  #
 
 
 def test_the_ladder_by_branch_and_bound(ctx1):
-    """optimize --certify's spaces by branch and bound below the answer: the same certificates as the plain label
-    search, fewer labels."""
+    """optimize --certify's spaces by branch and bound below the answer, largest first: the box of every level
+    within +-2,000 ft and every Mach within +-0.004 certified at once, the plain label search's certificate with
+    fewer labels; when it is not certified (here: the label limit), the next smaller one."""
     start = certify.solve(ctx1, 30.0, certify.default_space(ctx1, ROW, alt_levels=0, mach_steps=0))
     c, space, tried = certify_wide.solve_ladder(ctx1, 30.0, ROW, lat=start.lat, incumbent_kg=start.best_kg)
     plain = certify.solve(ctx1, 30.0, space)
-    assert space == certify.default_space(ctx1, ROW, **certify_wide.LADDER[-1])
+    box = certify.default_space(ctx1, ROW, **certify_wide.LADDER_BB[-1])
+    for k, sec in enumerate(box.sections):       # every level and every thousandth around the section's own
+        assert sorted(sec) == [(ROW[2 + k] + da, ROW[4 + k] + dm) for da in range(-2, 3) for dm in range(-4, 5)]
+    assert space == box
     assert c.certified and c.best_kg == plain.best_kg and plain.certified
-    assert [a["method"] for a in tried] == ["branch and bound below the answer"] * len(certify_wide.LADDER)
-    assert all(a["certified"] and a["gap_pct"] == 0.0 for a in tried)
-    assert tried[-1]["labels"] < plain.stats["labels"]
+    assert [(a["method"], a["certified"], a["gap_pct"]) for a in tried] == [
+        ("branch and bound below the answer", True, 0.0)]
+    assert tried[0]["labels"] < plain.stats["labels"]
+    limit = c.stats["passes"]["relaxation"]["labels"] - 1
+    c1, space1, tried1 = certify_wide.solve_ladder(ctx1, 30.0, ROW, max_labels=limit, lat=start.lat,
+                                                    incumbent_kg=start.best_kg)
+    assert [a["certified"] for a in tried1] == [False, True] and "labels" in tried1[0]["not_certified_because"][0]
+    assert space1 == certify.default_space(ctx1, ROW, **certify_wide.LADDER_BB[-2]) and c1.certified
+    assert c1.best_kg >= c.best_kg        # the box (every thousandth) holds it and may hold cheaper plans
     rr = simulate.simulate_many(c.lat[None, :], c.vert[None, :], ctx1.with_policy("ncfp"), ci=30.0)
     assert float(rr["total_cost_kg"][0]) == c.best_kg
     # without the answer's route: the plain search
     c2, _, tried2 = certify_wide.solve_ladder(ctx1, 30.0, ROW)
-    assert c2.best_kg == c.best_kg and tried2[-1]["method"] == "label search"
+    assert c2.best_kg == c1.best_kg and tried2[-1]["method"] == "label search"     # its largest: LADDER[-1]
 
 
 

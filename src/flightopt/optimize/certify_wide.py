@@ -167,8 +167,11 @@ def solve(ctx: SimContext, ci: float, space: certify.Space, upper_bound_kg: floa
 
 
 # optimize --certify's spaces around the answer, smallest first: levels fixed, +-1,000 ft, +-2,000 ft (Mach
-# +-0.002), then +-2,000 ft and Mach +-0.004
+# +-0.002), then +-2,000 ft and Mach +-0.004 (every 0.002)
 LADDER = ({"alt_levels": 0}, {"alt_levels": 1}, {"alt_levels": 2}, {"alt_levels": 2, "mach_steps": 2})
+# by branch and bound, one more: every level within +-2,000 ft x every Mach within +-0.004 (every 0.001: a box of
+# the template's own steps with no holes), in every section and the final Mach
+LADDER_BB = LADDER + ({"alt_levels": 2, "mach_steps": 4, "mach_step": 1},)
 
 
 def applies(ctx: SimContext) -> bool:
@@ -208,27 +211,36 @@ def solve_space(ctx: SimContext, ci: float, space: certify.Space, row: np.ndarra
 
 def solve_ladder(ctx: SimContext, ci: float, row: np.ndarray, max_labels: int = certify.MAX_LABELS,
                  lat: np.ndarray | None = None, incumbent_kg: float | None = None) -> tuple:
-    """``optimize --certify``: the spaces of :data:`LADDER` around the
-    encoded vertical row (each holding the one before), smallest first, until
-    one is not certified (the label limit, a marked failure): (the largest
-    certified space's Certificate, that space, every space tried as a summary
-    dict: vertical plans, certified, reasons, labels, wall_s). When even the
-    smallest is not certified, its certificate. ``lat``, ``incumbent_kg``:
-    the answer's route and total cost (with both, branch and bound where it
-    applies: :func:`solve_space`)."""
-    done = None
+    """``optimize --certify``: spaces around the encoded vertical row, each
+    holding the next smaller one. With the answer's route and total cost
+    (``lat``, ``incumbent_kg``) where branch and bound applies: the spaces of
+    :data:`LADDER_BB`, largest first, until one is certified (it certifies
+    every smaller one too). Else by the plain label search: those of
+    :data:`LADDER`, smallest first, until one is not certified (the label
+    limit, a marked failure). Returns (the largest certified space's
+    Certificate, that space, every space tried as a summary dict: vertical
+    plans, certified, reasons, the lower bound proven and its gap, labels,
+    method, wall_s); when none is certified, the smallest space's
+    certificate."""
+    bb = lat is not None and incumbent_kg is not None and applies(ctx)
+    done = last = None
     tried = []
-    for kw in LADDER:
+    for kw in (tuple(reversed(LADDER_BB)) if bb else LADDER):
         space = certify.default_space(ctx, row, **kw)
-        if done is not None and space == done[1]:
-            continue                            # clipped to the same space (narrow altitude range)
+        if last is not None and space == last[1]:
+            continue                            # clipped to the same space (narrow altitude or Mach range)
         c = solve_space(ctx, ci, space, row, lat, incumbent_kg, max_labels=max_labels)
         lb = c.bound_kg
         tried.append({"vertical_plans": space.vertical_plans(), "certified": c.certified,
                       "not_certified_because": c.reasons, "lower_bound_kg": None if lb is None else round(lb, 3),
                       "gap_pct": None if lb is None else round(max(0.0, (c.best_kg - lb) / c.best_kg * 100.0), 5),
                       "labels": c.stats.get("labels", 0), "method": c.stats["method"], "wall_s": round(c.wall_s, 3)})
-        if not c.certified:
+        last = (c, space)
+        if bb:
+            if c.certified:
+                return (c, space, tried)
+        elif not c.certified:
             return (c, space, tried) if done is None else (*done, tried)
-        done = (c, space)
-    return (*done, tried)
+        else:
+            done = last
+    return (*(last if bb else done), tried)
