@@ -6,8 +6,8 @@ bound (the optimiser's answer) dropped.
 The cost-to-go bounds come from two passes over the space before the search:
 
 1. the relaxation of :mod:`flightopt.optimize.bound` forward: per node,
-   column and vertical state (a *group*) the least mass and earliest time of
-   any flight of the space there;
+   column and vertical state (a *group*) the least mass, earliest time and
+   least cost so far of any flight of the space there;
 2. backward (:mod:`flightopt.optimize.dp_togo`): from the EOC on, one label
    per group at the EOC, its cost so far counted from 0, and the relaxation's
    search on to WPT_final (TOD fallbacks back to the EOC included; flights
@@ -20,7 +20,10 @@ The cost-to-go bounds come from two passes over the space before the search:
    the bound of a first flight), its bound the least over its steps of what
    the step costs plus the bound of the group it reaches. A step that fails
    for this lighter flight with a reason a heavier one might not meet (fuel,
-   the descent's) counts at no cost.
+   the descent's) counts at no cost. A group no plan below the upper bound
+   passes (its least cost so far in the relaxation plus a bound of its cost
+   to go above it) is not flown: its bound is inf, which prunes exactly what
+   no such plan needs.
 
 The bounds are lower bounds when a lighter flight continues at no more cost
 (fuel burn grows with mass) -- the physics of the whole-space relaxation
