@@ -140,3 +140,23 @@ def test_the_zone_bound_at_the_eoc_is_the_cost_to_go_from_the_optimums_own_mass(
     hc = np.zeros_like(mlo)
     certify._search(relaxed, 30.0, space, 0, merge=True, togo=(1, hc, own, tlo, glo, np.inf))
     assert togo * (1 - 0.0005) < hc[eoc, j, v] <= togo + 1e-6, (hc[eoc, j, v], togo)
+
+
+def test_a_relaxation_that_proves_nothing_proves_no_certificate(ctx1, monkeypatch):
+    """The bounds start from the relaxation's least masses, earliest times and least costs so far: when the
+    relaxation met an event that breaks its argument (here one made up), nothing is proven and the search is not
+    exact, though its best plan is still returned."""
+    real = certify._search
+
+    def search(*a, **kw):
+        f = real(*a, **kw)
+        if kw.get("merge") and kw.get("togo") is None:
+            f.reasons.append("3 flights standing for others failed (made up)")
+        return f
+
+    r, best = enumerate_space(ctx1, SPACE)
+    monkeypatch.setattr(certify, "_search", search)
+    w = certify_wide.solve(ctx1, 30.0, SPACE, best + 40.0)
+    assert not w.exact and w.lower_bound_kg is None and not w.summary(ctx1.grid)["proven"]
+    assert w.reasons == ["the relaxation the bounds start from: 3 flights standing for others failed (made up)"]
+    assert w.best_kg is not None and abs(w.best_kg - best) < 1e-6

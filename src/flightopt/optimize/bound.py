@@ -111,6 +111,16 @@ class Bound:
         return d
 
 
+def unproven(f) -> list[str]:
+    """Why the relaxed search ``f`` (a ``certify._search(..., merge=True)``
+    result) proves nothing: the events of the module doc it met (empty: none)."""
+    reasons = list(f.reasons)
+    if f.stats["tod_fallbacks"]:
+        reasons.append(f"{f.stats['tod_fallbacks']} finishes fell back to a label's past (its TOD lay before "
+                       f"its node): the fallback flies that label's own past, not the flights it stands for")
+    return reasons
+
+
 def unmodelled(ctx: SimContext) -> str | None:
     """What the relaxation does not model in ``ctx`` (None: nothing): a
     forecast of several times, areas with a level band or an active period."""
@@ -145,10 +155,7 @@ def solve(ctx: SimContext, ci: float, space: certify.Space, max_labels: int = MA
     cf[LY.FUEL0] = np.inf           # the fuel on board dropped: a relaxation (a lighter flight has less left)
     f = certify._search(dataclasses.replace(ctx, cf=cf), ci, space, max_labels, merge=True,
                         mass_bin_kg=mass_bin_kg)
-    out = Bound(space, float(ci), stats={**f.stats, "mass_bin_kg": float(mass_bin_kg)}, reasons=list(f.reasons))
-    if f.stats["tod_fallbacks"]:
-        out.reasons.append(f"{f.stats['tod_fallbacks']} finishes fell back to a label's past (its TOD lay before "
-                           f"its node): the fallback flies that label's own past, not the flights it stands for")
+    out = Bound(space, float(ci), stats={**f.stats, "mass_bin_kg": float(mass_bin_kg)}, reasons=unproven(f))
     if f.n_fin:
         out.relaxed_kg = float(np.min(total_cost(f.fuel_kg, f.time_s, float(ci)) + f.avoid_kg))
     elif not f.aborted:

@@ -137,6 +137,8 @@ def solve(ctx: SimContext, ci: float, space: certify.Space, upper_bound_kg: floa
         out.search_reasons.append("not run")
         out.wall_s = time.perf_counter() - t0
         return out
+    # the least masses, earliest times and least costs so far are the relaxation's: proven only when it is
+    out.reasons += [f"the relaxation the bounds start from: {r}" for r in bound.unproven(f)]
     mlo, tlo, glo = _groups(ctx, space, f)
     del f
     hc = np.zeros_like(mlo)
