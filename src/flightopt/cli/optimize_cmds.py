@@ -82,12 +82,14 @@ def _flight(given: dict) -> dict:
               help="The GA's own answer: leave out the local search that follows it by default (steepest descent "
                    "on the vertical plan alternating with the exact DP route; about 1-5 s, never worse).")
 @click.option("--certify", is_flag=True, default=None,
-              help="Then prove the answer: the exact optimum (label-search DP over routes and profiles, by branch "
-                   "and bound below the answer on a forecast of one time) of every route x each section's altitude "
-                   "and Mach around the answer (level fixed, +-1,000 ft, +-2,000 ft with Mach +-0.002, then "
-                   "+-2,000 ft with Mach +-0.004: the largest of these spaces that is certified) x the final Mach; "
-                   "summary.json 'certificate' gives lower_bound_kg, gap_pct, the space and every space tried. "
-                   "About 50 s and 0.8 GB on demo, 2 min and 3.6 GB on swr40.")
+              help="Then prove the answer: the exact optimum (label-search DP over routes and profiles) of every "
+                   "route x each section's altitude and Mach around the answer x the final Mach. On a forecast of "
+                   "one time by branch and bound below the answer, largest space first: every level within +-2,000 "
+                   "ft x every Mach within +-0.004 (every 0.001), then smaller spaces only if that is not "
+                   "certified; else by the plain label search, smallest first (level fixed, +-1,000 ft, +-2,000 "
+                   "ft with Mach +-0.002, then Mach +-0.004 every 0.002). summary.json 'certificate' gives "
+                   "lower_bound_kg, gap_pct, the space and every space tried. About 65 s and 2.1 GB on demo, "
+                   "3 min and 4.6 GB on swr40.")
 @OPERATORS_OPTION
 @click.option("--no-closure-cost", "no_closure_cost", is_flag=True, default=None,
               help="With airspace constraints: skip the second, unconstrained search that gives the constraints' "
