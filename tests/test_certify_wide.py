@@ -160,3 +160,27 @@ def test_a_relaxation_that_proves_nothing_proves_no_certificate(ctx1, monkeypatc
     assert not w.exact and w.lower_bound_kg is None and not w.summary(ctx1.grid)["proven"]
     assert w.reasons == ["the relaxation the bounds start from: 3 flights standing for others failed (made up)"]
     assert w.best_kg is not None and abs(w.best_kg - best) < 1e-6
+
+
+def test_a_window_by_branch_and_bound_equals_enumeration_and_the_plain_search(ctx1):
+    """rta --certify's window by branch and bound below a plan inside it (the worst valid one, and the median):
+    the least fuel of the window over the enumerated space, certified, as the windows' plain label search gives
+    it; below the median plan the bounds drop labels."""
+    from flightopt.optimize.windows import Windows
+
+    r, _ = enumerate_space(ctx1, SPACE, ci=0.0)
+    fuel = np.where(r["valid"], r["fuel_kg"] + r["airspace_kg"], np.inf)
+    t = np.asarray(r["time_s"])
+    mid = float(np.median(t[np.isfinite(fuel)]))
+    win = Windows.explicit([(mid - 60.0, mid + 60.0)])
+    inside = (win.index(t) == 0) & np.isfinite(fuel)
+    assert inside.sum() > 20
+    best = float(fuel[inside].min())
+    (p,), _, preasons = certify.solve_windows(ctx1, SPACE, win)
+    assert preasons == [] and p.certified
+    for incumbent in (float(fuel[inside].max()), float(np.median(fuel[inside]))):
+        b, stats, reasons = certify_wide.solve_window(ctx1, SPACE, win, incumbent)
+        assert reasons == [] and b.certified
+        assert abs(b.best_kg - best) < 1e-6 and abs(b.lower_bound_kg - best) < 1e-6, (b, best)
+        assert (b.lower_bound_kg, b.best_kg) == (p.lower_bound_kg, p.best_kg)
+    assert stats["over_ub"] > 0

@@ -406,14 +406,22 @@ def solve_windows(ctx: SimContext, space: Space, windows, max_labels: int = MAX_
 def _solve_windows(ctx: SimContext, space: Space, windows, max_labels: int) -> tuple[list, dict, list]:
     """:func:`solve_windows` under areas that apply at every level and always."""
     f = _search(ctx, 0.0, space, max_labels)
+    return windows_of(f, windows, not f.reasons), f.stats, f.reasons
+
+
+def windows_of(f: _Front, windows, ok: bool, cap_kg: float = np.inf) -> list:
+    """Per window of ``windows`` its WindowBound from the finals of a
+    minimum-fuel search ``f`` (lower bounds only when ``ok``). ``cap_kg``:
+    the search dropped every plan costing more (branch and bound below a
+    plan inside the window), so no lower bound exceeds it."""
     out = []
-    ok = not f.reasons
     t, fuel = f.time_s, f.fuel_kg + f.avoid_kg         # the windows' objective: fuel + the avoid areas' cost
     inside = windows.index(t) if f.n_fin else np.zeros(0, dtype=int)
     for k in range(windows.n):
         hi = windows.hi[k]
         by = (t <= hi) if windows.hi_closed[k] else (t < hi)
-        lb = float(fuel[by].min()) if ok and by.any() else None
+        lb = min(float(fuel[by].min()) if by.any() else np.inf, float(cap_kg)) if ok else None
+        lb = None if lb is not None and not np.isfinite(lb) else lb
         inw = np.nonzero(inside == k)[0]
         if inw.size == 0:
             out.append(WindowBound(float(windows.lo[k]), float(hi), lb, None, None, None, ok))
@@ -423,7 +431,7 @@ def _solve_windows(ctx: SimContext, space: Space, windows, max_labels: int) -> t
         out.append(WindowBound(float(windows.lo[k]), float(hi), lb, float(r["fuel_kg"][0] + r["airspace_kg"][0]),
                                lat, vert, ok,
                                float(r["time_s"][0])))
-    return out, f.stats, f.reasons
+    return out
 
 
 def _plan_of(lab, fin, fpath, gi, side, K, sec_end, climbs, states, finals, descents):

@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
-from flightopt.optimize import certify
+from flightopt.optimize import certify, certify_wide
 
 if TYPE_CHECKING:
     from flightopt.optimize.rta import RTAResult
@@ -54,8 +54,12 @@ def certify_windows(ctx: SimContext, res: RTAResult, *, max_labels: int = certif
             space = certify.default_space(ctx, vert)
             one = W.one(int(k))
             try:
-                (b,), stats, reasons = certify.solve_windows(ctx, space, one, max_labels=max_labels,
-                                                                candidates=[(res.ts_lat[k], vert)])
+                if certify_wide.applies(ctx):       # branch and bound below the window's plan
+                    b, stats, reasons = certify_wide.solve_window(ctx, space, one, float(res.ts_fuel[k]),
+                                                                  max_labels=max_labels)
+                else:
+                    (b,), stats, reasons = certify.solve_windows(ctx, space, one, max_labels=max_labels,
+                                                                    candidates=[(res.ts_lat[k], vert)])
             except KeyboardInterrupt:          # Ctrl-C: the windows certified so far are kept
                 interrupted = True
         if b is None:

@@ -117,15 +117,12 @@ def _groups(ctx: SimContext, space: certify.Space, f) -> tuple[np.ndarray, np.nd
     return mlo, tlo, glo
 
 
-def solve(ctx: SimContext, ci: float, space: certify.Space, upper_bound_kg: float,
-          max_labels: int = certify.MAX_LABELS) -> WideCertificate:
-    """The branch-and-bound certificate over ``space`` at cost index ``ci``
-    below ``upper_bound_kg`` (the total cost of a valid plan, e.g. the
-    optimiser's answer); see the module doc."""
-    t0 = time.perf_counter()
+def _bounds(ctx: SimContext, ci: float, space: certify.Space, ub: float, max_labels: int,
+            out: WideCertificate) -> np.ndarray | None:
+    """The two passes before the search (the module doc): the cost-to-go
+    bounds ``hc`` below ``ub``, their statistics, reasons and backward bound
+    written into ``out``; None when the relaxation passed ``max_labels``."""
     bound.check_modelled(ctx, "certify: the branch-and-bound certificate")
-    ub = float(upper_bound_kg) + UB_TOL_KG
-    out = WideCertificate(space, float(ci), float(upper_bound_kg))
     cf = ctx.cf.copy()
     cf[LY.FUEL0] = np.inf                       # the bounds drop the fuel on board (more plans, lower bounds)
     relaxed = dataclasses.replace(ctx, cf=cf)
@@ -135,8 +132,7 @@ def solve(ctx: SimContext, ci: float, space: certify.Space, upper_bound_kg: floa
     if f.aborted:
         out.reasons.append(f"the relaxation passed {max_labels:,} labels")
         out.search_reasons.append("not run")
-        out.wall_s = time.perf_counter() - t0
-        return out
+        return None
     # the least masses, earliest times and least costs so far are the relaxation's: proven only when it is
     out.reasons += [f"the relaxation the bounds start from: {r}" for r in bound.unproven(f)]
     mlo, tlo, glo = _groups(ctx, space, f)
@@ -147,11 +143,50 @@ def solve(ctx: SimContext, ci: float, space: certify.Space, upper_bound_kg: floa
     out.stats["backward"] = {"expansions": b.stats["expansions"], "zone_labels": b.stats["labels"],
                              "failed_steps_at_no_cost": b.stats["marked_fails"] - b.stats["zone_fails"],
                              "zone_fails": b.stats["zone_fails"], "wall_s": round(time.perf_counter() - t, 3)}
-    out.root_bound_kg = min(b.stats["root_bound_kg"], float(upper_bound_kg))
+    out.root_bound_kg = min(b.stats["root_bound_kg"], out.upper_bound_kg)
     if b.stats["zone_fails"]:
         out.reasons.append(f"{b.stats['zone_fails']} flights standing for others failed in the search from the "
                            f"EOC (its bounds are not proven)")
-    del b
+    return hc
+
+
+def solve_window(ctx: SimContext, space: certify.Space, window, incumbent_kg: float,
+                 max_labels: int = certify.MAX_LABELS) -> tuple:
+    """``rta --certify``'s certificate of one arrival window (``window``: a
+    one-window Windows) by branch and bound below ``incumbent_kg``, the
+    fuel (+ avoid cost) of a plan of ``space`` inside the window: the bounds
+    of minimum fuel to go (CI 0; they hold for every plan, whenever it
+    arrives), then the windows' label search (pruning by time and mass only)
+    dropping every label whose fuel so far plus its bound passes the
+    incumbent (+1 kg). As :func:`flightopt.optimize.certify.solve_windows`:
+    (its WindowBound, the search's statistics with every pass's, the reasons
+    nothing is certified)."""
+    ub = float(incumbent_kg) + UB_TOL_KG
+    out = WideCertificate(space, 0.0, float(incumbent_kg))
+    hc = _bounds(ctx, 0.0, space, ub, max_labels, out)
+    if hc is None:
+        return (certify.WindowBound(float(window.lo[0]), float(window.hi[0]), None, None, None, None, False),
+                {"labels": 0, "passes": out.stats}, out.reasons)
+    t = time.perf_counter()
+    e = certify._search(ctx, 0.0, space, max_labels, togo=(0, hc, NO_TOGO, NO_TOGO, NO_TOGO, ub))
+    out.stats["search"] = {**e.stats, "wall_s": round(time.perf_counter() - t, 3)}
+    reasons = out.reasons + list(e.reasons)
+    (b,) = certify.windows_of(e, window, not reasons, cap_kg=ub)
+    return b, {**e.stats, "method": "branch and bound below the window's plan", "passes": out.stats}, reasons
+
+
+def solve(ctx: SimContext, ci: float, space: certify.Space, upper_bound_kg: float,
+          max_labels: int = certify.MAX_LABELS) -> WideCertificate:
+    """The branch-and-bound certificate over ``space`` at cost index ``ci``
+    below ``upper_bound_kg`` (the total cost of a valid plan, e.g. the
+    optimiser's answer); see the module doc."""
+    t0 = time.perf_counter()
+    ub = float(upper_bound_kg) + UB_TOL_KG
+    out = WideCertificate(space, float(ci), float(upper_bound_kg))
+    hc = _bounds(ctx, ci, space, ub, max_labels, out)
+    if hc is None:
+        out.wall_s = time.perf_counter() - t0
+        return out
     t = time.perf_counter()
     e = certify._search(ctx, ci, space, max_labels, cost_dom=True, togo=(0, hc, NO_TOGO, NO_TOGO, NO_TOGO, ub))
     out.stats["search"] = {**e.stats, "wall_s": round(time.perf_counter() - t, 3)}
