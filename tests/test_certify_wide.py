@@ -184,3 +184,30 @@ def test_a_window_by_branch_and_bound_equals_enumeration_and_the_plain_search(ct
         assert abs(b.best_kg - best) < 1e-6 and abs(b.lower_bound_kg - best) < 1e-6, (b, best)
         assert (b.lower_bound_kg, b.best_kg) == (p.lower_bound_kg, p.best_kg)
     assert stats["over_ub"] > 0
+
+
+def test_a_window_branch_and_bound_does_not_certify_falls_back_to_the_plain_search(ctx1, monkeypatch):
+    """rta --certify's window: when branch and bound is not certified (here a made-up failure), the plain
+    windows' search is run and its certificate kept."""
+    from flightopt.optimize import certify_rta
+    from flightopt.optimize.windows import Windows
+
+    r, _ = enumerate_space(ctx1, SPACE, ci=0.0)
+    fuel = np.where(r["valid"], r["fuel_kg"] + r["airspace_kg"], np.inf)
+    t = np.asarray(r["time_s"])
+    mid = float(np.median(t[np.isfinite(fuel)]))
+    win = Windows.explicit([(mid - 60.0, mid + 60.0)])
+    inside = (win.index(t) == 0) & np.isfinite(fuel)
+    k = int(np.nonzero(inside)[0][0])                  # a plan inside the window: its fuel is the upper bound
+    real = certify_wide.solve_window
+
+    def failing(*a, **kw):
+        b, stats, reasons = real(*a, **kw)
+        return b, stats, reasons + ["2 flights standing for others failed (made up)"]
+
+    monkeypatch.setattr(certify_wide, "solve_window", failing)
+    # the plan's rows are only used under areas with a level band: none here
+    b, stats, reasons = certify_rta._window(ctx1, SPACE, win, None, None, float(fuel[k]), certify.MAX_LABELS)
+    assert reasons == [] and b.certified and stats["method"] == "label search"
+    assert stats["branch_and_bound"]["not_certified_because"][-1].endswith("(made up)")
+    assert abs(b.best_kg - float(fuel[inside].min())) < 1e-6

@@ -27,6 +27,25 @@ if TYPE_CHECKING:
     from flightopt.simulate.context import SimContext
 
 
+def _window(ctx: SimContext, space, one, lat, vert, fuel_kg: float, max_labels: int) -> tuple:
+    """One window's certificate: by branch and bound below its plan where it
+    applies; when that is not certified (e.g. a flight standing for others
+    failed in the bounds' search from the EOC), by the plain label search,
+    whose result is kept when it is certified or finds the cheaper plan."""
+    if not certify_wide.applies(ctx):
+        (b,), stats, reasons = certify.solve_windows(ctx, space, one, max_labels=max_labels, candidates=[(lat, vert)])
+        return b, stats, reasons
+    b, stats, reasons = certify_wide.solve_window(ctx, space, one, fuel_kg, max_labels=max_labels)
+    if not reasons:
+        return b, stats, reasons
+    (p,), pstats, preasons = certify.solve_windows(ctx, space, one, max_labels=max_labels, candidates=[(lat, vert)])
+    tried = {"branch_and_bound": {"labels": stats["labels"], "not_certified_because": reasons}}
+    if not preasons or b.best_kg is None or (p.best_kg is not None and p.best_kg <= b.best_kg):
+        return p, {**pstats, "method": "label search", **tried}, preasons
+    return b, {**stats, "label_search": {"labels": pstats["labels"], "not_certified_because": preasons}}, \
+        reasons + preasons
+
+
 def certify_windows(ctx: SimContext, res: RTAResult, *, max_labels: int = certify.MAX_LABELS,
                     deadline: float | None = None, on_window: Callable[[int], None] | None = None) -> dict:
     """Certify every filled window of ``res`` (in place: a window whose space
@@ -54,12 +73,7 @@ def certify_windows(ctx: SimContext, res: RTAResult, *, max_labels: int = certif
             space = certify.default_space(ctx, vert)
             one = W.one(int(k))
             try:
-                if certify_wide.applies(ctx):       # branch and bound below the window's plan
-                    b, stats, reasons = certify_wide.solve_window(ctx, space, one, float(res.ts_fuel[k]),
-                                                                  max_labels=max_labels)
-                else:
-                    (b,), stats, reasons = certify.solve_windows(ctx, space, one, max_labels=max_labels,
-                                                                    candidates=[(res.ts_lat[k], vert)])
+                b, stats, reasons = _window(ctx, space, one, res.ts_lat[k], vert, float(res.ts_fuel[k]), max_labels)
             except KeyboardInterrupt:          # Ctrl-C: the windows certified so far are kept
                 interrupted = True
         if b is None:
