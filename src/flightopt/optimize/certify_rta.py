@@ -10,7 +10,10 @@ space_k inside the window replaces the window's plan when it burns less.
 The gap is (best - lower bound) / best: 0 when the least-fuel plan arriving
 by the window's end arrives inside it, which is the rule on the fast side of
 the minimum-fuel flight time; later windows (slower than the least-fuel
-speed) get a gap, the certificate saying by how much it could be off.
+speed) get a gap, the certificate saying by how much it could be off. The
+search runs by branch and bound below the window's plan where that applies
+(:func:`flightopt.optimize.certify_wide.solve_window`), else -- or when that
+is not certified -- as the plain label search.
 """
 
 from __future__ import annotations
