@@ -162,18 +162,24 @@ def test_a_relaxation_that_proves_nothing_proves_no_certificate(ctx1, monkeypatc
     assert w.best_kg is not None and abs(w.best_kg - best) < 1e-6
 
 
-def test_a_window_by_branch_and_bound_equals_enumeration_and_the_plain_search(ctx1):
-    """rta --certify's window by branch and bound below a plan inside it (the worst valid one, and the median):
-    the least fuel of the window over the enumerated space, certified, as the windows' plain label search gives
-    it; below the median plan the bounds drop labels."""
+def _window_case(ctx):
+    """A 120 s arrival window around the median flight time of the enumerated space at CI 0: (every plan's fuel +
+    avoid cost, inf where invalid; the window; which plans arrive inside it)."""
     from flightopt.optimize.windows import Windows
 
-    r, _ = enumerate_space(ctx1, SPACE, ci=0.0)
+    r, _ = enumerate_space(ctx, SPACE, ci=0.0)
     fuel = np.where(r["valid"], r["fuel_kg"] + r["airspace_kg"], np.inf)
     t = np.asarray(r["time_s"])
     mid = float(np.median(t[np.isfinite(fuel)]))
     win = Windows.explicit([(mid - 60.0, mid + 60.0)])
-    inside = (win.index(t) == 0) & np.isfinite(fuel)
+    return fuel, win, (win.index(t) == 0) & np.isfinite(fuel)
+
+
+def test_a_window_by_branch_and_bound_equals_enumeration_and_the_plain_search(ctx1):
+    """rta --certify's window by branch and bound below a plan inside it (the worst valid one, and the median):
+    the least fuel of the window over the enumerated space, certified, as the windows' plain label search gives
+    it; below the median plan the bounds drop labels."""
+    fuel, win, inside = _window_case(ctx1)
     assert inside.sum() > 20
     best = float(fuel[inside].min())
     (p,), _, preasons = certify.solve_windows(ctx1, SPACE, win)
@@ -190,14 +196,7 @@ def test_a_window_branch_and_bound_does_not_certify_falls_back_to_the_plain_sear
     """rta --certify's window: when branch and bound is not certified (here a made-up failure), the plain
     windows' search is run and its certificate kept."""
     from flightopt.optimize import certify_rta
-    from flightopt.optimize.windows import Windows
-
-    r, _ = enumerate_space(ctx1, SPACE, ci=0.0)
-    fuel = np.where(r["valid"], r["fuel_kg"] + r["airspace_kg"], np.inf)
-    t = np.asarray(r["time_s"])
-    mid = float(np.median(t[np.isfinite(fuel)]))
-    win = Windows.explicit([(mid - 60.0, mid + 60.0)])
-    inside = (win.index(t) == 0) & np.isfinite(fuel)
+    fuel, win, inside = _window_case(ctx1)
     k = int(np.nonzero(inside)[0][0])                  # a plan inside the window: its fuel is the upper bound
     real = certify_wide.solve_window
 
