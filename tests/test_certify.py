@@ -86,6 +86,13 @@ def test_around_and_the_label_limit(tmp_path, jet_grib):  # noqa: F811
     c = certify.solve(ctx, 30.0, sp, max_labels=50)
     assert not c.certified and any("labels" in r for r in c.reasons)
     assert c.summary(ctx.grid)["lower_bound_kg"] is None
+    # climb and descent laws around the row's, every 1 kt and 0.001, clipped to their ranges; the row's own in
+    sp = certify.around(row, climb_steps=1, descent_steps=2, speed_ranges=((250, 310), (452, 880), (250, 320),
+                                                                             (452, 839)))
+    assert sp.climbs == ((309, 839), (309, 840), (309, 841), (310, 839), (310, 840), (310, 841))
+    assert sp.descents == tuple((m, c) for m in (838, 839) for c in range(288, 293)) + ((840, 290),)
+    assert sp.contains(row) and sp.vertical_plans() == certify.around(row).vertical_plans() * 6 * 11
+    assert certify.around(row, climb_steps=3, speed_ranges=((320, 330), None, None, None)).climbs == ((310, 840),)
 
 
 @pytest.mark.parametrize("wx", ["jet", "gfs"])

@@ -54,6 +54,22 @@ def test_wide_certificate_equals_exhaustive_enumeration(ctx1):
     assert w.stats["search"]["over_ub"] > 0
 
 
+def test_wide_certificate_over_climbs_and_descents_equals_exhaustive_enumeration(ctx1):
+    """Several climb laws and descents: the climbs merge after the TOC, every descent is flown at every finish
+    (the backward pass's zone included); the optimum and the bounds still those of every plan simulated."""
+    import dataclasses
+
+    space = dataclasses.replace(SPACE, descents=((840, 290), (800, 310), (780, 270)))
+    r, best = enumerate_space(ctx1, space)
+    r1, best1 = enumerate_space(ctx1, SPACE)
+    for ub in (best + 40.0, best):
+        w = certify_wide.solve(ctx1, 30.0, space, ub)
+        assert w.exact and w.best_kg is not None and abs(w.best_kg - best) < 1e-6, (w.best_kg, best)
+        assert w.root_bound_kg <= best + 1e-9 and space.contains(w.vert)
+    assert best <= best1                                # a larger space: no worse
+    assert w.summary(ctx1.grid)["space"]["vertical_plans"] == 3 * SPACE.vertical_plans()
+
+
 def test_wide_certificate_equals_the_label_search_on_a_wider_space(ctx1):
     space = certify.default_space(ctx1, ROW, alt_levels=2, mach_steps=2)
     exact = certify.solve(ctx1, 30.0, space)
@@ -82,6 +98,9 @@ def test_the_ladder_by_branch_and_bound(ctx1):
     box = certify.default_space(ctx1, ROW, **certify_wide.LADDER_BB[-1])
     for k, sec in enumerate(box.sections):       # every level and every thousandth around the section's own
         assert sorted(sec) == [(ROW[2 + k] + da, ROW[4 + k] + dm) for da in range(-2, 3) for dm in range(-4, 5)]
+    # and every climb law within +-4 kt x +-0.004 of the row's, every 1 kt and 0.001; the row's descent
+    assert box.climbs == tuple((ROW[0] + dc, ROW[1] + dm) for dc in range(-4, 5) for dm in range(-4, 5))
+    assert box.descents == ((ROW[-2], ROW[-1]),)
     assert space == box
     assert c.certified and c.best_kg == plain.best_kg and plain.certified
     assert [(a["method"], a["certified"], a["gap_pct"]) for a in tried] == [

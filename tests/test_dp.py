@@ -374,6 +374,16 @@ def test_dp_full_certifies_route_and_profile(small, tmp_path):
     lateral_only = _cli("dp", "--scenario", p, "--plan", plan, "--out", tmp_path / "lat")
     assert lateral_only.exit_code == 0
     assert s["total_cost_kg"] <= json.loads((tmp_path / "lat" / "summary.json").read_text())["total_cost_kg"] + 1e-9
+    # the climb and descent laws around the plan's too (every 1 kt and 0.001): a larger space, no worse
+    r = _cli("dp", "--scenario", p, "--plan", plan, "--full", "--alt-levels", 1, "--mach-steps", 1, "--climb-steps", 1,
+             "--descent-steps", 1, "--out", tmp_path / "laws")
+    assert r.exit_code == 0, r.output
+    cl = json.loads((tmp_path / "laws" / "summary.json").read_text())
+    sp = cl["certificate"]["space"]
+    assert len(sp["climbs_cas_kt_mach"]) > 1 and len(sp["descents_mach_cas_kt"]) > 1
+    assert sp["vertical_plans"] == c["space"]["vertical_plans"] * len(sp["climbs_cas_kt_mach"]) * len(
+        sp["descents_mach_cas_kt"])
+    assert cl["certificate"]["certified"] and cl["total_cost_kg"] <= s["total_cost_kg"] + 1e-9
     out2 = tmp_path / "fullr"
     r = _cli("dp", "--scenario", p, "--plan", plan, "--full", "--rta", "--windows", 5, "--window-s", 20, "--out", out2)
     assert r.exit_code == 0, r.output

@@ -85,11 +85,12 @@ def _flight(given: dict) -> dict:
               help="Then prove the answer: the exact optimum (label-search DP over routes and profiles) of every "
                    "route x each section's altitude and Mach around the answer x the final Mach. On a forecast of "
                    "one time by branch and bound below the answer, largest space first: every level within +-2,000 "
-                   "ft x every Mach within +-0.004 (every 0.001), then smaller spaces only if that is not "
+                   "ft x every Mach within +-0.004 (every 0.001) x every climb law within +-4 kt / +-0.004 "
+                   "(every 1 kt / 0.001; the answer's descent), then smaller spaces only if that is not "
                    "certified; else by the plain label search, smallest first (level fixed, +-1,000 ft, +-2,000 "
                    "ft with Mach +-0.002, then Mach +-0.004 every 0.002). summary.json 'certificate' gives "
-                   "lower_bound_kg, gap_pct, the space and every space tried. About 65 s and 2.1 GB on demo, "
-                   "3 min and 4.6 GB on swr40.")
+                   "lower_bound_kg, gap_pct, the space and every space tried. About 80 s and 2.1 GB on demo, "
+                   "3 min and 4.7 GB on swr40.")
 @OPERATORS_OPTION
 @click.option("--no-closure-cost", "no_closure_cost", is_flag=True, default=None,
               help="With airspace constraints: skip the second, unconstrained search that gives the constraints' "
@@ -374,7 +375,8 @@ def _print_rta(summary, rows, variant, seed, out_dir):
 @click.option("--full", is_flag=True,
               help="Route AND profile: the certified optimum over every route x the space around PLAN's vertical "
                    "plan (each section's altitude +-ALT-LEVELS x 1,000 ft and Mach +-MACH-STEPS x MACH-STEP/1000, "
-                   "the final Mach likewise; PLAN's climb and descent); dp.json holds the certificate "
+                   "the final Mach likewise; PLAN's climb and descent, or with --climb-steps / --descent-steps the laws around "
+                   "them); dp.json holds the certificate "
                    "(lower_bound_kg, gap_pct, space). With --rta: per window a lower bound on fuel [kg] and the "
                    "space's best plan inside it, from one search.")
 @click.option("--alt-levels", type=click.IntRange(0, 3), default=1, show_default=True,
@@ -383,13 +385,18 @@ def _print_rta(summary, rows, variant, seed, out_dir):
               help="With --full: Mach step in thousandths.")
 @click.option("--mach-steps", type=click.IntRange(0, 3), default=1, show_default=True,
               help="With --full: Machs +- this many steps per section and for the final Mach.")
+@click.option("--climb-steps", type=click.IntRange(0, 10), default=0, show_default=True,
+              help="With --full: climb laws with CAS +- this many kt and Mach +- this many thousandths (every 1 kt "
+                   "and 0.001) around PLAN's.")
+@click.option("--descent-steps", type=click.IntRange(0, 10), default=0, show_default=True,
+              help="With --full: descents likewise (each descent multiplies the search after the EOC).")
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Output folder.")
 @click.option("--force", is_flag=True, help="Replace the flightopt outputs of an earlier run in OUT (a folder "
               "holding files is refused otherwise).")
 @constraint_options
 @member_option
 def dp_cmd(scenario_name, plan_path, ci, rta_mode, windows, window_s, rta0, window_list, bucket_s, label_cap, full,
-           alt_levels, mach_step, mach_steps, out_dir, force, airspace_file, via, member):
+           alt_levels, mach_step, mach_steps, climb_steps, descent_steps, out_dir, force, airspace_file, via, member):
     """The optimal route through the routing grid for a fixed vertical plan
     (altitudes and Machs of PLAN), by dynamic programming over every lateral
     plan with the simulator's physics: certified minimum total cost = fuel
@@ -413,7 +420,7 @@ def dp_cmd(scenario_name, plan_path, ci, rta_mode, windows, window_s, rta0, wind
     prepare_out_dir(out_dir, force)
     st = DPSettings(ci=ci, rta=rta_mode, windows=windows, window_s=window_s, rta0=rta0, window_list=window_list,
                     bucket_s=bucket_s, label_cap=label_cap, full=full, alt_levels=alt_levels, mach_step=mach_step,
-                    mach_steps=mach_steps)
+                    mach_steps=mach_steps, climb_steps=climb_steps, descent_steps=descent_steps)
     res = route_for_vertical(sc, plan_path, st, out_dir=out_dir)
     if full:
         _print_full(res.summary, rta_mode, res.rows, out_dir)

@@ -129,12 +129,28 @@ class Space:
                 "vertical_plans": self.vertical_plans()}
 
 
+def _speeds(c0: int, m0: int, steps: int, step: int, c_range, m_range, mach_first: bool) -> tuple:
+    """(CAS kt, Mach x1000) laws around (c0, m0): each +-``steps`` x ``step``,
+    clipped to the ranges (None: none), (c0, m0) itself always in; as
+    (Mach, CAS) pairs when ``mach_first`` (the descent's order)."""
+    c_lo, c_hi = c_range or (-10**9, 10**9)
+    m_lo, m_hi = m_range or (-10**9, 10**9)
+    d = [q * step for q in range(-steps, steps + 1)]
+    laws = {(c0 + dc, m0 + dm) for dc in d for dm in d if c_lo <= c0 + dc <= c_hi and m_lo <= m0 + dm <= m_hi}
+    laws.add((c0, m0))
+    return tuple(sorted((m, c) for c, m in laws)) if mach_first else tuple(sorted(laws))
+
+
 def around(row: np.ndarray, alt_levels: int = 1, mach_step: int = 2, mach_steps: int = 1,
-           alt_range: tuple[int, int] | None = None, mach_range: tuple[int, int] | None = None) -> Space:
+           alt_range: tuple[int, int] | None = None, mach_range: tuple[int, int] | None = None,
+           climb_steps: int = 0, descent_steps: int = 0, speed_step: int = 1, speed_ranges=None) -> Space:
     """The space around an encoded vertical row: per section its altitude
     +-``alt_levels`` levels and Mach +-``mach_steps`` x ``mach_step``
-    (thousandths), the final Mach likewise, the row's climb and descent;
-    clipped to ``alt_range`` (levels) and ``mach_range`` (thousandths)."""
+    (thousandths), the final Mach likewise; the row's climb law with its CAS
+    and Mach each +-``climb_steps`` x ``speed_step`` (kt, thousandths), its
+    descent likewise with ``descent_steps``; clipped to ``alt_range``
+    (levels), ``mach_range`` (thousandths) and ``speed_ranges`` = (climb
+    CAS, climb Mach, descent CAS, descent Mach) ranges (None: unclipped)."""
     row = np.asarray(row, dtype=np.int64)
     K = v_sections(row.size)
     a_lo, a_hi = alt_range or (-10**9, 10**9)
@@ -146,21 +162,28 @@ def around(row: np.ndarray, alt_levels: int = 1, mach_step: int = 2, mach_steps:
         sections.append(tuple(sorted((a0 + da, m0 + d) for da in range(-alt_levels, alt_levels + 1) for d in dm
                                      if a_lo <= a0 + da <= a_hi and m_lo <= m0 + d <= m_hi)))
     f0 = int(row[v_final_mach(K)])
-    return Space(climbs=((int(row[V_CLIMB_CAS]), int(row[V_CLIMB_MACH])),), sections=tuple(sections),
-                 finals=tuple(f0 + d for d in dm if m_lo <= f0 + d <= m_hi),
-                 descents=((int(row[v_descent_mach(K)]), int(row[v_descent_cas(K)])),))
+    cc, cm, dc, dmr = speed_ranges or (None,) * 4
+    climbs = _speeds(int(row[V_CLIMB_CAS]), int(row[V_CLIMB_MACH]), climb_steps, speed_step, cc, cm, False)
+    descents = _speeds(int(row[v_descent_cas(K)]), int(row[v_descent_mach(K)]), descent_steps, speed_step, dc, dmr,
+                       True)
+    return Space(climbs=climbs, sections=tuple(sections), finals=tuple(f0 + d for d in dm if m_lo <= f0 + d <= m_hi),
+                 descents=descents)
 
 
 def default_space(ctx: SimContext, row: np.ndarray, alt_levels: int = 1, mach_step: int = 2,
-                  mach_steps: int = 1) -> Space:
+                  mach_steps: int = 1, climb_steps: int = 0, descent_steps: int = 0) -> Space:
     """The space ``--certify`` searches around an encoded vertical row:
     :func:`around` clipped to the scenario's cruise altitudes and the
-    optimiser's cruise-Mach bounds."""
+    optimiser's Mach and speed bounds (climb and descent laws at the
+    template's step, 1 kt and 0.001)."""
     from flightopt.optimize import operators as op
 
     lo_ft, hi_ft = ctx.scenario.vertical.cruise_alt_ft
+    b = op.bounds_for(ctx)
     return around(row, alt_levels=alt_levels, mach_step=mach_step, mach_steps=mach_steps,
-                  alt_range=(int(lo_ft // 1000), int(hi_ft // 1000)), mach_range=op.bounds_for(ctx).cruise_mach)
+                  alt_range=(int(lo_ft // 1000), int(hi_ft // 1000)), mach_range=b.cruise_mach,
+                  climb_steps=climb_steps, descent_steps=descent_steps,
+                  speed_ranges=(b.climb_cas, b.climb_mach, b.descent_cas, b.descent_mach))
 
 
 @dataclass

@@ -210,8 +210,10 @@ def solve(ctx: SimContext, ci: float, space: certify.Space, upper_bound_kg: floa
 # +-0.002), then +-2,000 ft and Mach +-0.004 (every 0.002)
 LADDER = ({"alt_levels": 0}, {"alt_levels": 1}, {"alt_levels": 2}, {"alt_levels": 2, "mach_steps": 2})
 # by branch and bound, one more: every level within +-2,000 ft x every Mach within +-0.004 (every 0.001: a box of
-# the template's own steps with no holes), in every section and the final Mach
-LADDER_BB = LADDER + ({"alt_levels": 2, "mach_steps": 4, "mach_step": 1},)
+# the template's own steps with no holes), in every section and the final Mach, x every climb law within +-4 kt
+# and +-0.004 of the answer's (every 1 kt and 0.001; the climbs merge at the first node after the TOC, so they
+# cost little: the descents, searched at every finish, would multiply the backward pass's zone)
+LADDER_BB = LADDER + ({"alt_levels": 2, "mach_steps": 4, "mach_step": 1, "climb_steps": 4},)
 
 
 def applies(ctx: SimContext) -> bool:

@@ -47,7 +47,8 @@ class DPSettings:
     label_cap: labels per node (0: none); full: route AND profile over the
     space around the plan (optimize.certify: per section altitude
     +-alt_levels x 1,000 ft, Mach +-mach_steps x mach_step / 1000, the final
-    Mach likewise)."""
+    Mach likewise; the climb law's CAS and Mach +-climb_steps x 1 kt / 0.001,
+    the descent's +-descent_steps)."""
 
     ci: float | None = None
     rta: bool = False
@@ -61,6 +62,8 @@ class DPSettings:
     alt_levels: int = 1
     mach_step: int = 2
     mach_steps: int = 1
+    climb_steps: int = 0
+    descent_steps: int = 0
 
 
 @dataclass(frozen=True)
@@ -132,7 +135,7 @@ def _full(sc, ctx, vertical, lateral, s: DPSettings, ci: float, out_dir: str) ->
 
     n1 = ctx.grid.n_seg + 1
     row = encode([FlightPlan(lateral or LateralPlan([0] * n1), vertical)])[1][0].astype("int64")
-    space = certify.default_space(ctx, row, s.alt_levels, s.mach_step, s.mach_steps)
+    space = certify.default_space(ctx, row, s.alt_levels, s.mach_step, s.mach_steps, s.climb_steps, s.descent_steps)
     head = {"scenario": sc.name, "aircraft": ctx.aircraft.type, "backend": ctx.aircraft.backend,
             "backend_version": ctx.aircraft.backend_version, "method": "dp --full"}
     if not s.rta:
