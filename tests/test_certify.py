@@ -93,6 +93,9 @@ def test_around_and_the_label_limit(tmp_path, jet_grib):  # noqa: F811
     assert sp.descents == tuple((m, c) for m in (838, 839) for c in range(288, 293)) + ((840, 290),)
     assert sp.contains(row) and sp.vertical_plans() == certify.around(row).vertical_plans() * 6 * 11
     assert certify.around(row, climb_steps=3, speed_ranges=((320, 330), None, None, None)).climbs == ((310, 840),)
+    assert sp.headline() == ("per section (levels x Machs, states): 1: FL320-340 x M0.838-0.842 (9); "
+                             "2: FL340-360 x M0.848-0.852 (9); final Mach M0.838-0.842 (3); climb laws 309-310 kt x "
+                             "M0.839-0.841 (6); descents M0.838-0.840 x 288-292 kt (11)")
 
 
 @pytest.mark.parametrize("wx", ["jet", "gfs"])

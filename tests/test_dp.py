@@ -384,6 +384,10 @@ def test_dp_full_certifies_route_and_profile(small, tmp_path):
     assert sp["vertical_plans"] == c["space"]["vertical_plans"] * len(sp["climbs_cas_kt_mach"]) * len(
         sp["descents_mach_cas_kt"])
     assert cl["certificate"]["certified"] and cl["total_cost_kg"] <= s["total_cost_kg"] + 1e-9
+    # the summary and the page say what is proven and what is not
+    assert "climb laws" in sp["summary"] and sp["not_covered"].startswith("not proven outside the space")
+    page = (tmp_path / "laws" / "report.html").read_text()
+    assert '<p id="certificate">Certified: no plan of the space' in page and "Not proven outside the space" in page
     out2 = tmp_path / "fullr"
     r = _cli("dp", "--scenario", p, "--plan", plan, "--full", "--rta", "--windows", 5, "--window-s", 20, "--out", out2)
     assert r.exit_code == 0, r.output

@@ -179,6 +179,7 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybri
                           f"route) costs less than {c['lower_bound_kg']:,.1f} kg; gap {c['gap_pct']:.3f} %")
         else:
             console.print(f"not certified: {'; '.join(c['not_certified_because'])}")
+        console.print(f"the space: {c['space']['summary']}; {c['space']['not_covered']}")
     for a in (s.get("airspace") or {}).get("areas", []):
         console.print(f"airspace {a['label']}: " + (f"{a['inside_route_nm']:,.1f} NM inside" if a["inside_route_nm"]
                                                     else f"passed {a['margin_nm']:,.1f} NM away"))

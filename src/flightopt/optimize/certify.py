@@ -55,6 +55,7 @@ from flightopt.optimize.dp_paths import (
     S_ERROR,
     S_EXPANSIONS,
     S_FALLBACKS,
+    S_FINISHES,
     S_MARKED_FAILS,
     S_OVER_UB,
     S_PRUNED,
@@ -118,6 +119,24 @@ class Space:
                 and int(row[v_final_mach(K)]) in self.finals
                 and (int(row[v_descent_mach(K)]), int(row[v_descent_cas(K)])) in self.descents)
 
+    def headline(self) -> str:
+        """The space in one line: per section its levels and Machs, the final
+        Machs, the climb laws and descents (ranges and counts)."""
+        per = "; ".join(f"{k + 1}: {_span([a * 10 for a, _ in sec], 'FL{}')} x {_span([m for _, m in sec], 'M{}')} "
+                        f"({len(sec)})" for k, sec in enumerate(self.sections))
+        return (f"per section (levels x Machs, states): {per}; final Mach {_span(self.finals, 'M{}')} "
+                f"({len(self.finals)}); climb laws {_span([c for c, _ in self.climbs], '{} kt')} x "
+                f"{_span([m for _, m in self.climbs], 'M{}')} ({len(self.climbs)}); descents "
+                f"{_span([m for m, _ in self.descents], 'M{}')} x {_span([c for _, c in self.descents], '{} kt')} "
+                f"({len(self.descents)})")
+
+    def not_covered(self) -> str:
+        """What the space leaves out, in one sentence (nothing is claimed there)."""
+        return ("not proven outside the space: any level or Mach of a section, final Mach, climb law or descent "
+                "other than the ones listed (the template allows every level of its range and every 0.001 of "
+                "Mach, 1 kt of CAS), and plans whose speed change or step climb at a change node reaches the next "
+                "change node (excluded_manoeuvres)")
+
     def describe(self, grid) -> dict:
         return {"lateral": f"every lateral plan of the grid ({grid.n_seg + 1} nodes, {grid.side} lateral steps "
                            f"either side, at most {grid.nw} per segment)",
@@ -126,7 +145,16 @@ class Space:
                 "final_mach": [m / 1000 for m in self.finals],
                 "descents_mach_cas_kt": [[m / 1000, c] for m, c in self.descents],
                 "altitudes": "never decreasing from section to section",
-                "vertical_plans": self.vertical_plans()}
+                "vertical_plans": self.vertical_plans(), "summary": self.headline(),
+                "not_covered": self.not_covered()}
+
+
+def _span(vals, fmt: str) -> str:
+    """'lo-hi' (or one value) of encoded values in ``fmt`` ('M{}': Mach from
+    thousandths; 'FL{}', '{} kt': as they are)."""
+    lo, hi = min(vals), max(vals)
+    f = (lambda v: f"{v / 1000:.3f}") if fmt.startswith("M") else str
+    return fmt.format(f(lo) if lo == hi else f"{f(lo)}-{f(hi)}")
 
 
 def _speeds(c0: int, m0: int, steps: int, step: int, c_range, m_range, mach_first: bool) -> tuple:
@@ -300,7 +328,8 @@ def _search(ctx: SimContext, ci: float, space: Space, max_labels: int, merge: bo
     if st[S_ERROR]:
         raise PlanError(f"certify: space not supported: {ERRORS[int(st[S_ERROR])]} (from node {int(st[S_ERR_NODE])})")
     stats = {"labels": int(n_lab), "expansions": int(st[S_EXPANSIONS]), "pruned": int(st[S_PRUNED]),
-             "finals": int(n_fin), "excluded_manoeuvres": int(st[S_SPILL_EXCLUDED]), "states": int(arrays[1].shape[0]),
+             "finals": int(n_fin), "finishes": int(st[S_FINISHES]),
+             "excluded_manoeuvres": int(st[S_SPILL_EXCLUDED]), "states": int(arrays[1].shape[0]),
              "marked_fails": int(st[S_MARKED_FAILS]), "tod_fallbacks": int(st[S_FALLBACKS]),
              "over_ub": int(st[S_OVER_UB]), "root_bound_kg": float(st[S_ROOT_H]), "zone_fails": int(st[S_ZONE_FAILS])}
     reasons = dp.uncertified_because(st)

@@ -142,7 +142,8 @@ def _bounds(ctx: SimContext, ci: float, space: certify.Space, ub: float, max_lab
     b = certify._search(relaxed, ci, space, 0, merge=True, togo=(1, hc, mlo, tlo, glo, ub))
     out.stats["backward"] = {"expansions": b.stats["expansions"], "zone_labels": b.stats["labels"],
                              "failed_steps_at_no_cost": b.stats["marked_fails"] - b.stats["zone_fails"],
-                             "zone_fails": b.stats["zone_fails"], "wall_s": round(time.perf_counter() - t, 3)}
+                             "zone_fails": b.stats["zone_fails"], "finishes": b.stats["finishes"],
+                             "wall_s": round(time.perf_counter() - t, 3)}
     out.root_bound_kg = min(b.stats["root_bound_kg"], out.upper_bound_kg)
     if b.stats["zone_fails"]:
         out.reasons.append(f"{b.stats['zone_fails']} flights standing for others failed in the search from the "

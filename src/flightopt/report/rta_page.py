@@ -156,7 +156,20 @@ def plan_page(path: str, out_dir: str, grid, title: str, wind=None, names=("summ
     if ok and entries[0]["files"]:
         nav = _read_csv(entries[0]["files"][1])
         entries[0]["arrival"] = nav[-1]["eto_utc"][11:19] if nav else arrival[11:19]
-    return options_page(path, grid, title, entries, next_label=None, wind=wind, areas=areas)
+    return options_page(path, grid, title, entries, next_label=None, wind=wind, areas=areas,
+                        note=certificate_note(s.get("certificate")))
+
+
+def certificate_note(c: dict | None) -> str:
+    """What a summary's ``certificate`` proves and what it does not, in words
+    ('' without one)."""
+    if not c or "space" not in c:
+        return ""
+    sp = c["space"]
+    head = (f"Certified: no plan of the space ({sp['vertical_plans']:,} vertical plans x every route) costs less "
+            f"than {c['lower_bound_kg']:,.1f} kg (gap {c['gap_pct']:.3f} %)." if c.get("certified") else
+            "Not certified: " + "; ".join(c.get("not_certified_because") or []) + ".")
+    return f"{head} The space: {sp.get('summary', '')}. {sp.get('not_covered', '').capitalize()}."
 
 
 def _area_layer(f, areas) -> str:
@@ -196,12 +209,13 @@ def _wind_layer(f, wind) -> str:
 
 
 def options_page(path: str, grid, title: str, entries: list[dict], next_label: str | None, wind=None,
-                 areas=()) -> str:
+                 areas=(), note: str = "") -> str:
     """Write the page for ``entries`` (per option: k, window, status, arrival,
     fuel, tc, delta, atc and ``files`` = (route GeoJSON, navlog CSV) or None);
     ``next_label``: the text of the next-option button (None: no button);
     ``wind``: (lat2d, lon2d, u, v [m/s], label) drawn as arrows, or None;
-    ``areas``: airspace areas [(label, kind, [(lon, lat), ...])] drawn and labelled."""
+    ``areas``: airspace areas [(label, kind, [(lon, lat), ...])] drawn and labelled;
+    ``note``: a paragraph under the title (e.g. what a certificate proves)."""
     i = np.arange(grid.n_seg + 1)
     jm = grid.max_offset(i)
     out_lat = np.concatenate([grid.lat[i, grid.side + jm], grid.lat[i[::-1], grid.side - jm[::-1]]])
@@ -248,6 +262,7 @@ def options_page(path: str, grid, title: str, entries: list[dict], next_label: s
                       routes="".join(routes), rows=body_rows, button=button,
                       hint=("Click a window (or use the arrow keys); \"refused: next window\" takes the next "
                             "window's plan." if next_label else "The plan's route, profile and navigation log."),
+                      note=f'<p id="certificate">{_e(note)}</p>' if note else "",
                       data=json.dumps(windows).replace("</", "<\\/"), css=CSS, js=JS)
     with open(path, "w", encoding="utf-8") as fh:
         fh.write(doc)
@@ -342,6 +357,7 @@ PAGE = """<!DOCTYPE html>
 <body>
 <h1>{title}</h1>
 <p>{hint}</p>
+{note}
 <div class="wrap">
 <svg id="map" width="{w}" height="{h}" viewBox="0 0 {w} {h}" role="img" aria-label="map of the routes">
 {coast}{outline}{ortho}{routes}</svg>
