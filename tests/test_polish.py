@@ -140,3 +140,41 @@ def test_default_optimize_polishes_and_no_polish_is_the_ga():
     assert on.summary["total_cost_kg"] < off.summary["total_cost_kg"]
     assert on.summary["evaluations"] > off.summary["evaluations"]
 
+
+
+def test_the_memo_gives_the_simulators_values_and_the_same_search(demo, monkeypatch):
+    """Plans met again are looked up, not flown again (flightopt.optimize.memo): the same values to the last
+    bit as simulating every row, duplicates inside a batch and across batches included, a full memo starting
+    again; the local search with the memo and with every plan flown takes the same course."""
+    from flightopt.optimize import memo
+
+    ctx, res = demo
+    nctx = ctx.with_policy("ncfp")
+    K = 1 + len(ctx.scenario.vertical.change_nodes)
+    nb = polish.neighbours(res.best_vert, K, op.bounds_for(ctx), 29, 43, False)[:40]
+    verts = np.concatenate([nb, nb[:10], nb[::-1]])                 # duplicates inside the batch
+    lats = np.repeat(res.best_lat[None, :], verts.shape[0], axis=0)
+    fields = ("valid", "total_cost_kg", "fuel_kg", "time_s", "vert")
+    full = sim.simulate_many(lats, verts, nctx, ci=30.0)
+    m = memo.Memo()
+    calls = []
+    real = memo.simulate.simulate_many
+    monkeypatch.setattr(memo.simulate, "simulate_many", lambda la, ve, c, ci: calls.append(la.shape[0]) or real(
+        la, ve, c, ci=ci))
+    for _ in range(2):                                              # the second time: every plan from the memo
+        got = memo.simulate_once(m, lats, verts, nctx, 30.0, fields)
+        for f in fields:
+            assert got[f].dtype == full[f].dtype and np.array_equal(got[f], full[f]), f
+    assert calls == [nb.shape[0]] and len(m.index) == m.n == nb.shape[0]
+    monkeypatch.setattr(memo, "MAX_ENTRIES", 60)                    # full: starts again, still the same values
+    got = memo.simulate_once(m, lats[:50], verts[:50], nctx, 30.0, fields)
+    assert np.array_equal(got["total_cost_kg"], full["total_cost_kg"][:50]) and len(m.index) == m.n == 40
+    assert calls == [nb.shape[0], nb.shape[0]]                      # flown again after the restart
+    monkeypatch.undo()
+    with_memo = polish.polish(ctx, 30.0, res.best_lat, res.best_vert, res.best_cost)
+    monkeypatch.setattr(polish, "simulate_once", lambda mm, la, ve, c, ci, fl: {
+        f: v for f, v in sim.simulate_many(la, ve, c, ci=ci).items() if f in fl})
+    without = polish.polish(ctx, 30.0, res.best_lat, res.best_vert, res.best_cost)
+    assert (with_memo.cost, with_memo.evaluations, with_memo.rounds) == (without.cost, without.evaluations,
+                                                                         without.rounds)
+    assert np.array_equal(with_memo.vert, without.vert) and np.array_equal(with_memo.lat, without.lat)

@@ -21,6 +21,7 @@ from flightopt.objective import GA_PENALTY_FUEL_FACTOR, GA_PENALTY_TIME_H, ga_pe
 from flightopt.optimize import hybrid
 from flightopt.optimize import operators as op
 from flightopt.optimize import published as pub
+from flightopt.optimize.memo import Memo, simulate_once
 from flightopt.plan import decode, encode
 
 if TYPE_CHECKING:
@@ -82,10 +83,11 @@ class Problem:
         self.penalty = ga_penalty(ctx.fuel_kg, self.ci, settings.penalty_fuel_factor, settings.penalty_time_h)
         self.evaluations = 0
         self.sim_s = 0.0                # time spent in the simulation [s]
+        self.memo = Memo()              # plans already flown (flightopt.optimize.memo): children equal to a parent
 
     def evaluate(self, lat: np.ndarray, vert: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         t = time.perf_counter()
-        r = simulate.simulate_many(lat, vert, self.ctx, ci=self.ci)
+        r = simulate_once(self.memo, lat, vert, self.ctx, self.ci, ("valid", "total_cost_kg", "vert"))
         self.sim_s += time.perf_counter() - t
         self.evaluations += lat.shape[0]
         cost = np.where(r["valid"], r["total_cost_kg"], self.penalty)

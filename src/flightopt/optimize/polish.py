@@ -30,6 +30,7 @@ import numpy as np
 
 from flightopt import simulate
 from flightopt.optimize import hybrid
+from flightopt.optimize.memo import Memo, simulate_once
 from flightopt.simulate import layout as LY
 from flightopt.plan import V_CLIMB_CAS, V_CLIMB_MACH, v_alt, v_descent_cas, v_descent_mach, v_final_mach, v_mach
 
@@ -156,6 +157,19 @@ def _score(r: dict, window: Windows | None) -> np.ndarray:
     return np.where(r["valid"] & (window.index(r["time_s"]) == 0), r["fuel_kg"] + r["airspace_kg"], np.inf)
 
 
+_FIELDS = ("valid", "total_cost_kg", "fuel_kg", "airspace_kg", "time_s")
+
+
+def _simulate(memo: Memo, nctx, lat: np.ndarray, verts: np.ndarray, ci: float) -> dict:
+    """The fields :func:`_score` reads of the plans (route ``lat`` x each
+    vertical row of ``verts``) at ``ci``, each plan simulated once per
+    ``memo`` (:mod:`flightopt.optimize.memo`: a tier or a restart revisits
+    about a quarter of the plans)."""
+    verts = np.asarray(verts, dtype=np.int64)
+    lats = np.repeat(np.asarray(lat, dtype=np.int64)[None, :], verts.shape[0], axis=0)
+    return simulate_once(memo, lats, verts, nctx, ci, _FIELDS)
+
+
 def _route(nctx, vert: np.ndarray, ci: float, window: Windows | None) -> tuple[np.ndarray | None, float]:
     """The DP's route for an encoded vertical row and its objective value."""
     if window is None:
@@ -178,7 +192,7 @@ def _route(nctx, vert: np.ndarray, ci: float, window: Windows | None) -> tuple[n
 
 def descend(ctx: SimContext, ci: float, lat: np.ndarray, vert: np.ndarray, cost: float, *,
             deadline: float | None = None, res: PolishResult | None = None, window: Windows | None = None,
-            wide_tier: bool = True, routes: bool = True) -> PolishResult:
+            wide_tier: bool = True, routes: bool = True, memo: Memo | None = None) -> PolishResult:
     """Steepest descent from the plan (lat row, vert row) of total cost
     ``cost`` [kg] at ``ci``: the best vertical neighbour while one improves,
     then the DP route for the vertical plan, until neither improves (without
@@ -186,7 +200,8 @@ def descend(ctx: SimContext, ci: float, lat: np.ndarray, vert: np.ndarray, cost:
     one window) the objective is the fuel of plans arriving inside it
     (``cost``: the start plan's fuel). ``wide_tier=False``: the cheap
     neighbours only; ``routes=False``: vertical moves only (no DP route).
-    Counts into ``res`` if given."""
+    Counts into ``res`` if given. ``memo``: plans already simulated at ``ci``
+    in this context (:func:`_simulate`; None: a new one)."""
     from flightopt.optimize import operators as op
 
     t0 = time.perf_counter()
@@ -199,6 +214,7 @@ def descend(ctx: SimContext, ci: float, lat: np.ndarray, vert: np.ndarray, cost:
                        float(cost), float(cost))
     use_dp = routes and nctx.cf[LY.LEVEL0_FT] > -1e8
     routed = set()
+    memo = Memo() if memo is None else memo
     wide = False
     try:
         while out.rounds < MAX_ROUNDS:
@@ -207,7 +223,7 @@ def descend(ctx: SimContext, ci: float, lat: np.ndarray, vert: np.ndarray, cost:
                 break
             nb = neighbours(out.vert, K, bounds, alt_lo, alt_hi, wide)
             if nb.shape[0]:
-                r = simulate.simulate_many(np.repeat(out.lat[None, :], nb.shape[0], axis=0), nb, nctx, ci=ci)
+                r = _simulate(memo, nctx, out.lat, nb, ci)
                 out.evaluations += nb.shape[0]
                 c = _score(r, window)
                 k = int(np.argmin(c))
@@ -290,13 +306,14 @@ def polish(ctx: SimContext, ci: float, lat: np.ndarray, vert: np.ndarray, cost: 
             return True
         return False
 
-    take(descend(ctx, ci, res.lat, res.vert, res.cost, deadline=deadline, res=res))
+    memo = Memo()
+    take(descend(ctx, ci, res.lat, res.vert, res.cost, deadline=deadline, res=res, memo=memo))
     improved = True
     try:
         while improved and not res.interrupted:
             improved = False
             for rows in block_rows(res.vert, K, bounds, alt_lo):
-                r = simulate.simulate_many(np.repeat(res.lat[None, :], rows.shape[0], axis=0), rows, nctx, ci=ci)
+                r = _simulate(memo, nctx, res.lat, rows, ci)
                 res.evaluations += rows.shape[0]
                 c = np.where(r["valid"], r["total_cost_kg"], np.inf)
                 pool = [(float(c[k]), k) for k in range(rows.shape[0]) if np.isfinite(c[k])]
@@ -304,7 +321,7 @@ def polish(ctx: SimContext, ci: float, lat: np.ndarray, vert: np.ndarray, cost: 
                 for _, k in _best_distinct(pool, rows, restarts):
                     if res.interrupted:
                         break
-                    improved |= take(descend(ctx, ci, lat0, rows[k], c[k], deadline=deadline, res=res))
+                    improved |= take(descend(ctx, ci, lat0, rows[k], c[k], deadline=deadline, res=res, memo=memo))
     except KeyboardInterrupt:
         res.interrupted = True
     res.wall_s = time.perf_counter() - t0
@@ -338,13 +355,14 @@ def polish_windows(ctx: SimContext, res, *, deadline: float | None = None, on_wi
     W = res.windows
     out = {"windows_improved": 0, "fuel_saved_kg": 0.0, "evaluations": 0, "interrupted": False, "routes": routes}
     t0 = time.perf_counter()
+    memo = Memo()                   # every window's search is at CI 0 in one context: plans met again are not re-flown
     for k in np.flatnonzero(res.filled):
         if deadline is not None and time.perf_counter() > deadline:
             out["interrupted"] = True
             break
         one = W.one(int(k))
         p = descend(ctx, 0.0, res.ts_lat[k], res.ts_vert[k], float(res.ts_fuel[k]), deadline=deadline,
-                    window=one, routes=routes)
+                    window=one, routes=routes, memo=memo)
         out["evaluations"] += p.evaluations
         if p.cost < res.ts_fuel[k] - MIN_GAIN_KG:
             r = simulate.simulate_many(p.lat[None, :], p.vert[None, :], ctx.with_policy("ncfp"), ci=0.0)

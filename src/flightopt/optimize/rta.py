@@ -23,6 +23,7 @@ from flightopt.objective import RTA_PENALTY_FUEL_FACTOR, RTA_PENALTY_TIME_FACTOR
 from flightopt.optimize import ga
 from flightopt.optimize import operators as op
 from flightopt.optimize import published as pub
+from flightopt.optimize.memo import Memo, simulate_once
 from flightopt.optimize.windows import Windows
 from flightopt.plan import decode, v_width
 
@@ -113,10 +114,12 @@ class _Evaluator:
                                                    settings.penalty_time_factor)
         self.evaluations = 0
         self.sim_s = 0.0                # time spent in the simulation [s]
+        self.memo = (Memo(), Memo())    # plans already flown per policy (flightopt.optimize.memo)
 
     def __call__(self, lat, vert, cfp=False):
         t = time.perf_counter()
-        r = simulate.simulate_many(lat, vert, self.ctx_cfp if cfp else self.ctx_ncfp, ci=0.0)
+        r = simulate_once(self.memo[int(bool(cfp))], lat, vert, self.ctx_cfp if cfp else self.ctx_ncfp, 0.0,
+                          ("valid", "fuel_kg", "airspace_kg", "time_s", "vert"))
         self.sim_s += time.perf_counter() - t
         self.evaluations += lat.shape[0]
         fuel = np.where(r["valid"], r["fuel_kg"] + r["airspace_kg"], self.pen_fuel)     # + avoid areas' cost
