@@ -145,12 +145,16 @@ def test_rta_certify_per_window(tmp_path, jet_grib):  # noqa: F811
     rr = rta_options(sc, RTARunSettings(windows=3, window_s=60.0, generations=30, population=20, certify=True),
                      out_dir=str(tmp_path / "b"))
     c = rr.summary["certificate"]
-    assert len(c["windows"]) == 3 and c["windows_certified"] >= 1
+    assert len(c["windows"]) == 3 and c["windows_certified"] >= 1 and "every climb law within +-4 kt" in c["space"]
     for k, w in enumerate(c["windows"]):
         if not plain.result.filled[k]:
             continue
         assert w["incumbent_kg"] == round(float(plain.result.ts_fuel[k]), 3)
         assert w["incumbent_in_space"] and float(rr.result.ts_fuel[k]) <= plain.result.ts_fuel[k] + 1e-9
+        # the climb laws around the window's plan are in its space too (every 1 kt and 0.001)
+        v0 = plain.result.ts_vert[k].astype(np.int64)
+        assert w["vertical_plans"] == certify.default_space(rr.ctx, v0, climb_steps=4).vertical_plans() > \
+            certify.default_space(rr.ctx, v0).vertical_plans()
         if w["certified"]:
             assert w["lower_bound_kg"] <= w["best_kg"] + 1e-9
             assert abs(w["best_kg"] - float(rr.result.ts_fuel[k])) < 1e-3

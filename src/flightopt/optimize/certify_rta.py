@@ -1,5 +1,6 @@
 """``rta --certify``: a certificate per arrival window, over the space
-around that window's plan (:func:`flightopt.optimize.certify.default_space`).
+around that window's plan (:func:`flightopt.optimize.certify.default_space`,
+with the climb laws around the plan's: :data:`CLIMB_STEPS`).
 
 For window k the label search over space_k gives every (arrival, fuel)
 final no plan of space_k beats in both; the least fuel arriving by the
@@ -28,6 +29,8 @@ from flightopt.optimize import certify, certify_wide
 if TYPE_CHECKING:
     from flightopt.optimize.rta import RTAResult
     from flightopt.simulate.context import SimContext
+
+CLIMB_STEPS = 4     # the climb laws of each window's space: CAS and Mach +- this many kt / thousandths (they cost little)
 
 
 def _window(ctx: SimContext, space, one, lat, vert, fuel_kg: float, max_labels: int) -> tuple:
@@ -73,7 +76,7 @@ def certify_windows(ctx: SimContext, res: RTAResult, *, max_labels: int = certif
         if not interrupted:
             tk = time.perf_counter()
             vert = res.ts_vert[k].astype(np.int64)
-            space = certify.default_space(ctx, vert)
+            space = certify.default_space(ctx, vert, climb_steps=CLIMB_STEPS)
             one = W.one(int(k))
             try:
                 b, stats, reasons = _window(ctx, space, one, res.ts_lat[k], vert, float(res.ts_fuel[k]), max_labels)
@@ -101,7 +104,8 @@ def certify_windows(ctx: SimContext, res: RTAResult, *, max_labels: int = certif
     gaps = [r["gap_pct"] for r in rows if r["certified"] and r["gap_pct"] is not None]
     return {"objective": "minimum fuel per arrival window",
             "space": "per window: every route x the window's plan with each section's altitude +-1,000 ft and Mach "
-                     "+-0.002, the final Mach +-0.002 (its climb and descent); e.g. window "
+                     f"+-0.002, the final Mach +-0.002, every climb law within +-{CLIMB_STEPS} kt and "
+                     f"+-0.{CLIMB_STEPS:03d} of its (every 1 kt and 0.001; its descent); e.g. window "
                      f"{next((r['k'] for r in rows if 'labels' in r), '-')}: {describe}",
             "bound": "lower_bound_kg = least fuel of any plan of the window's space arriving by the window's end",
             "windows_certified": len(gaps), "max_gap_pct": max(gaps) if gaps else None,
