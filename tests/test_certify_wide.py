@@ -229,3 +229,56 @@ def test_a_window_branch_and_bound_does_not_certify_falls_back_to_the_plain_sear
     assert reasons == [] and b.certified and stats["method"] == "label search"
     assert stats["branch_and_bound"]["not_certified_because"][-1].endswith("(made up)")
     assert abs(b.best_kg - float(fuel[inside].min())) < 1e-6
+
+
+def test_whole_range_laws_find_a_cheaper_descent_and_none_past_the_best(ctx1):
+    """optimize --certify's check of every climb law and every descent law of the optimiser's ranges (the rest
+    of the plan fixed): the counts are the ranges' products, the best law is the simulator's best, a plan
+    with a poor descent is shown one cheaper, and the plan with that law is shown none."""
+    from flightopt.optimize import manoeuvres
+    from flightopt.optimize import operators as op
+
+    start = certify.solve(ctx1, 30.0, certify.default_space(ctx1, ROW, alt_levels=0, mach_steps=0))
+    bd = op.bounds_for(ctx1)
+    poor = start.vert.copy()
+    poor[-2], poor[-1] = bd.descent_mach[0], bd.descent_cas[0]          # the slowest descent
+    cost = float(simulate.simulate_many(start.lat[None, :], poor[None, :], ctx1.with_policy("ncfp"),
+                                        ci=30.0)["total_cost_kg"][0])
+    w = manoeuvres.whole_range(ctx1, 30.0, start.lat, poor, cost)
+    assert w["climb"]["laws"] == (bd.climb_cas[1] - bd.climb_cas[0] + 1) * (bd.climb_mach[1] - bd.climb_mach[0] + 1)
+    assert w["descent"]["laws"] == (bd.descent_mach[1] - bd.descent_mach[0] + 1) * (
+        bd.descent_cas[1] - bd.descent_cas[0] + 1)
+    assert w["descent"]["cheaper"] and w["descent"]["best_kg"] < cost - 1.0 and "not optimal" in w["proven"]
+    better = poor.copy()
+    better[-2], better[-1] = w["descent"]["best_law"]
+    c2 = float(simulate.simulate_many(start.lat[None, :], better[None, :], ctx1.with_policy("ncfp"),
+                                      ci=30.0)["total_cost_kg"][0])
+    assert round(c2, 3) == w["descent"]["best_kg"]
+    again = manoeuvres.whole_range(ctx1, 30.0, start.lat, better, c2)
+    assert not again["descent"]["cheaper"] and again["descent"]["best_kg"] == w["descent"]["best_kg"]
+
+
+def test_optimize_certify_end_to_end(tmp_path):
+    """`optimize --certify` on the small route in the real GFS field (one time: branch and bound): the box x
+    the climbs certified, the summary and the output say the space, what it leaves out and the whole-range
+    check of the climb and descent laws; the plan written is the certificate's."""
+    import json
+
+    from test_dp import _cli
+
+    _scenario(tmp_path, "embedded", 1, cn="4", eoc=5)
+    p = tmp_path / "s-1-40-5.toml"
+    r = _cli("optimize", "--scenario", p, "--population", 10, "--generations", 8, "--seed", 2, "--certify",
+             "--out", tmp_path / "o")
+    assert r.exit_code == 0, r.output
+    s = json.loads((tmp_path / "o" / "summary.json").read_text())
+    c = s["certificate"]
+    assert c["certified"] and c["gap_pct"] == 0.0 and len(c["spaces_tried"]) == 1
+    assert len(c["space"]["climbs_cas_kt_mach"]) > 1 and "climb laws" in c["space"]["summary"]
+    w = c["whole_range_laws"]
+    assert w["climb"]["laws"] > 1000 and w["descent"]["laws"] > 1000
+    for law in ("climb", "descent"):        # the plan's own law is in the range: the best is it, or cheaper
+        assert w[law]["cheaper"] or abs(w[law]["best_kg"] - c["best_kg"]) < 1e-3
+    text = " ".join(r.output.split())               # the console wraps long lines
+    assert "the space:" in text and "whole ranges" in text and "not proven outside the space" in text
+    assert abs(c["best_kg"] - s["total_cost_kg"]) < 1e-3

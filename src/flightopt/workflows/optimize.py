@@ -162,6 +162,13 @@ def _optimize(sc, s: OptimizeSettings, ctx, deadline, out_dir, progress, painter
         if c.lat is not None and c.best_kg < res.best_cost:
             res.best_lat, res.best_vert, res.best_cost = c.lat, c.vert, c.best_kg
         res.wall_s += sum(a["wall_s"] for a in tried)
+        if c.certified:                 # the climb and descent laws over their whole ranges, one at a time
+            from flightopt.optimize import manoeuvres
+
+            t = time.perf_counter()
+            cert["whole_range_laws"] = manoeuvres.whole_range(ctx, ci, res.best_lat, res.best_vert, res.best_cost)
+            cert["whole_range_laws"]["wall_s"] = round(time.perf_counter() - t, 3)
+            res.wall_s += cert["whole_range_laws"]["wall_s"]
     base = ga.baseline(ctx, ci)
     summary = {"scenario": sc.name, "aircraft": ctx.aircraft.type, "backend": ctx.aircraft.backend,
                "backend_version": ctx.aircraft.backend_version, "ci": ci, "seed": s.seed, "policy": s.policy,
