@@ -232,9 +232,9 @@ def test_a_window_branch_and_bound_does_not_certify_falls_back_to_the_plain_sear
 
 
 def test_whole_range_laws_find_a_cheaper_descent_and_none_past_the_best(ctx1):
-    """optimize --certify's check of every climb law and every descent law of the optimiser's ranges (the rest
-    of the plan fixed): the counts are the ranges' products, the best law is the simulator's best, a plan
-    with a poor descent is shown one cheaper, and the plan with that law is shown none."""
+    """optimize --certify's check of every gene over its whole range, one at a time (the rest of the plan
+    fixed): the counts are the ranges', the best is the simulator's best, a plan with a poor descent is shown
+    one cheaper, and the plan with that descent is shown none there."""
     from flightopt.optimize import manoeuvres
     from flightopt.optimize import operators as op
 
@@ -245,12 +245,16 @@ def test_whole_range_laws_find_a_cheaper_descent_and_none_past_the_best(ctx1):
     cost = float(simulate.simulate_many(start.lat[None, :], poor[None, :], ctx1.with_policy("ncfp"),
                                         ci=30.0)["total_cost_kg"][0])
     w = manoeuvres.whole_range(ctx1, 30.0, start.lat, poor, cost)
-    assert w["climb"]["laws"] == (bd.climb_cas[1] - bd.climb_cas[0] + 1) * (bd.climb_mach[1] - bd.climb_mach[0] + 1)
-    assert w["descent"]["laws"] == (bd.descent_mach[1] - bd.descent_mach[0] + 1) * (
+    assert w["climb"]["plans"] == (bd.climb_cas[1] - bd.climb_cas[0] + 1) * (bd.climb_mach[1] - bd.climb_mach[0] + 1)
+    assert w["descent"]["plans"] == (bd.descent_mach[1] - bd.descent_mach[0] + 1) * (
         bd.descent_cas[1] - bd.descent_cas[0] + 1)
+    n_m = bd.cruise_mach[1] - bd.cruise_mach[0] + 1
+    assert w["final_mach"]["plans"] == n_m and w["section_mach"]["plans"] == 2 * n_m     # 2 sections
+    a0, a1 = int(poor[2]), int(poor[3])                       # levels: section 1 up to section 2's, 2 from 1's on
+    assert w["section_level"]["plans"] == (a1 - 29 + 1) + (41 - a0 + 1)
     assert w["descent"]["cheaper"] and w["descent"]["best_kg"] < cost - 1.0 and "not optimal" in w["proven"]
     better = poor.copy()
-    better[-2], better[-1] = w["descent"]["best_law"]
+    better[-2], better[-1] = w["descent"]["best"]
     c2 = float(simulate.simulate_many(start.lat[None, :], better[None, :], ctx1.with_policy("ncfp"),
                                       ci=30.0)["total_cost_kg"][0])
     assert round(c2, 3) == w["descent"]["best_kg"]
@@ -276,9 +280,9 @@ def test_optimize_certify_end_to_end(tmp_path):
     assert c["certified"] and c["gap_pct"] == 0.0 and len(c["spaces_tried"]) == 1
     assert len(c["space"]["climbs_cas_kt_mach"]) > 1 and "climb laws" in c["space"]["summary"]
     w = c["whole_range_laws"]
-    assert w["climb"]["laws"] > 1000 and w["descent"]["laws"] > 1000
-    for law in ("climb", "descent"):        # the plan's own law is in the range: the best is it, or cheaper
+    assert w["climb"]["plans"] > 1000 and w["descent"]["plans"] > 1000
+    for law in ("climb", "descent", "section_mach", "final_mach", "section_level"):    # its own value is in
         assert w[law]["cheaper"] or abs(w[law]["best_kg"] - c["best_kg"]) < 1e-3
     text = " ".join(r.output.split())               # the console wraps long lines
-    assert "the space:" in text and "whole ranges" in text and "not proven outside the space" in text
+    assert "the space:" in text and "whole range" in text and "not proven outside the space" in text
     assert abs(c["best_kg"] - s["total_cost_kg"]) < 1e-3

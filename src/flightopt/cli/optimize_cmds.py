@@ -89,9 +89,10 @@ def _flight(given: dict) -> dict:
                    "(every 1 kt / 0.001; the answer's descent), then smaller spaces only if that is not "
                    "certified; else by the plain label search, smallest first (level fixed, +-1,000 ft, +-2,000 "
                    "ft with Mach +-0.002, then Mach +-0.004 every 0.002). summary.json 'certificate' gives "
-                   "lower_bound_kg, gap_pct, the space, what it leaves out and every space tried; then every climb "
-                   "law and every descent law of the whole ranges, one at a time with the rest of the plan fixed "
-                   "('whole_range_laws'). About 90 s and 2.1 GB on demo, 3 min and 4.7 GB on swr40.")
+                   "lower_bound_kg, gap_pct, the space, what it leaves out and every space tried; then every gene "
+                   "(climb and descent laws, section and final Machs, levels) over its whole range, one at a time "
+                   "with the rest of the plan fixed ('whole_range_laws'). About 90 s and 2.1 GB on demo, 3 min "
+                   "and 4.7 GB on swr40.")
 @OPERATORS_OPTION
 @click.option("--no-closure-cost", "no_closure_cost", is_flag=True, default=None,
               help="With airspace constraints: skip the second, unconstrained search that gives the constraints' "
@@ -183,8 +184,8 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybri
         console.print(f"the space: {c['space']['summary']}; {c['space']['not_covered']}")
         if c.get("whole_range_laws"):
             w = c["whole_range_laws"]
-            console.print(f"climb and descent laws over their whole ranges ({w['climb']['laws']:,} + "
-                          f"{w['descent']['laws']:,} plans): {w['proven']}")
+            n = sum(v["plans"] for v in w.values() if isinstance(v, dict))
+            console.print(f"every gene over its whole range, one at a time ({n:,} plans): {w['proven']}")
     for a in (s.get("airspace") or {}).get("areas", []):
         console.print(f"airspace {a['label']}: " + (f"{a['inside_route_nm']:,.1f} NM inside" if a["inside_route_nm"]
                                                     else f"passed {a['margin_nm']:,.1f} NM away"))

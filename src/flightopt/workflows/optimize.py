@@ -162,7 +162,7 @@ def _optimize(sc, s: OptimizeSettings, ctx, deadline, out_dir, progress, painter
         if c.lat is not None and c.best_kg < res.best_cost:
             res.best_lat, res.best_vert, res.best_cost = c.lat, c.vert, c.best_kg
         res.wall_s += sum(a["wall_s"] for a in tried)
-        if c.certified:                 # the climb and descent laws over their whole ranges, one at a time
+        if c.certified:                 # every gene over its whole range, one at a time
             from flightopt.optimize import manoeuvres
 
             t = time.perf_counter()
