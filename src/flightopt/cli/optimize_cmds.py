@@ -221,12 +221,13 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybri
                    "the window, never worse; about 0.15 s per window on demo.")
 @click.option("--certify", is_flag=True, default=None,
               help="Then prove each window's plan: the label-search DP over every route x the window's plan with "
-                   "each section's altitude +-1,000 ft and Mach +-0.002 x the final Mach +-0.002 (by branch and "
+                   "each section's altitude +-1,000 ft and Mach +-0.002 x the final Mach +-0.002 x every climb law "
+                   "within +-4 kt / +-0.004 of its (by branch and "
                    "bound below the window's plan on a forecast of one time, else, or where that is not "
                    "certified, the plain search) gives a lower bound on fuel [kg] for the window (least fuel of "
                    "the space arriving by its end) and the space's best plan inside it (taken when it burns "
                    "less); summary.json 'certificate' per window (lower_bound_kg, best_kg, gap_pct). About 5-10 s "
-                   "per window on demo by branch and bound, 20-45 s by the plain search.")
+                   "per window on demo by branch and bound, 45-65 s by the plain search (about 8 min for demo's 31).")
 @OPERATORS_OPTION
 @click.option("--ensemble", is_flag=True, default=None,
               help="The forecast is an ensemble (ECMWF ENS, GEFS): plan the windows in --member (default the "
