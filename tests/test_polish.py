@@ -171,10 +171,13 @@ def test_the_memo_gives_the_simulators_values_and_the_same_search(demo, monkeypa
     assert np.array_equal(got["total_cost_kg"], full["total_cost_kg"][:50]) and len(m.index) == m.n == 40
     assert calls == [nb.shape[0], nb.shape[0]]                      # flown again after the restart
     monkeypatch.undo()
-    with_memo = polish.polish(ctx, 30.0, res.best_lat, res.best_vert, res.best_cost)
+    # one steepest descent (both tiers and the DP's routes: the memo meets the plans of a tier again in the next)
+    seen = memo.Memo()
+    with_memo = polish.descend(ctx, 30.0, res.best_lat, res.best_vert, res.best_cost, memo=seen)
+    assert 0 < seen.n < with_memo.evaluations                       # some plans were looked up, not flown
     monkeypatch.setattr(polish, "simulate_once", lambda mm, la, ve, c, ci, fl: {
         f: v for f, v in sim.simulate_many(la, ve, c, ci=ci).items() if f in fl})
-    without = polish.polish(ctx, 30.0, res.best_lat, res.best_vert, res.best_cost)
+    without = polish.descend(ctx, 30.0, res.best_lat, res.best_vert, res.best_cost)
     assert (with_memo.cost, with_memo.evaluations, with_memo.rounds) == (without.cost, without.evaluations,
                                                                          without.rounds)
     assert np.array_equal(with_memo.vert, without.vert) and np.array_equal(with_memo.lat, without.lat)
