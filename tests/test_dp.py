@@ -388,6 +388,7 @@ def test_dp_full_certifies_route_and_profile(small, tmp_path):
     assert "climb laws" in sp["summary"] and sp["not_covered"].startswith("not proven outside the space")
     page = (tmp_path / "laws" / "report.html").read_text()
     assert '<p id="certificate">Certified: no plan of the space' in page and "Not proven outside the space" in page
+    assert "every 0.001 of Mach, 1 kt of CAS" in page                  # the sentence as written, not lower-cased
     out2 = tmp_path / "fullr"
     r = _cli("dp", "--scenario", p, "--plan", plan, "--full", "--rta", "--windows", 5, "--window-s", 20, "--out", out2)
     assert r.exit_code == 0, r.output

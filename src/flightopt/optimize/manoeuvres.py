@@ -11,7 +11,7 @@ descent through the box's search is too dear (each is flown at every
 finish), and the box is a neighbourhood. This check does not cover the box
 x the other values, but each gene's whole range: when it finds nothing
 cheaper, no single gene changed alone -- however far -- improves the plan.
-About 61,000 plans on demo, a few seconds.
+About 63,000 plans on demo, a few seconds.
 """
 
 from __future__ import annotations

@@ -20,7 +20,7 @@ import numpy as np
 
 from flightopt import simulate
 
-MAX_ENTRIES = 200_000       # past this the memo starts again (a long run's memory stays bounded; results unchanged)
+MAX_ENTRIES = 100_000       # past this the memo starts again (about 0.1 GB on swr40 at most; results unchanged)
 
 
 @dataclass

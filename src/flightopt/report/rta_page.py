@@ -169,7 +169,8 @@ def certificate_note(c: dict | None) -> str:
     head = (f"Certified: no plan of the space ({sp['vertical_plans']:,} vertical plans x every route) costs less "
             f"than {c['lower_bound_kg']:,.1f} kg (gap {c['gap_pct']:.3f} %)." if c.get("certified") else
             "Not certified: " + "; ".join(c.get("not_certified_because") or []) + ".")
-    return f"{head} The space: {sp.get('summary', '')}. {sp.get('not_covered', '').capitalize()}."
+    left = sp.get("not_covered", "")
+    return f"{head} The space: {sp.get('summary', '')}. {left[:1].upper()}{left[1:]}."
 
 
 def _area_layer(f, areas) -> str:
