@@ -145,7 +145,8 @@ def test_default_optimize_polishes_and_no_polish_is_the_ga():
 def test_the_memo_gives_the_simulators_values_and_the_same_search(demo, monkeypatch):
     """Plans met again are looked up, not flown again (flightopt.optimize.memo): the same values to the last
     bit as simulating every row, duplicates inside a batch and across batches included, a full memo starting
-    again; the local search with the memo and with every plan flown takes the same course."""
+    again; the local search with the memo (its plans flown from the first section they change,
+    simulate.simulate_from) and with every plan flown whole takes the same course."""
     from flightopt.optimize import memo
 
     ctx, res = demo
@@ -175,7 +176,7 @@ def test_the_memo_gives_the_simulators_values_and_the_same_search(demo, monkeypa
     seen = memo.Memo()
     with_memo = polish.descend(ctx, 30.0, res.best_lat, res.best_vert, res.best_cost, memo=seen)
     assert 0 < seen.n < with_memo.evaluations                       # some plans were looked up, not flown
-    monkeypatch.setattr(polish, "simulate_once", lambda mm, la, ve, c, ci, fl: {
+    monkeypatch.setattr(polish, "simulate_once", lambda mm, la, ve, c, ci, fl, base=None: {   # every plan flown whole
         f: v for f, v in sim.simulate_many(la, ve, c, ci=ci).items() if f in fl})
     without = polish.descend(ctx, 30.0, res.best_lat, res.best_vert, res.best_cost)
     assert (with_memo.cost, with_memo.evaluations, with_memo.rounds) == (without.cost, without.evaluations,

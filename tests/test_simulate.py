@@ -425,3 +425,40 @@ print(repr(r.fuel_kg))
 
     sc = load_scenario("demo")
     assert float(out.stdout.strip()) == simulate.simulate(orthodrome(sc, 35000, 0.84), simulate.context(sc)).fuel_kg
+
+
+def test_flown_from_the_first_changed_section_equals_the_whole_flight(ctx, plans):
+    """simulate_from resumes each neighbour at the first section whose genes
+    differ from the base plan's: every result field the same bits as flying
+    it whole -- for moves of every gene (the climb, each section's level and
+    Mach, the finish), a base that fails part-way (its neighbours before the
+    failure resumed, after it flown whole) and under the CFP (flown whole)."""
+    from flightopt.optimize import polish
+    from flightopt.plan import v_alt, v_mach, v_sections
+
+    lat, vert = encode(plans[:6])
+    r = simulate.simulate_many(lat, vert, ctx.with_policy("ncfp"))
+    k = int(np.flatnonzero(r["valid"])[0])
+    base, lat_row = vert[k].astype(np.int64), lat[k].astype(np.int64)
+    K = v_sections(base.size)
+    b = op.bounds_for(ctx)
+    lo, hi = ctx.scenario.vertical.cruise_alt_ft
+    rows = polish.neighbours(base, K, b, int(np.ceil(lo / 1000)), int(hi // 1000))
+    first = simulate.first_sections(base, rows)
+    assert set(first) == set(range(-1, K + 1))              # every part of the flight resumed from somewhere
+    failing = base.copy()
+    failing[v_mach(K, K // 2)] = b.cruise_mach[1] + 200         # unflyable from the middle section on
+    for nctx, start in ((ctx.with_policy("ncfp"), base), (ctx.with_policy("ncfp"), failing),
+                        (ctx.with_policy("cfp"), base)):
+        whole = simulate.simulate_many(np.repeat(lat_row[None, :], rows.shape[0], 0), rows, nctx, ci=30.0)
+        resumed = simulate.simulate_from(lat_row, start, rows, nctx, ci=30.0)
+        assert np.array_equal(whole["raw"], resumed["raw"], equal_nan=True)
+        assert np.array_equal(whole["vert"], resumed["vert"])
+    f = simulate.simulate_many(lat_row[None, :], failing[None, :], ctx.with_policy("ncfp"))["raw"][0]
+    assert f[L.R_VALID] == 0 and f[L.R_SEC] == K // 2           # the failing base fails in that section
+    assert simulate.first_sections(base, failing[None, :])[0] == K // 2
+    assert simulate.first_sections(base, np.stack([base, base]))[1] == K      # the same genes: the finish only
+    lifted = base.copy()
+    lifted[v_alt(K, 0)] -= 1                                     # the first level: the climb's top
+    assert simulate.first_sections(base, lifted[None, :])[0] == -1
+    assert whole["valid"].mean() > 0.5

@@ -48,14 +48,17 @@ def _append(memo: Memo, r: dict, fields: tuple, k: int) -> None:
     memo.n += k
 
 
-def simulate_once(memo: Memo, lat: np.ndarray, vert: np.ndarray, ctx, ci: float, fields: tuple) -> dict:
+def simulate_once(memo: Memo, lat: np.ndarray, vert: np.ndarray, ctx, ci: float, fields: tuple,
+                  base: np.ndarray | None = None) -> dict:
     """``fields`` of ``simulate.simulate_many(lat, vert, ctx, ci=ci)`` (rows:
-    encoded plans), each distinct plan simulated once per ``memo``."""
+    encoded plans), each distinct plan simulated once per ``memo``. ``base``
+    (a vertical row; every row of ``lat`` then the same route): the plans are
+    flown from where they leave it (``simulate.simulate_from``, the same bits)."""
     lat = np.asarray(lat, dtype=np.int64)
     vert = np.asarray(vert, dtype=np.int64)
     n = lat.shape[0]
     if n > MAX_ENTRIES:
-        r = simulate.simulate_many(lat, vert, ctx, ci=ci)
+        r = _fly(lat, vert, ctx, ci, base)
         return {f: np.asarray(r[f]) for f in fields}
     raw = np.ascontiguousarray(np.concatenate([lat, vert], axis=1)).tobytes()
     w = len(raw) // n if n else 0
@@ -75,7 +78,13 @@ def simulate_once(memo: Memo, lat: np.ndarray, vert: np.ndarray, ctx, ci: float,
                 new.append(q)
         idx[q] = g
     if new:
-        r = simulate.simulate_many(lat[new], vert[new], ctx, ci=ci)
+        r = _fly(lat[new], vert[new], ctx, ci, base)
         _append(memo, r, fields, len(new))
         memo.index.update(pending)
     return {f: memo.table[f][idx] for f in fields}
+
+
+def _fly(lat: np.ndarray, vert: np.ndarray, ctx, ci: float, base: np.ndarray | None) -> dict:
+    if base is None:
+        return simulate.simulate_many(lat, vert, ctx, ci=ci)
+    return simulate.simulate_from(lat[0], base, vert, ctx, ci=ci)

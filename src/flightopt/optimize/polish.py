@@ -160,14 +160,16 @@ def _score(r: dict, window: Windows | None) -> np.ndarray:
 _FIELDS = ("valid", "total_cost_kg", "fuel_kg", "airspace_kg", "time_s")
 
 
-def _simulate(memo: Memo, nctx, lat: np.ndarray, verts: np.ndarray, ci: float) -> dict:
+def _simulate(memo: Memo, nctx, lat: np.ndarray, verts: np.ndarray, ci: float, base: np.ndarray) -> dict:
     """The fields :func:`_score` reads of the plans (route ``lat`` x each
-    vertical row of ``verts``) at ``ci``, each plan simulated once per
-    ``memo`` (:mod:`flightopt.optimize.memo`: a tier or a restart revisits
-    about a quarter of the plans)."""
+    vertical row of ``verts``, moves of the row ``base``) at ``ci``, each plan
+    simulated once per ``memo`` (:mod:`flightopt.optimize.memo`: a tier or a
+    restart revisits about a quarter of the plans) and flown from the first
+    section it changes (``simulate.simulate_from``: on demo's neighbours
+    0.10 -> 0.07 s a batch, its descent grid 0.57 -> 0.17 s; the same bits)."""
     verts = np.asarray(verts, dtype=np.int64)
     lats = np.repeat(np.asarray(lat, dtype=np.int64)[None, :], verts.shape[0], axis=0)
-    return simulate_once(memo, lats, verts, nctx, ci, _FIELDS)
+    return simulate_once(memo, lats, verts, nctx, ci, _FIELDS, base=base)
 
 
 def _route(nctx, vert: np.ndarray, ci: float, window: Windows | None) -> tuple[np.ndarray | None, float]:
@@ -223,7 +225,7 @@ def descend(ctx: SimContext, ci: float, lat: np.ndarray, vert: np.ndarray, cost:
                 break
             nb = neighbours(out.vert, K, bounds, alt_lo, alt_hi, wide)
             if nb.shape[0]:
-                r = _simulate(memo, nctx, out.lat, nb, ci)
+                r = _simulate(memo, nctx, out.lat, nb, ci, out.vert)
                 out.evaluations += nb.shape[0]
                 c = _score(r, window)
                 k = int(np.argmin(c))
@@ -313,7 +315,7 @@ def polish(ctx: SimContext, ci: float, lat: np.ndarray, vert: np.ndarray, cost: 
         while improved and not res.interrupted:
             improved = False
             for rows in block_rows(res.vert, K, bounds, alt_lo):
-                r = _simulate(memo, nctx, res.lat, rows, ci)
+                r = _simulate(memo, nctx, res.lat, rows, ci, res.vert)
                 res.evaluations += rows.shape[0]
                 c = np.where(r["valid"], r["total_cost_kg"], np.inf)
                 pool = [(float(c[k]), k) for k in range(rows.shape[0]) if np.isfinite(c[k])]

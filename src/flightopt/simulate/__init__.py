@@ -21,12 +21,14 @@ import numpy as np
 from numba import njit, prange
 
 from flightopt.errors import SimulationError
-from flightopt.plan import FlightPlan, encode
+from flightopt.plan import V_CLIMB_CAS, V_CLIMB_MACH, FlightPlan, encode, v_alt, v_mach, v_sections
 from flightopt.simulate import constraints as AS
 from flightopt.simulate import cfp as CF
+from flightopt.simulate import engine as E
 from flightopt.simulate import layout as L
 from flightopt.simulate.context import DEFAULTS, POLICIES, SimContext, context  # noqa: F401  (the package's API)
 from flightopt.simulate.layout import reason_text
+from flightopt.simulate.steps import as_int
 from flightopt.units import FT, KT, NM, utc_iso
 
 MAX_ROWS = 4000
@@ -245,10 +247,79 @@ def simulate_many(lat: np.ndarray, vert: np.ndarray, ctx: SimContext, *, ci: flo
         cost, area = np.zeros(lat.shape[0]), np.full(lat.shape[0], -1)
     else:
         cost, area = AS.evaluate(ctx.airspace, lat, vert, out, run, lambda la, ve: _record(ctx, la, ve, cf)[1])
+    return _fields(out, vert, cost, area)
+
+
+def _fields(out: np.ndarray, vert: np.ndarray, cost: np.ndarray, area: np.ndarray) -> dict:
     valid = out[:, L.R_VALID] > 0.5
     return {"valid": valid, "reason": out[:, L.R_REASON].astype(int), "fuel_kg": out[:, L.R_FUEL],
             "time_s": out[:, L.R_TIME], "total_cost_kg": out[:, L.R_TC], "vert": vert, "raw": out,
             "airspace_kg": cost, "area": area}
+
+
+def first_sections(base: np.ndarray, vert: np.ndarray) -> np.ndarray:
+    """Per encoded vertical row, the first part of the flight its genes change
+    against ``base``'s: -1 the climb (its CAS, Mach or the first section's
+    level), k the cruise section k (its Mach or level), K the finish (final
+    Mach, descent); K as well for a row equal to ``base``."""
+    base = np.asarray(base, dtype=np.int64)
+    K = v_sections(base.size)
+    sec = np.full(base.size, K, dtype=np.int64)
+    sec[[V_CLIMB_CAS, V_CLIMB_MACH, v_alt(K, 0)]] = -1
+    for k in range(K):
+        sec[v_mach(K, k)] = k
+        if k:
+            sec[v_alt(K, k)] = k
+    diff = np.asarray(vert, dtype=np.int64) != base[None, :]
+    return np.where(diff, sec[None, :], K).min(axis=1)
+
+
+def simulate_from(lat_row: np.ndarray, base: np.ndarray, vert: np.ndarray, ctx: SimContext, *,
+                  ci: float | None = None) -> dict:
+    """:func:`simulate_many` of the plans (route ``lat_row`` x each vertical row
+    of ``vert``) to the same bits, each flown only from the first section
+    whose genes differ from ``base``'s (:func:`first_sections`), on from
+    ``base``'s own state there: a local search's neighbours share most of
+    their flight with the plan they are neighbours of. ``base`` is flown
+    once more for its states. Under the CFP or airspace: :func:`simulate_many`
+    (a corrected or rerouted plan's states are not the base's)."""
+    vert = np.array(vert, dtype=np.int64)
+    lat_row = np.ascontiguousarray(lat_row, dtype=np.int64)
+    n = vert.shape[0]
+    if ctx.airspace is not None or ctx.cf[L.POLICY] > 0.5 or n < 2:
+        return simulate_many(np.repeat(lat_row[None, :], n, axis=0), vert, ctx, ci=ci)
+    cf = ctx.cf if ci is None else _with_ci(ctx.cf, ci)
+    base = np.ascontiguousarray(base, dtype=np.int64)
+    st = np.full((v_sections(base.size) + 2, 4), np.nan)
+    args = (ctx.aircraft.backend_id, ctx.aircraft.params, ctx.w4, ctx.adm_args, ctx.grid_args)
+    _states(*args, lat_row, base, cf, ctx.ic, ctx.cn, st)
+    sec0 = first_sections(base, vert)
+    sec0[np.isnan(st[1 + np.maximum(sec0, 0), 0]) | (sec0 < 0)] = -1       # base failed before there: from the start
+    out = np.zeros((n, L.N_RESULT))
+    _batch_from(*args, lat_row, vert, cf, ctx.ic, ctx.cn, out, sec0, st)
+    return _fields(out, vert, np.zeros(n), np.full(n, -1))
+
+
+@njit(cache=True, error_model='numpy', fastmath=L.FAST)
+def _states(b, P, w4, adm, grid, lat_row, vert_row, cf, ic, cn, keep):
+    """Fly one plan as given (no CFP), its states into ``keep`` (engine.run_from)."""
+    res = np.zeros(L.N_RESULT)
+    scratch = np.zeros((1, L.N_COLS))
+    E.run_from(b, P, w4, adm, grid, lat_row, vert_row, cf, ic, cn, res, scratch, scratch, False, as_int(cf, -1), np.empty((0, 4)),
+               keep)
+
+
+@njit(cache=True, error_model='numpy', fastmath=L.FAST, parallel=True)
+def _batch_from(b, P, w4, adm, grid, lat_row, vert, cf, ic, cn, out, sec0, st):
+    """Every plan of the route ``lat_row`` as given (no CFP, no recording),
+    from its section ``sec0[k]`` on ``st``'s states, in parallel over plans."""
+    scratch = np.zeros((1, L.N_COLS))
+    for k in prange(vert.shape[0]):
+        res = np.zeros(L.N_RESULT)
+        E.run_from(b, P, w4, adm, grid, lat_row, vert[k], cf, ic, cn, res, scratch, scratch, False, sec0[k], st,
+                   np.empty((0, 4)))
+        out[k, :] = res
+    return out
 
 
 def simulate_reference(lat: np.ndarray, vert: np.ndarray, ctx: SimContext) -> np.ndarray:

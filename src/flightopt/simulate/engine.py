@@ -125,6 +125,22 @@ def run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
     corrects ``vert`` and calls this again). Writes the result vector ``res``
     (an invalid plan: its first violation, :func:`fail`) and, if ``record``,
     trajectory rows into ``buf`` (``dbuf`` is scratch for the descent)."""
+    none = np.empty((0, 4))
+    run_from(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record, as_int(cf, -1), none, none)
+
+
+@njit(cache=True, error_model='numpy', fastmath=FAST)
+def run_from(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record, sec0, st, keep):
+    """:func:`run` from the start of cruise section ``sec0`` (``K``: from the
+    finish; < 0: the whole plan). ``st`` (K + 2 rows, written by ``keep`` of
+    an earlier flight of the same route) holds that flight's TOC (row 0:
+    distance, time, altitude, mass) and its (mass, time, distance) at the
+    start of each section and of the finish (rows 1 + k): a plan whose genes
+    before section ``sec0`` (the climb and the first section's level
+    included) are that flight's flies on from there to the same bits as from
+    the start, because nothing before a section reads a later gene. ``keep``
+    (K + 2 rows, or none): this flight's states, written as it reaches them
+    (rows not reached: untouched). Not with ``record`` (the climb's rows)."""
     for q in range(res.size):
         res[q] = 0.0
     nocache = np.empty((0, 3))
@@ -132,23 +148,37 @@ def run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
                                              ic[IC_SIDE], ic[IC_NW])
     K = ic[IC_NCHANGE] + 1
     climb_mach = vert[V_CLIMB_MACH] / 1000.0
-    m, t, s, h, nrec, code = climb_to_toc(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, vert, buf, as_int(cf, 0), record)
+    nrec = as_int(cf, 0)
+    if sec0 < 0:
+        m, t, s, h, nrec, code = climb_to_toc(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, vert, buf, as_int(cf, 0),
+                                              record)
+        first = 0
+    else:
+        s, t, h, m = st[0, 0], st[0, 1], st[0, 2], st[0, 3]
+        code = 0
+        first = sec0
     res[R_S_TOC] = s
     res[R_T_TOC] = t
     res[R_H_TOC] = h
     res[R_M_TOC] = m
+    if keep.shape[0] > 0:
+        keep[0, 0], keep[0, 1], keep[0, 2], keep[0, 3] = s, t, h, m
     if code:
         fail(res, code, ST_CLIMB, -1, s, m, t, h)
         return
     if s >= cum[ic[IC_INIT_NODE]]:
         fail(res, WHY_TOC_LATE, ST_OTHER, -1, s, m, t, h)
         return
+    if first > 0:
+        m, t, s = st[1 + first, 0], st[1 + first, 1], st[1 + first, 2]
 
     # ------------------------------------------------ cruise sections up to EOC
-    cur_mach = climb_mach
-    cur_alt_ft = vert[v_alt(K, 0)] * 1000.0
-    level = as_int(cf, -1)          # a typed int, not a literal: finish and its phases compile once
-    for sec in range(K):
+    cur_mach = climb_mach if first == 0 else vert[v_mach(K, first - 1)] / 1000.0
+    cur_alt_ft = vert[v_alt(K, max(first - 1, 0))] * 1000.0
+    level = as_int(cf, -1) if first == 0 else level_index(cf, ic, cur_alt_ft)      # a typed int, not a literal
+    for sec in range(first, K):
+        if keep.shape[0] > 0:
+            keep[1 + sec, 0], keep[1 + sec, 1], keep[1 + sec, 2] = m, t, s
         alt_ft = vert[v_alt(K, sec)] * 1000.0
         mach = vert[v_mach(K, sec)] / 1000.0
         end_s = cum[ic[IC_EOC]] if sec == K - 1 else cum[cn[sec]]
@@ -176,6 +206,8 @@ def run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
             fail(res, code, ST_CRUISE, sec, s1, m1, t1, h)
             return
         m, t, s = m1, t1, s1
+    if keep.shape[0] > 0:
+        keep[1 + K, 0], keep[1 + K, 1], keep[1 + K, 2] = m, t, s
     finish(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, cur_alt_ft * FT, level, cur_mach,
             vert[v_final_mach(K)] / 1000.0, vert[v_descent_mach(K)] / 1000.0, vert[v_descent_cas(K)] * KT_4DP, res, buf, dbuf, nrec,
             record)
