@@ -159,3 +159,37 @@ def test_experiment_ctrl_c_keeps_the_runs_done(tmp_path, monkeypatch):
     assert r.exit_code == 0, r.output
     assert "interrupted" in r.output and len(calls) == 2
     assert len((tmp_path / "ga_runs.csv").read_text().strip().splitlines()) == 3
+
+
+def test_the_wheel_draws_what_numpy_choice_draws():
+    """The GA builds its roulette wheel once per population (operators.wheel) and spins it per pair: the same
+    indices and the same random stream afterwards as rng.choice(n, size=k, p=p) for each draw -- for the
+    tuned fitness (ga._wheel: the power-4 shares, penalised members, no valid member at all) and the
+    published 1 / cost one."""
+    from flightopt.optimize import published as pub
+
+    gen = np.random.default_rng(3)
+    for trial in range(300):
+        n = int(gen.integers(2, 80))
+        cost = 60_000.0 + gen.random(n) * gen.choice([1.0, 50.0, 5_000.0])
+        if trial % 3 == 0:
+            cost[gen.random(n) < 0.3] = 1e12                     # penalised members
+        if trial % 50 == 7:
+            cost[:] = 1e12                                       # none valid: uniform draws
+        a, b = np.random.default_rng(trial), np.random.default_rng(trial)
+        w = ga._wheel(cost, 1e11)
+        pw = pub.roulette_wheel(cost, 1e11)
+        for k in (2, 2, 1, 5):
+            c = np.asarray(cost)
+            ok = c < 1e11
+            if ok.any():
+                hi, lo = c[ok].max(), c[ok].min()
+                span = max(hi - lo, 1e-9)
+                f = np.where(ok, (hi - c + 0.01 * span) ** ga.ROULETTE_POWER, (0.0001 * span) ** ga.ROULETTE_POWER)
+                want = a.choice(n, size=k, p=f / f.sum())
+            else:
+                want = a.choice(n, size=k)
+            assert np.array_equal(ga._draw(b, w, k), want)
+            f = 1.0 / np.maximum(c, 1e-9)
+            assert np.array_equal(op.spin(b, pw, k), a.choice(n, size=k, p=f / f.sum()))
+        assert a.random() == b.random()                                  # the streams stayed together

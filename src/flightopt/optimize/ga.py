@@ -139,14 +139,25 @@ def _roulette(rng, cost, k, penalty):
     huge cost does not flatten the wheel. The power 4 sharpens the selection:
     with the plain linear fitness the population's costs differ by well under
     1 % and the wheel is almost uniform (measured: best costs 0.1-0.3 % higher)."""
+    return _draw(rng, _wheel(cost, penalty), k)
+
+
+def _wheel(cost, penalty):
+    """The wheel of :func:`_roulette` for one population: its cumulative
+    shares (:func:`operators.wheel`), or the population's size when no member
+    is valid (then uniform draws)."""
     c = np.asarray(cost, dtype=float)
     ok = c < penalty
     if not ok.any():
-        return rng.choice(c.size, size=k)
+        return c.size
     hi, lo = c[ok].max(), c[ok].min()
     span = max(hi - lo, 1e-9)
-    f = np.where(ok, (hi - c + 0.01 * span) ** ROULETTE_POWER, (0.0001 * span) ** ROULETTE_POWER)
-    return rng.choice(c.size, size=k, p=f / f.sum())
+    return op.wheel(np.where(ok, (hi - c + 0.01 * span) ** ROULETTE_POWER, (0.0001 * span) ** ROULETTE_POWER))
+
+
+def _draw(rng, w, k):
+    """``k`` indices on a wheel of :func:`_wheel` (the draws ``rng.choice`` makes on it)."""
+    return rng.choice(w, size=k) if isinstance(w, int) else op.spin(rng, w, k)
 
 
 def fingerprint(ctx: SimContext, ci: float, settings: GASettings, seed: int) -> str:
@@ -185,7 +196,7 @@ def run(ctx: SimContext, ci: float, settings: GASettings = GASettings(), seed: i
     tab = op.section_table(ctx, env)
     fixed = settings.fixed_alts
     ops = pub.OperatorSet(settings.operators)
-    roulette = pub.roulette if ops.published else _roulette
+    roulette_wheel = pub.roulette_wheel if ops.published else _wheel
     fp = fingerprint(ctx, ci, settings, seed) if checkpoint_dir else None
     start = 0
     if resume and ckpt.exists(checkpoint_dir):   # without one (killed before the first): from the start, same result
@@ -237,8 +248,9 @@ def run(ctx: SimContext, ci: float, settings: GASettings = GASettings(), seed: i
             if gen == settings.generations:
                 break
             new_lat, new_vert = [], []
+            spun = roulette_wheel(cost, prob.penalty)      # the population's wheel, spun for every pair
             for _ in range(settings.children // 2):
-                i, j = roulette(rng, cost, 2, prob.penalty)
+                i, j = _draw(rng, spun, 2)
                 if fixed is None and rng.integers(0, 2):          # lateral crossover
                     new_lat += [op.lateral_crossover(rng, lat[i], lat[j], g), op.lateral_crossover(rng, lat[j], lat[i], g)]
                     new_vert += [vert[i].copy(), vert[j].copy()]

@@ -125,6 +125,23 @@ def _pick(rng: np.random.Generator, seq):
     return seq[int(rng.integers(0, len(seq)))]
 
 
+def wheel(weights: np.ndarray) -> np.ndarray:
+    """The cumulative shares of ``weights`` (> 0) as ``rng.choice(n, p=p)``
+    with ``p = weights / weights.sum()`` builds them: once per population
+    instead of once per draw (:func:`spin`)."""
+    cdf = (weights / weights.sum()).cumsum()
+    cdf /= cdf[-1]
+    return cdf
+
+
+def spin(rng: np.random.Generator, cdf: np.ndarray, k: int) -> np.ndarray:
+    """``k`` indices drawn on the wheel ``cdf`` (:func:`wheel`): the indices
+    and the random stream of ``rng.choice(cdf.size, size=k, p=p)``, which
+    draws ``rng.random(k)`` and looks them up in the same cumulative shares
+    (tests/test_ga.py checks both against numpy's)."""
+    return cdf.searchsorted(rng.random(k), side="right").astype(np.int64, copy=False)
+
+
 def _node_of_section(template, k: int) -> int:
     """Along-track node at which cruise section k starts (0: the initial cruise)."""
     return 0 if k == 0 else template.change_nodes[k - 1]
@@ -371,6 +388,23 @@ class SectionTable:
     lo: np.ndarray          # (K, L) int, Mach x 1000
     hi: np.ndarray
     ok: tuple = ()          # per section: the indices of its valid levels
+    draws: tuple = ()       # per section, per previous level index li (-1: none): (levels >= li, those <= li + 2,
+    #                         valid[k, li], lo[k, li], hi[k, li]) as plain Python values (random_vertical_row)
+
+
+def _draw_table(valid: np.ndarray, lo: np.ndarray, hi: np.ndarray, ok: tuple) -> tuple:
+    K, L = valid.shape
+    out = []
+    for k in range(K):
+        row = []
+        for li in range(-1, L):
+            kept = ok[k][ok[k] >= li] if li > 0 else ok[k]
+            up = kept[kept <= li + 2]
+            q = max(li, 0)
+            row.append((tuple(int(x) for x in kept), tuple(int(x) for x in up), bool(valid[k, q]) and li >= 0,
+                        int(lo[k, q]), int(hi[k, q])))
+        out.append(tuple(row))
+    return tuple(out)
 
 
 def section_table(ctx, env: Envelope) -> SectionTable:
@@ -388,34 +422,30 @@ def section_table(ctx, env: Envelope) -> SectionTable:
                 valid[k, j] = True
                 lo[k, j] = int(np.ceil(a * 1000 - 1e-9))
                 hi[k, j] = int(np.floor(b * 1000 + 1e-9))
-    return SectionTable(int(env.levels_ft[0] // 1000), valid, lo, hi, tuple(np.flatnonzero(row) for row in valid))
+    ok = tuple(np.flatnonzero(row) for row in valid)
+    return SectionTable(int(env.levels_ft[0] // 1000), valid, lo, hi, ok, _draw_table(valid, lo, hi, ok))
 
 
 def random_vertical_row(rng, tab: SectionTable, bounds: Bounds) -> np.ndarray:
     """Encoded random vertical plan (see :func:`flightopt.plan.encode`) drawn
     inside the envelope: the initial level among those valid for the mass after
     the climb, then per section stay or climb one or two levels where valid."""
-    K, L = tab.valid.shape
+    K = len(tab.draws)
     row = np.empty(v_width(K), dtype=np.int64)
+    cm_lo, cm_hi = bounds.cruise_mach
     li = -1
     for k in range(K):
-        ok = tab.ok[k]
-        if li > 0:
-            ok = ok[ok >= li]
+        ok, up, stay, _, _ = tab.draws[k][li + 1]
         if li < 0:
-            j = int(_pick(rng, ok)) if ok.size else 0
+            j = ok[int(rng.integers(0, len(ok)))] if ok else 0
+        elif (stay and rng.random() < 0.6) or not up:
+            j = li
         else:
-            up = ok[ok <= li + 2]
-            if (tab.valid[k, li] and rng.random() < 0.6) or up.size == 0:
-                j = li
-            else:
-                j = int(_pick(rng, up))
+            j = up[int(rng.integers(0, len(up)))]
         li = j
         row[v_alt(K, k)] = tab.lv0 + j
-        if tab.valid[k, j]:
-            row[v_mach(K, k)] = int(rng.integers(tab.lo[k, j], tab.hi[k, j] + 1))
-        else:
-            row[v_mach(K, k)] = int(rng.integers(bounds.cruise_mach[0], bounds.cruise_mach[1] + 1))
+        _, _, here, lo, hi = tab.draws[k][j + 1]
+        row[v_mach(K, k)] = int(rng.integers(lo, hi + 1)) if here else int(rng.integers(cm_lo, cm_hi + 1))
     row[V_CLIMB_CAS] = int(rng.integers(bounds.climb_cas[0], bounds.climb_cas[1] + 1))
     row[V_CLIMB_MACH] = int(rng.integers(max(bounds.climb_mach[0], 700), bounds.climb_mach[1] + 1))
     row[v_final_mach(K)] = row[v_mach(K, K - 1)]        # final Mach = last section's

@@ -111,9 +111,13 @@ def _raise(row, K, start):
 def roulette(rng, cost, k, penalty):
     """``k`` indices, each drawn with probability proportional to 1 / total
     cost (invalid members at their penalty cost)."""
+    return op.spin(rng, roulette_wheel(cost, penalty), k)
+
+
+def roulette_wheel(cost, penalty) -> np.ndarray:
+    """The wheel of :func:`roulette` for one population (:func:`operators.wheel`)."""
     c = np.asarray(cost, dtype=float)
-    f = 1.0 / np.maximum(c, 1e-9)
-    return rng.choice(c.size, size=k, p=f / f.sum())
+    return op.wheel(1.0 / np.maximum(c, 1e-9))
 
 
 def random_lateral_row(rng, grid) -> np.ndarray:
