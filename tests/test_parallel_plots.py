@@ -122,3 +122,47 @@ def test_a_prepared_route_map_is_the_same_bytes(tmp_path):
         p.submit(0, draw_map, tmp_path / "cold.png", False)
         p.submit(1, draw_map, tmp_path / "prepared.png", True)
     assert (tmp_path / "cold.png").read_bytes() == (tmp_path / "prepared.png").read_bytes()
+
+
+def _map_laid_out_at_every_draw(path, every, route, wind):
+    """draw_map-like; ``every``: with cartopy's default gridliner (laid out again at every draw)."""
+    from flightopt import grid as gridmod
+    from flightopt import report
+
+    def default(ax):
+        import warnings
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DeprecationWarning)
+            ax.gridlines(draw_labels=True, linewidth=0.3, alpha=0.5, auto_update=True)
+
+    once = report._gridlines
+    report._gridlines = default if every else once
+    try:
+        g = gridmod.build(*route, step_nm=150.0, max_dev_nm=300.0)
+        report.route_map(g, [("route", g.lat[:, g.side], g.lon[:, g.side], {})], str(path), title="t", wind=wind(g))
+    finally:
+        report._gridlines = once
+
+
+def _no_wind(g):
+    return None
+
+
+def _some_wind(g):
+    import numpy as np
+
+    lon2, lat2 = np.meshgrid(np.linspace(g.lon.min() - 5, g.lon.max() + 5, 30), np.linspace(g.lat.min() - 5,
+                                                                                               g.lat.max() + 5, 20))
+    return lat2, lon2, 40.0 + 0 * lat2, 10.0 * np.sin(np.radians(lon2))
+
+
+@pytest.mark.parametrize("route,wind", [(((51.47, -0.45), (40.64, -73.78)), _some_wind),
+                                        (((40.64, -73.78), (22.31, 113.91)), _no_wind)])     # the second: polar
+def test_gridlines_laid_out_once_give_the_same_map(tmp_path, route, wind):
+    """report._gridlines lays the labelled gridlines out once per figure (0.6 s less per map): the same PNG
+    bytes as cartopy's default, which lays them out at every draw (a Lambert map with wind and a polar one)."""
+    with Painter(workers=2, maps=(True, True)) as p:        # each in its own process: the patch stays there
+        p.submit(0, _map_laid_out_at_every_draw, tmp_path / "every.png", True, route, wind)
+        p.submit(1, _map_laid_out_at_every_draw, tmp_path / "once.png", False, route, wind)
+    assert (tmp_path / "every.png").read_bytes() == (tmp_path / "once.png").read_bytes()

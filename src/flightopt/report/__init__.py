@@ -145,6 +145,22 @@ def _lon_windows(lon0: float, lon1: float) -> list[tuple[float, float]]:
     return [(x0, min(x1, 180.0))] + ([(-180.0, x1 - 360.0)] if x1 > 180.0 else [])
 
 
+def _gridlines(ax) -> None:
+    """Labelled gridlines laid out once per figure (cartopy's ``auto_update=False``): by default cartopy lays
+    them out again at every draw -- six times for one saved map (the tight bounding box, the title's place,
+    the draws), 0.6 s of a 1.1 s map; the PNG is the same bytes (tests/test_parallel_plots.py). cartopy 0.23
+    deprecated the flag (its maintainers keep it until their issue #2394 is settled); where a later cartopy
+    refuses it, the default layout is used."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="The auto_update parameter", category=DeprecationWarning)
+        try:
+            ax.gridlines(draw_labels=True, linewidth=0.3, alpha=0.5, auto_update=False)
+        except TypeError:
+            ax.gridlines(draw_labels=True, linewidth=0.3, alpha=0.5)
+
+
 POLAR_LAT = 70.0         # a grid reaching this latitude [deg] is drawn on a polar stereographic map
 
 
@@ -231,7 +247,7 @@ def _route_figure(grid, routes, wind, title: str, areas):
                 va="center", wrap=True)
     for label, la, lo, style in routes:
         ax.plot(lo, la, transform=line, label=label, **({"color": "tab:red", "lw": 2.0} | (style or {})))
-    ax.gridlines(draw_labels=True, linewidth=0.3, alpha=0.5)
+    _gridlines(ax)
     ax.legend(loc="lower left", fontsize=8)
     if title:
         ax.set_title(title)
