@@ -30,13 +30,31 @@ def cruise_wind(ctx: SimContext, alt_ft: float) -> tuple[np.ndarray, np.ndarray,
     return lat2, lon2, u, v
 
 
+class _painted:
+    """``painter`` as it is (its owner closes it), or a new Painter closed on leaving."""
+
+    def __init__(self, painter):
+        from flightopt.report.parallel import Painter
+
+        self.own = painter is None
+        self.pt = Painter() if self.own else painter
+
+    def __enter__(self):
+        return self.pt
+
+    def __exit__(self, *exc) -> None:
+        if self.own:
+            self.pt.__exit__(*exc)
+
+
 def write_optimum(out_dir: str, ctx: SimContext, result: object, summary: dict, history: list,
                   baseline_plan: object = None, painter=None) -> dict:
     """Simulate the optimum with its trajectory and write every output file.
     ``painter``: a report.parallel.Painter made before the search (its
-    workers then have their imports done); None: one made here."""
+    workers then have their imports done; the caller closes it, and the
+    images are written when it does); None: one made here and closed before
+    returning."""
     from flightopt.report import convergence_plot, profile_plot, route_map
-    from flightopt.report.parallel import Painter
     from flightopt.report.rta_page import plan_page
 
     os.makedirs(out_dir, exist_ok=True)
@@ -52,7 +70,7 @@ def write_optimum(out_dir: str, ctx: SimContext, result: object, summary: dict, 
     alts = plan.vertical.cruise_alt_ft
     main_alt = max(set(alts), key=alts.count)
     wind = cruise_wind(ctx, main_alt)
-    with painter or Painter() as pt:
+    with _painted(painter) as pt:
         # the plots first, so the workers draw while the files below are written
         pt.submit(0, route_map, g, [("optimum", la, lo, {"color": "tab:red", "lw": 2.2})],
                   os.path.join(out_dir, "map.png"), wind=wind, areas=AS.map_areas(ctx.airspace),

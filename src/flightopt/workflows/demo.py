@@ -40,27 +40,39 @@ def demo(out_dir: str = "demo-out", *, progress: ProgressFactory = no_progress,
     sc = load_scenario("demo")
     say(f"flightopt demo: {sc.description}", True)
     t = time.perf_counter()
-    opt = optimize(sc, OptimizeSettings(ci=30.0, seed=1, population=30, generations=500, policy="ncfp"),
-                   out_dir=os.path.join(out_dir, "optimize"), progress=progress).summary
-    wall["optimisation"] = time.perf_counter() - t
-    say(f"CI 30 optimum: {opt['total_cost_kg']:,.0f} kg total cost, "
-        f"{opt['improvement_pct']:.2f} % below the great circle", False)
-    say("31 RTA windows of 20 s around the optimum's arrival", True)
-    t = time.perf_counter()
-    with Painter(workers=2, maps=(False, True)) as painter:     # the RTA plots, then the demo's map
+    # one pair of plotting workers for the whole demo: they import while the optimiser searches, draw its
+    # plots, then the RTA's and the demo's map (worker 0 holds cartopy and the grid's coastlines by then)
+    with Painter(workers=2, maps=(True, False)) as painter:
+        opt = optimize(sc, OptimizeSettings(ci=30.0, seed=1, population=30, generations=500, policy="ncfp"),
+                       out_dir=os.path.join(out_dir, "optimize"), progress=progress, painter=painter).summary
+        wall["optimisation"] = time.perf_counter() - t
+        say(f"CI 30 optimum: {opt['total_cost_kg']:,.0f} kg total cost, "
+            f"{opt['improvement_pct']:.2f} % below the great circle", False)
+        say("31 RTA windows of 20 s around the optimum's arrival", True)
+        t = time.perf_counter()
         return _after_optimum(sc, opt, out_dir, progress, painter, wall, t, t_all)
+
+
+class _Shifted:
+    """A painter whose worker 0 is ``painter``'s worker 1: the RTA's plots go to the worker without the
+    maps, the one drawing the demo's map being worker 0."""
+
+    def __init__(self, painter):
+        self._p = painter
+
+    def submit(self, worker: int, fn, *args, **kwargs) -> None:
+        self._p.submit(worker + 1, fn, *args, **kwargs)
 
 
 def _after_optimum(sc, opt, out_dir, progress, painter, wall, t, t_all) -> DemoResult:
     from flightopt.optimize import dp
     from flightopt.optimize.outputs import cruise_wind
     from flightopt.plan import FlightPlan
-    from flightopt.report import prepare_route_map, route_map
+    from flightopt.report import route_map
     from flightopt.report.html import demo_report
 
-    painter.prepare(1, prepare_route_map, sc.grid_model())
     rr = rta_options(sc, RTARunSettings(variant=1, seed=1, population=62, ft0=float(opt["time_s"])),
-                     out_dir=os.path.join(out_dir, "rta"), progress=progress, painter=painter)
+                     out_dir=os.path.join(out_dir, "rta"), progress=progress, painter=_Shifted(painter))
     rta_s, rows, res, ctx = rr.summary, rr.rows, rr.result, rr.ctx
     wall["RTA optimisation"] = time.perf_counter() - t
     t = time.perf_counter()
@@ -83,7 +95,7 @@ def _after_optimum(sc, opt, out_dir, progress, painter, wall, t, t_all) -> DemoR
     alts = plan.vertical.cruise_alt_ft
     main_alt = max(set(alts), key=alts.count)
     map_png = os.path.join(out_dir, "map.png")
-    painter.submit(1, route_map, g, routes, map_png, wind=cruise_wind(ctx, main_alt),
+    painter.submit(0, route_map, g, routes, map_png, wind=cruise_wind(ctx, main_alt),
                    title=f"demo: CI-30 optimum and the {rta_s['filled']} RTA-window plans, "
                          f"wind at FL{main_alt // 100}")
     painter.close()                 # the report below embeds the images

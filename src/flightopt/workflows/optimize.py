@@ -75,35 +75,42 @@ class OptimizeResult:
 
 
 def optimize(scenario: Scenario, settings: OptimizeSettings = OptimizeSettings(), *, out_dir: str | None = None,
-             progress: ProgressFactory = no_progress, weather: WeatherGrid | None = None) -> OptimizeResult:
+             progress: ProgressFactory = no_progress, weather: WeatherGrid | None = None,
+             painter=None) -> OptimizeResult:
     """Minimum total cost = fuel [kg] + CI [kg/min] x time [min] for
     ``scenario`` (a validated Scenario) with the GA; compares with the best
     great-circle plan at one level and Mach. With ``out_dir`` the files are
     written there (and checkpoints, if asked); the returned summary then also
     holds the route and the TOC/EOC/TOD points. ``weather``: an already
-    loaded forecast (a WeatherGrid) instead of the scenario's files."""
+    loaded forecast (a WeatherGrid) instead of the scenario's files.
+    ``painter``: a report.parallel.Painter (worker 0 with maps) whose workers
+    draw the plots and which the caller closes (the images exist once it
+    has); None: one made here, its workers importing while the search runs."""
     from flightopt import simulate as sim
 
     sc = scenario
     s = settings
-    painter = None
-    if out_dir is not None:             # plotting workers import matplotlib/cartopy while the search runs
+    own = painter is None and out_dir is not None
+    if own:                             # plotting workers import matplotlib/cartopy while the search runs
         from flightopt.report.parallel import Painter
 
         painter = Painter()
     try:
         ctx = sim.context(sc, policy=s.policy, weather=weather)
         deadline = None if s.max_wall_s is None else time.perf_counter() + s.max_wall_s
-        if painter is not None:
+        if painter is not None and out_dir is not None:
             from flightopt.report import prepare_route_map
             from flightopt.simulate import constraints as AS
 
             painter.prepare(0, prepare_route_map, ctx.grid, AS.map_areas(ctx.airspace))    # map.png's worker
-        return _optimize(sc, s, ctx, deadline, out_dir, progress, painter)
+        out = _optimize(sc, s, ctx, deadline, out_dir, progress, painter if out_dir is not None else None)
     except BaseException:
-        if painter is not None:
+        if own:
             painter.abandon()
         raise
+    if own:
+        painter.close()
+    return out
 
 
 def _search(ctx, ci: float, s: OptimizeSettings, deadline, progress, out_dir, label: str = "ga"):
