@@ -11,7 +11,8 @@ descent through the box's search is too dear (each is flown at every
 finish), and the box is a neighbourhood. This check does not cover the box
 x the other values, but each gene's whole range: when it finds nothing
 cheaper, no single gene changed alone -- however far -- improves the plan.
-About 63,000 plans on demo, a few seconds.
+About 63,000 plans on demo, each flown from the section its gene opens
+(``simulate.simulate_from``): 1-3 s.
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ def _sweep(ctx, ci: float, lat: np.ndarray, vert: np.ndarray, genes: tuple, valu
     its values and whether it is cheaper than ``cost``."""
     rows = np.repeat(vert[None, :], len(values), axis=0)
     rows[:, list(genes)] = np.asarray(values, dtype=np.int64).reshape(len(values), len(genes))
-    r = simulate.simulate_many(np.repeat(lat[None, :], rows.shape[0], axis=0), rows, ctx, ci=ci)
+    r = simulate.simulate_from(lat, vert, rows, ctx, ci=ci)       # each flown from the gene's section on: the same bits
     c = np.where(r["valid"], r["total_cost_kg"], np.inf)
     k = int(np.argmin(c))
     return {"plans": int(rows.shape[0]), "valid": int(r["valid"].sum()), "best_kg": round(float(c[k]), 3),
