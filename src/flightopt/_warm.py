@@ -58,6 +58,7 @@ def main(jobs: int = 1) -> float:
         plans = op.random_plans(np.random.default_rng(1), ctx, 4)
         lat, vert = encode(plans)
         simulate.simulate_many(lat, vert, ctx)
+        simulate.simulate_from(lat[0], vert[0], vert, ctx.with_policy("ncfp"))     # the local search's batches
         p = op.orthodrome_plan(ctx.grid, ctx.scenario.vertical, 35000, 0.84)
         ft = simulate.simulate(p, ctx, trajectory=True).time_s
         if helper is not None:

@@ -24,11 +24,9 @@ from flightopt.errors import SimulationError
 from flightopt.plan import V_CLIMB_CAS, V_CLIMB_MACH, FlightPlan, encode, v_alt, v_mach, v_sections
 from flightopt.simulate import constraints as AS
 from flightopt.simulate import cfp as CF
-from flightopt.simulate import engine as E
 from flightopt.simulate import layout as L
 from flightopt.simulate.context import DEFAULTS, POLICIES, SimContext, context  # noqa: F401  (the package's API)
 from flightopt.simulate.layout import reason_text
-from flightopt.simulate.steps import as_int
 from flightopt.units import FT, KT, NM, utc_iso
 
 MAX_ROWS = 4000
@@ -160,7 +158,7 @@ def simulate(plan: FlightPlan, ctx: SimContext, *, policy: str | None = None, tr
     def run(la, ve, o):
         buf, dbuf = _buffers(trajectory)
         _batch(ctx.aircraft.backend_id, ctx.aircraft.params, ctx.w4, ctx.adm_args, ctx.grid_args, la, ve, cf,
-               ctx.ic, ctx.cn, o, buf, dbuf, trajectory)
+               ctx.ic, ctx.cn, o, buf, dbuf, trajectory, _whole(la.shape[0]), NO_STATES, NO_STATES)
         bufs.append(buf)
 
     sp = ctx.airspace
@@ -205,7 +203,7 @@ def _record(ctx, lat_row, vert_row, cf):
     ncf[L.POLICY] = 0.0
     _batch(ctx.aircraft.backend_id, ctx.aircraft.params, ctx.w4, ctx.adm_args, ctx.grid_args,
            np.ascontiguousarray(lat_row[None, :], dtype=np.int64), np.array(vert_row[None, :], dtype=np.int64), ncf,
-           ctx.ic, ctx.cn, out, buf, dbuf, True)
+           ctx.ic, ctx.cn, out, buf, dbuf, True, _whole(1), NO_STATES, NO_STATES)
     return out[0], buf[:int(out[0, L.R_NREC])]
 
 
@@ -216,15 +214,25 @@ def _with_ci(cf, ci):
 
 
 @njit(cache=True, error_model='numpy', fastmath=L.FAST, parallel=True)
-def _batch(b, P, w4, adm, grid, lat, vert, cf, ic, cn, out, buf, dbuf, record):
+def _batch(b, P, w4, adm, grid, lat, vert, cf, ic, cn, out, buf, dbuf, record, sec0, st, keep):
     """The one compiled entry point: simulate every plan, in parallel over
-    plans (``record``: the trajectory of a single plan into buf/dbuf)."""
+    plans (``record``: the trajectory of a single plan into buf/dbuf), plan k
+    from its section ``sec0[k]`` on the states ``st`` (-1: the whole plan;
+    ``keep``: where a single plan writes its states; cfp.fly)."""
     for k in prange(lat.shape[0]):
         res = np.zeros(L.N_RESULT)
         tries = np.zeros(ic[L.IC_NCHANGE] + 2, dtype=np.int64)      # the CFP's scratch
-        CF.fly(b, P, w4, adm, grid, lat[k], vert[k], cf, ic, cn, res, buf, dbuf, record, tries)
+        CF.fly(b, P, w4, adm, grid, lat[k], vert[k], cf, ic, cn, res, buf, dbuf, record, tries, sec0[k], st, keep)
         out[k, :] = res
     return out
+
+
+NO_STATES = np.empty((0, 4))
+
+
+def _whole(n: int) -> np.ndarray:
+    """``sec0`` for ``n`` plans flown from the start."""
+    return np.full(n, -1, dtype=np.int64)
 
 
 def simulate_many(lat: np.ndarray, vert: np.ndarray, ctx: SimContext, *, ci: float | None = None) -> dict:
@@ -240,7 +248,7 @@ def simulate_many(lat: np.ndarray, vert: np.ndarray, ctx: SimContext, *, ci: flo
 
     def run(la, ve, o):
         _batch(ctx.aircraft.backend_id, ctx.aircraft.params, ctx.w4, ctx.adm_args, ctx.grid_args, la, ve, cf,
-               ctx.ic, ctx.cn, o, scratch, scratch, False)
+               ctx.ic, ctx.cn, o, scratch, scratch, False, _whole(la.shape[0]), NO_STATES, NO_STATES)
 
     if ctx.airspace is None:
         run(lat, vert, out)
@@ -291,35 +299,16 @@ def simulate_from(lat_row: np.ndarray, base: np.ndarray, vert: np.ndarray, ctx: 
     cf = ctx.cf if ci is None else _with_ci(ctx.cf, ci)
     base = np.ascontiguousarray(base, dtype=np.int64)
     st = np.full((v_sections(base.size) + 2, 4), np.nan)
+    scratch = np.zeros((1, L.N_COLS))
     args = (ctx.aircraft.backend_id, ctx.aircraft.params, ctx.w4, ctx.adm_args, ctx.grid_args)
-    _states(*args, lat_row, base, cf, ctx.ic, ctx.cn, st)
+    _batch(*args, lat_row[None, :], base[None, :], cf, ctx.ic, ctx.cn, np.zeros((1, L.N_RESULT)), scratch, scratch,
+           False, _whole(1), NO_STATES, st)
     sec0 = first_sections(base, vert)
     sec0[np.isnan(st[1 + np.maximum(sec0, 0), 0]) | (sec0 < 0)] = -1       # base failed before there: from the start
     out = np.zeros((n, L.N_RESULT))
-    _batch_from(*args, lat_row, vert, cf, ctx.ic, ctx.cn, out, sec0, st)
+    _batch(*args, np.repeat(lat_row[None, :], n, axis=0), vert, cf, ctx.ic, ctx.cn, out, scratch, scratch, False, sec0,
+           st, NO_STATES)
     return _fields(out, vert, np.zeros(n), np.full(n, -1))
-
-
-@njit(cache=True, error_model='numpy', fastmath=L.FAST)
-def _states(b, P, w4, adm, grid, lat_row, vert_row, cf, ic, cn, keep):
-    """Fly one plan as given (no CFP), its states into ``keep`` (engine.run_from)."""
-    res = np.zeros(L.N_RESULT)
-    scratch = np.zeros((1, L.N_COLS))
-    E.run_from(b, P, w4, adm, grid, lat_row, vert_row, cf, ic, cn, res, scratch, scratch, False, as_int(cf, -1), np.empty((0, 4)),
-               keep)
-
-
-@njit(cache=True, error_model='numpy', fastmath=L.FAST, parallel=True)
-def _batch_from(b, P, w4, adm, grid, lat_row, vert, cf, ic, cn, out, sec0, st):
-    """Every plan of the route ``lat_row`` as given (no CFP, no recording),
-    from its section ``sec0[k]`` on ``st``'s states, in parallel over plans."""
-    scratch = np.zeros((1, L.N_COLS))
-    for k in prange(vert.shape[0]):
-        res = np.zeros(L.N_RESULT)
-        E.run_from(b, P, w4, adm, grid, lat_row, vert[k], cf, ic, cn, res, scratch, scratch, False, sec0[k], st,
-                   np.empty((0, 4)))
-        out[k, :] = res
-    return out
 
 
 def simulate_reference(lat: np.ndarray, vert: np.ndarray, ctx: SimContext) -> np.ndarray:

@@ -1,7 +1,7 @@
 """The corrected flight plan policy (CFP, METHOD.md section 5), compiled with
 numba.
 
-The plan is flown as given (:func:`flightopt.simulate.engine.run`). When it
+The plan is flown as given (:func:`flightopt.simulate.engine.run_from`). When it
 leaves the envelope, the offending altitude or speed is replaced by the
 nearest valid one and the corrected plan is flown again from the start,
 until it is valid, its failure is not an envelope violation (fuel, forecast
@@ -43,6 +43,8 @@ altitude and Mach per section, so a correction applies to the whole section
 from __future__ import annotations
 
 import math
+
+import numpy as np
 
 from numba import njit
 
@@ -248,13 +250,22 @@ def _correct_plan(b, P, w4, cf, ic, grid, offsets, vert, res, tries):
 
 
 @njit(cache=True, error_model='numpy', fastmath=FAST, inline='always')
-def fly(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record, tries):
+def fly(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record, tries, sec0, st, keep):
     """Simulate one plan under the context's policy: as given (NCFP), or with
     the CFP's corrections written into ``vert`` (then ``res`` is the flight of
-    the corrected plan). ``tries``: int64 scratch of at least K + 1 zeros."""
+    the corrected plan). ``tries``: int64 scratch of at least K + 1 zeros.
+    ``sec0``, ``st``, ``keep``: the first flight from section ``sec0`` on the
+    states ``st`` of an earlier flight, and this flight's states into
+    ``keep`` (:func:`flightopt.simulate.engine.run_from`; -1 and empty
+    arrays: the whole plan); a corrected plan is flown again from the start."""
+    none = np.empty((0, 4))
+    first = sec0
+    kept = keep
     for it in range(MAX_CORRECTIONS + 1):
-        E.run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record)
+        E.run_from(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record, first, st, kept)
         if cf[POLICY] < 0.5 or res[R_VALID] > 0.5 or it == MAX_CORRECTIONS:
             return
         if not _correct_plan(b, P, w4, cf, ic, grid, offsets, vert, res, tries):
             return
+        first = -1 + 0 * first
+        kept = none

@@ -1,6 +1,6 @@
 """The accelerated flight simulation (METHOD.md section 5), as one kernel.
 
-``run(...)`` flies one plan through the routing grid: climb forward from
+``run_from(...)`` flies one plan through the routing grid: climb forward from
 WPT_init to the top of climb (TOC), cruise forward to the end of cruise (EOC),
 then the top-of-descent (TOD) loop: estimate mass and time at WPT_final,
 integrate the descent *backwards* from WPT_final to the cruise altitude (which
@@ -119,20 +119,14 @@ def fail(res, code, stage, sec, s, m, t, h):
     res[R_FAIL_H] = h
 
 
-@njit(cache=True, error_model='numpy', fastmath=FAST, inline='always')
-def run(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record):
-    """Simulate one plan as given (the CFP, :mod:`flightopt.simulate.cfp`,
-    corrects ``vert`` and calls this again). Writes the result vector ``res``
-    (an invalid plan: its first violation, :func:`fail`) and, if ``record``,
-    trajectory rows into ``buf`` (``dbuf`` is scratch for the descent)."""
-    none = np.empty((0, 4))
-    run_from(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record, as_int(cf, -1), none, none)
-
-
 @njit(cache=True, error_model='numpy', fastmath=FAST)
 def run_from(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record, sec0, st, keep):
-    """:func:`run` from the start of cruise section ``sec0`` (``K``: from the
-    finish; < 0: the whole plan). ``st`` (K + 2 rows, written by ``keep`` of
+    """Simulate one plan as given (the CFP, :mod:`flightopt.simulate.cfp`,
+    corrects ``vert`` and calls this again), from the start (``sec0`` < 0) or
+    from the start of cruise section ``sec0`` (``K``: from the finish).
+    Writes the result vector ``res`` (an invalid plan: its first violation,
+    :func:`fail`) and, if ``record``, trajectory rows into ``buf`` (``dbuf``
+    is scratch for the descent). ``st`` (K + 2 rows, written by ``keep`` of
     an earlier flight of the same route) holds that flight's TOC (row 0:
     distance, time, altitude, mass) and its (mass, time, distance) at the
     start of each section and of the finish (rows 1 + k): a plan whose genes

@@ -83,7 +83,7 @@ def _main(inp: str, out: str) -> None:
     t = time.perf_counter()
     for k in range(lat.shape[0]):
         CF.fly(b, P, w4, adm, grid, lat[k], vert[k].copy(), cf, ic, cn, res, buf, buf, False,
-               np.zeros(ic[L.IC_NCHANGE] + 2, dtype=np.int64))
+               np.zeros(ic[L.IC_NCHANGE] + 2, dtype=np.int64), -1, np.empty((0, 4)), np.empty((0, 4)))
         raw[k] = res
     np.savez(out, raw=raw, s_per_plan=(time.perf_counter() - t) / max(lat.shape[0], 1))
 
