@@ -119,7 +119,7 @@ def fail(res, code, stage, sec, s, m, t, h):
     res[R_FAIL_H] = h
 
 
-@njit(cache=True, error_model='numpy', fastmath=FAST)
+@njit(cache=True, error_model='numpy', fastmath=FAST, inline='always')
 def run_from(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record, sec0, st, keep):
     """Simulate one plan as given (the CFP, :mod:`flightopt.simulate.cfp`,
     corrects ``vert`` and calls this again), from the start (``sec0`` < 0) or
