@@ -132,20 +132,16 @@ def initial_population(rng: np.random.Generator, ctx: SimContext, env: op.Envelo
 ROULETTE_POWER = 4.0
 
 
-def _roulette(rng, cost, k, penalty):
-    """Indices drawn with probability proportional to a fitness favouring LOW
+def _wheel(cost, penalty):
+    """The roulette wheel of one population (its cumulative shares,
+    :func:`operators.wheel`; the population's size when no member is valid:
+    then uniform draws), spun by :func:`_draw`. Indices are drawn with
+    probability proportional to a fitness favouring LOW
     cost: ((worst valid cost - cost) + 1 % of the valid range) ** ROULETTE_POWER;
     penalised (invalid) members get a tiny fitness, so that one invalid plan's
     huge cost does not flatten the wheel. The power 4 sharpens the selection:
     with the plain linear fitness the population's costs differ by well under
     1 % and the wheel is almost uniform (measured: best costs 0.1-0.3 % higher)."""
-    return _draw(rng, _wheel(cost, penalty), k)
-
-
-def _wheel(cost, penalty):
-    """The wheel of :func:`_roulette` for one population: its cumulative
-    shares (:func:`operators.wheel`), or the population's size when no member
-    is valid (then uniform draws)."""
     c = np.asarray(cost, dtype=float)
     ok = c < penalty
     if not ok.any():

@@ -7,6 +7,7 @@ from __future__ import annotations
 import csv
 import json
 import os
+from contextlib import nullcontext
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -30,23 +31,6 @@ def cruise_wind(ctx: SimContext, alt_ft: float) -> tuple[np.ndarray, np.ndarray,
     return lat2, lon2, u, v
 
 
-class _painted:
-    """``painter`` as it is (its owner closes it), or a new Painter closed on leaving."""
-
-    def __init__(self, painter):
-        from flightopt.report.parallel import Painter
-
-        self.own = painter is None
-        self.pt = Painter() if self.own else painter
-
-    def __enter__(self):
-        return self.pt
-
-    def __exit__(self, *exc) -> None:
-        if self.own:
-            self.pt.__exit__(*exc)
-
-
 def write_optimum(out_dir: str, ctx: SimContext, result: object, summary: dict, history: list,
                   baseline_plan: object = None, painter=None) -> dict:
     """Simulate the optimum with its trajectory and write every output file.
@@ -55,6 +39,7 @@ def write_optimum(out_dir: str, ctx: SimContext, result: object, summary: dict, 
     images are written when it does); None: one made here and closed before
     returning."""
     from flightopt.report import convergence_plot, profile_plot, route_map
+    from flightopt.report.parallel import Painter
     from flightopt.report.rta_page import plan_page
 
     os.makedirs(out_dir, exist_ok=True)
@@ -70,7 +55,7 @@ def write_optimum(out_dir: str, ctx: SimContext, result: object, summary: dict, 
     alts = plan.vertical.cruise_alt_ft
     main_alt = max(set(alts), key=alts.count)
     wind = cruise_wind(ctx, main_alt)
-    with _painted(painter) as pt:
+    with nullcontext(painter) if painter is not None else Painter() as pt:     # a caller's painter: it closes it
         # the plots first, so the workers draw while the files below are written
         pt.submit(0, route_map, g, [("optimum", la, lo, {"color": "tab:red", "lw": 2.2})],
                   os.path.join(out_dir, "map.png"), wind=wind, areas=AS.map_areas(ctx.airspace),

@@ -304,7 +304,7 @@ def simulate_from(lat_row: np.ndarray, base: np.ndarray, vert: np.ndarray, ctx: 
     _batch(*args, lat_row[None, :], base[None, :], cf, ctx.ic, ctx.cn, np.zeros((1, L.N_RESULT)), scratch, scratch,
            False, _whole(1), NO_STATES, st)
     sec0 = first_sections(base, vert)
-    sec0[np.isnan(st[1 + np.maximum(sec0, 0), 0]) | (sec0 < 0)] = -1       # base failed before there: from the start
+    sec0[np.isnan(st[1 + np.maximum(sec0, 0), 0])] = -1      # the base failed before there: from the start
     out = np.zeros((n, L.N_RESULT))
     _batch(*args, np.repeat(lat_row[None, :], n, axis=0), vert, cf, ctx.ic, ctx.cn, out, scratch, scratch, False, sec0,
            st, NO_STATES)

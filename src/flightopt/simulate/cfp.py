@@ -267,5 +267,5 @@ def fly(b, P, w4, adm, grid, offsets, vert, cf, ic, cn, res, buf, dbuf, record, 
             return
         if not _correct_plan(b, P, w4, cf, ic, grid, offsets, vert, res, tries):
             return
-        first = -1 + 0 * first
+        first = -1 + 0 * first          # the corrected plan from the start (a typed int, not a literal)
         kept = none
