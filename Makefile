@@ -10,16 +10,27 @@ STRUCTURE ?= $(firstword $(wildcard ../shared/tools/structure.py tools/structure
 .PHONY: demo test test-fast check venv docs fuzz clean clean-cache
 FUZZ_RUNS ?= 100000
 
+# The packages are installed by uv (from PyPI, into the venv) when it can be had: the same versions pip picks
+# (compared on this project's machine), in 6-17 s instead of pip's 42-52 s of a fresh `make demo`, their bytecode
+# compiled in parallel. Without uv (or when it fails) pip installs them, as before.
+INSTALL = if [ -x $(BIN)/uv ] && $(BIN)/uv pip install --quiet --compile-bytecode --python $(BIN)/python $(1); \
+	then :; else $(BIN)/python -m pip install --quiet $(1); fi
+# flightopt's own modules compiled to bytecode once (an editable install leaves them to each command, which with
+# PYTHONDONTWRITEBYTECODE set compiles every module it imports on every run: 0.1-0.2 s of a command's start)
+COMMA := ,
+BYTECODE = $(BIN)/python -m compileall -q -j 2 src > /dev/null
+
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet uv || echo "uv could not be installed: pip installs the packages"
 
 $(STAMP): $(BIN)/python pyproject.toml
-	$(BIN)/python -m pip install --quiet -e .
+	$(call INSTALL,-e .)
 	touch $@
 
 $(TSTAMP): $(STAMP)
-	$(BIN)/python -m pip install --quiet -e '.[test,bada]'
+	$(call INSTALL,-e '.[test$(COMMA)bada]')
 	touch $@
 
 venv: $(STAMP)
@@ -27,6 +38,7 @@ venv: $(STAMP)
 # the kernels first, on both cores (python -m flightopt._warm --jobs 2: the DP's label search compiled by a
 # second process; about 20 % less wall time on a fresh clone, 2 s when they are cached), then the demo
 demo: $(STAMP)
+	$(BYTECODE)
 	$(BIN)/python -m flightopt._warm --jobs 2
 	$(BIN)/flightopt demo
 
@@ -40,6 +52,7 @@ check: $(TSTAMP)
 # The two pytest workers own a core each: their kernels (and the commands they start) run on one thread, or
 # parallel kernels in both would fight over the two cores (test_simulate checks two threads give the same bytes)
 test: check
+	$(BYTECODE)
 	$(BIN)/python tests/golden_outputs.py first-run $$(mktemp -d)
 	NUMBA_NUM_THREADS=1 $(BIN)/python -m pytest -q -n 2 --dist loadfile --durations=15
 

@@ -425,3 +425,20 @@ def test_the_two_process_warm_up_runs(tmp_path):
                          timeout=600)
     assert out.returncode == 0, out.stderr
     assert out.stdout.startswith("kernels compiled or loaded in ")
+
+
+def test_the_warm_up_compiles_the_finish_the_kernels_call():
+    """The warm-up's second process compiles the simulator's finish by signature before either kernel reaches it
+    (`_warm.finish_types`). The batch kernel and the DP's label search must call it with exactly that signature,
+    or the early compilation would be wasted and a second one made: after both kernels ran here (loaded or
+    compiled), numba's cache index of `engine.finish` holds that one signature and no other."""
+    from flightopt import _warm
+    from flightopt.optimize import operators as op
+    from flightopt.simulate import engine
+
+    ctx = simulate.context(load_scenario("demo"))
+    p = op.orthodrome_plan(ctx.grid, ctx.scenario.vertical, 35000, 0.84)
+    simulate.simulate(p, ctx)
+    dp.solve(ctx, p.vertical)
+    sigs = [key[0] for key in engine.finish._cache._cache_file._load_index()]
+    assert sigs == [_warm.finish_types(ctx)]

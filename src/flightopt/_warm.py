@@ -6,11 +6,17 @@ and the airspace route repair. Run as ``python -m flightopt._warm [--jobs
 2]``; prints the seconds it took.
 
 numba compiles in one thread. With ``--jobs 2`` a second process compiles
-the DP's label search (about a quarter of the compilation: 27 of 95 s on the
-project's 2-core machine) while this one compiles the simulator and the
-operators; numba keeps one cache file per function, and this process loads
-the label search from the cache when it gets there (or compiles it itself
-if the other process has not finished: the same code either way)."""
+the DP's label search while this one compiles the simulator and the
+operators; numba keeps one cache file per function, and a process loads a
+function the other has already cached (or compiles it itself if the other
+has not finished: the same code either way). Both kernels call the
+simulator's phases (the climb, the cruise, the finish), so the second
+process compiles the finish first (:func:`finish_types`; 11-16 s, which this
+process's batch kernel reaches last), then the label search, whose climb
+and cruise this process has cached by the time it gets there, then the
+windows' time to go. Measured on the project's 2-core machine, an empty
+cache: 74-75 s before (the finish, the climb and the cruise compiled by both
+processes at once), see docs/performance.md for after."""
 
 from __future__ import annotations
 
@@ -19,23 +25,46 @@ import sys
 import time
 
 
+def finish_types(ctx) -> tuple:
+    """The numba types of :func:`flightopt.simulate.engine.finish`'s arguments
+    as the batch kernel and the DP's label search call it (the backend, its
+    parameters, the weather and ADM tuples and the flight constants of
+    ``ctx``; the path's arrays, the state, the level and speeds, the result
+    and trajectory buffers, the record count and flag), so it can be compiled
+    into the cache before either kernel reaches it (tests/test_dp.py checks
+    the batch kernel uses this signature)."""
+    import numba
+    import numpy as np
+
+    f1, c1, i1, f2 = np.zeros(2), np.zeros(2, dtype=np.complex128), np.zeros(2, dtype=np.int64), np.zeros((1, 2))
+    ac = ctx.aircraft
+    args = (ac.backend_id, ac.params, ctx.w4, ctx.adm_args, ctx.cf, f1, f1, f1, c1, c1, i1, 0.0, 0.0, 0.0, 0.0,
+            np.int64(0), 0.0, 0.0, 0.0, 0.0, f1, f2, f2, np.int64(0), False)
+    return tuple(numba.typeof(a) for a in args)
+
+
 def _dp_kernel() -> None:
-    """The DP's label search compiled on its own (without the re-simulation of its result, which is the
-    simulator's kernel: the other process's)."""
+    """The simulator's finish, then the DP's label search and the windows' time to go, compiled on their own
+    (without the re-simulation of the DP's result, which is the simulator's kernel: the other process's)."""
     import numpy as np
 
     from flightopt import simulate
     from flightopt.optimize import dp
     from flightopt.optimize import operators as op
+    from flightopt.optimize.dp_prune import time_to_go
     from flightopt.scenario import load_scenario
+    from flightopt.simulate import engine
 
     ctx = simulate.context(load_scenario("demo")).with_policy("ncfp")
+    engine.finish.compile(finish_types(ctx))
     p = op.orthodrome_plan(ctx.grid, ctx.scenario.vertical, 35000, 0.84)
     no_go = np.zeros((ctx.grid.n_seg + 1, 2 * ctx.grid.side + 1))
     cf = ctx.cf.copy()
     cf[dp.LY.CI] = 30.0
-    dp.label_search(*dp.kernel_args(ctx, p.vertical, cf), 0.0, 0, dp.FINISH_DEPTH, no_go, np.inf, 0, 0, 0, 0,
-                    dp.NO_TOGO, dp.NO_TOGO, dp.NO_TOGO, dp.NO_TOGO, np.inf)
+    lab, n_lab, fin, n_fin, _, _ = dp.label_search(*dp.kernel_args(ctx, p.vertical, cf), 0.0, 0, dp.FINISH_DEPTH,
+                                                   no_go, np.inf, 0, 0, 0, 0, dp.NO_TOGO, dp.NO_TOGO, dp.NO_TOGO,
+                                                   dp.NO_TOGO, np.inf)
+    time_to_go(lab, n_lab, fin, n_fin, ctx.grid.n_seg, ctx.grid.side)
 
 
 def main(jobs: int = 1) -> float:

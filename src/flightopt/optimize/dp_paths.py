@@ -43,14 +43,17 @@ K_PLAIN, K_START, K_EOC, K_FINAL = range(4)
 @njit(cache=True, error_model='numpy', fastmath=LY.FAST)
 def _grow(a):
     out = np.empty((a.shape[0] * 2, a.shape[1]))
-    out[:a.shape[0]] = a
+    for i in range(a.shape[0]):         # one by one: a slice assignment compiles a shape check and its message (3 s)
+        for j in range(a.shape[1]):
+            out[i, j] = a[i, j]
     return out
 
 
 @njit(cache=True, error_model='numpy', fastmath=LY.FAST)
 def _grow1(a):
     out = np.empty(a.size * 2, dtype=a.dtype)
-    out[:a.size] = a
+    for i in range(a.size):
+        out[i] = a[i]
     return out
 
 

@@ -313,7 +313,8 @@ def finish(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, h_c, leve
                                                         record, as_int(cf, 0), nocache)
         for q in range(nd - 1, -1, -1):
             if nrec < buf.shape[0]:
-                buf[nrec, :] = dbuf[q, :]
+                for c in range(buf.shape[1]):       # one by one: no shape check (and its error message) to compile
+                    buf[nrec, c] = dbuf[q, c]
                 nrec += 1
     res[R_S_TOD] = s_tod
     res[R_T_TOD] = t_tod
