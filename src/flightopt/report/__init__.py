@@ -70,18 +70,24 @@ def profile_plot(result, path: str, title: str = "") -> None:
     ax2.set_ylabel("speed (kt)")
     ax2.set_xlabel("distance from WPT_init (NM)")
     ax3 = ax2.twinx()
-    ax3.plot(d, tr["mach"], "m:", label="Mach")
+    ax3.plot(d, tr["mach"], "m:", label="Mach (right axis)")
     ax3.set_ylabel("Mach")
-    ax2.legend(loc="lower center", fontsize=8, ncol=3)
-    _finish_two_panels(fig, ax1, ax2, path, title)
+    lines = ax2.get_lines()[-3:] + ax3.get_lines()
+    ax2.legend(lines, [ln.get_label() for ln in lines], loc="lower center", fontsize=8, ncol=4)
+    _finish_two_panels(fig, ax1, ax2, path, title, right=0.925)
 
 
-def _finish_two_panels(fig, ax1, ax2, path, title):
+# the two-panel figures' margins (figure fractions), fixed: matplotlib's tight_layout would draw the figure once
+# more before the file is saved (a third of a profile plot's time, which `simulate` waits for)
+TWO_PANELS = {"left": 0.09, "bottom": 0.085, "top": 0.93, "hspace": 0.1}
+
+
+def _finish_two_panels(fig, ax1, ax2, path, title, right=0.975):
     ax1.grid(alpha=0.3)
     ax2.grid(alpha=0.3)
     if title:
         ax1.set_title(title)
-    fig.tight_layout()
+    fig.subplots_adjust(right=right, **TWO_PANELS)
     fig.savefig(path)
     fig.clf()
     _plt().close(fig)
