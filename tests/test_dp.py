@@ -427,18 +427,18 @@ def test_the_two_process_warm_up_runs(tmp_path):
     assert out.stdout.startswith("kernels compiled or loaded in ")
 
 
-def test_the_warm_up_compiles_the_finish_the_kernels_call():
-    """The warm-up's second process compiles the simulator's finish by signature before either kernel reaches it
-    (`_warm.finish_types`). The batch kernel and the DP's label search must call it with exactly that signature,
-    or the early compilation would be wasted and a second one made: after both kernels ran here (loaded or
-    compiled), numba's cache index of `engine.finish` holds that one signature and no other."""
+def test_the_warm_up_compiles_the_descent_the_kernels_call():
+    """The warm-up's second process compiles the simulator's backward descent by signature before either kernel
+    reaches it (`_warm.descent_types`). The batch kernel and the DP's label search must call it with exactly that
+    signature, or the early compilation would be wasted and a second one made: after both kernels ran here
+    (loaded or compiled), numba's cache index of `segments.descent_back` holds that one signature, no other."""
     from flightopt import _warm
     from flightopt.optimize import operators as op
-    from flightopt.simulate import engine
+    from flightopt.simulate import segments
 
     ctx = simulate.context(load_scenario("demo"))
     p = op.orthodrome_plan(ctx.grid, ctx.scenario.vertical, 35000, 0.84)
     simulate.simulate(p, ctx)
     dp.solve(ctx, p.vertical)
-    sigs = [key[0] for key in engine.finish._cache._cache_file._load_index()]
-    assert sigs == [_warm.finish_types(ctx)]
+    sigs = [key[0] for key in segments.descent_back._cache._cache_file._load_index()]
+    assert sigs == [_warm.descent_types(ctx)]

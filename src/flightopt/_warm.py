@@ -11,12 +11,12 @@ operators; numba keeps one cache file per function, and a process loads a
 function the other has already cached (or compiles it itself if the other
 has not finished: the same code either way). Both kernels call the
 simulator's phases (the climb, the cruise, the finish), so the second
-process compiles the finish first (:func:`finish_types`; 11-16 s, which this
-process's batch kernel reaches last), then the label search, whose climb
-and cruise this process has cached by the time it gets there, then the
-windows' time to go. Measured on the project's 2-core machine, an empty
-cache: 74-75 s before (the finish, the climb and the cruise compiled by both
-processes at once), see docs/performance.md for after."""
+process first compiles the backward descent (:func:`descent_types`: 8-10
+s, which this process's batch kernel reaches two thirds of the way through
+and the label search last), then the label search, whose climb, cruise and
+finish this process has cached by the time it gets there, then the windows'
+time to go (before: this process, after waiting for the other).
+docs/performance.md has the timelines."""
 
 from __future__ import annotations
 
@@ -25,26 +25,32 @@ import sys
 import time
 
 
-def finish_types(ctx) -> tuple:
-    """The numba types of :func:`flightopt.simulate.engine.finish`'s arguments
-    as the batch kernel and the DP's label search call it (the backend, its
-    parameters, the weather and ADM tuples and the flight constants of
-    ``ctx``; the path's arrays, the state, the level and speeds, the result
-    and trajectory buffers, the record count and flag), so it can be compiled
-    into the cache before either kernel reaches it (tests/test_dp.py checks
-    the batch kernel uses this signature)."""
+def _phase_types(ctx, *rest) -> tuple:
+    """The numba types of a simulator phase's arguments as the batch kernel and the DP's label search call it:
+    the backend, its parameters, the weather and ADM tuples and the flight constants of ``ctx``, the path's
+    arrays (distances, positions, track directions, node ids), then ``rest`` (example values of the phase's
+    own arguments)."""
     import numba
     import numpy as np
 
-    f1, c1, i1, f2 = np.zeros(2), np.zeros(2, dtype=np.complex128), np.zeros(2, dtype=np.int64), np.zeros((1, 2))
+    f1, c1, i1 = np.zeros(2), np.zeros(2, dtype=np.complex128), np.zeros(2, dtype=np.int64)
     ac = ctx.aircraft
-    args = (ac.backend_id, ac.params, ctx.w4, ctx.adm_args, ctx.cf, f1, f1, f1, c1, c1, i1, 0.0, 0.0, 0.0, 0.0,
-            np.int64(0), 0.0, 0.0, 0.0, 0.0, f1, f2, f2, np.int64(0), False)
+    args = (ac.backend_id, ac.params, ctx.w4, ctx.adm_args, ctx.cf, f1, f1, f1, c1, c1, i1, *rest)
     return tuple(numba.typeof(a) for a in args)
 
 
+def descent_types(ctx) -> tuple:
+    """:func:`flightopt.simulate.segments.descent_back`'s argument types (:func:`_phase_types`: the state at
+    WPT_final, the cruise altitude, the final and descent speeds, the descent rows' buffer, the record flag),
+    so that it can be compiled into the cache before either kernel reaches it (tests/test_dp.py checks the
+    kernels use this signature)."""
+    import numpy as np
+
+    return _phase_types(ctx, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, np.zeros((1, 2)), False)
+
+
 def _dp_kernel() -> None:
-    """The simulator's finish, then the DP's label search and the windows' time to go, compiled on their own
+    """The simulator's descent, then the DP's label search and the windows' time to go, compiled on their own
     (without the re-simulation of the DP's result, which is the simulator's kernel: the other process's)."""
     import numpy as np
 
@@ -53,10 +59,10 @@ def _dp_kernel() -> None:
     from flightopt.optimize import operators as op
     from flightopt.optimize.dp_prune import time_to_go
     from flightopt.scenario import load_scenario
-    from flightopt.simulate import engine
+    from flightopt.simulate import segments
 
     ctx = simulate.context(load_scenario("demo")).with_policy("ncfp")
-    engine.finish.compile(finish_types(ctx))
+    segments.descent_back.compile(descent_types(ctx))
     p = op.orthodrome_plan(ctx.grid, ctx.scenario.vertical, 35000, 0.84)
     no_go = np.zeros((ctx.grid.n_seg + 1, 2 * ctx.grid.side + 1))
     cf = ctx.cf.copy()
