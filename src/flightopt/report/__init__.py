@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from functools import lru_cache
+from typing import NamedTuple
 
 import numpy as np
 
@@ -183,38 +184,77 @@ def route_map(grid, routes, path: str, *, wind=None, title: str = "", areas=()) 
 
 
 def prepare_route_map(grid, areas=()) -> None:
-    """Draw ``grid``'s map once without a file (no wind, no routes): the
-    coastlines and borders projected into its map projection stay in this
-    process (cartopy's path cache), so a :func:`route_map` of the same grid
-    drawn later skips that work. Plot workers run it while the search runs;
-    the map drawn afterwards is the same, byte for byte."""
-    fig = _route_figure(grid, [], None, "", areas)
-    fig.canvas.draw()
-    _plt().close(fig)
+    """Project the coastlines and borders of ``grid``'s map into its map
+    projection, without drawing anything: cartopy keeps each geometry's
+    projected path in this process, so a :func:`route_map` of the same grid
+    drawn later skips that work (most of a first map's time). Plot workers
+    run it while the search runs; the map drawn afterwards is the same, byte
+    for byte. ``areas`` is accepted for the caller's convenience (airspace
+    areas are drawn from their own rings, nothing to prepare)."""
+    plt = _plt()
+    frame = _map_frame(grid)
+    fig = plt.figure(figsize=(10, 6.2), dpi=110)
+    ax = fig.add_subplot(1, 1, 1, projection=frame.proj)
+    for category, name, _, _ in MAP_LINES:
+        ax.add_feature(_simplified(category, name, frame.features_extent)).get_paths()
+    plt.close(fig)
+
+
+# the shipped Natural Earth lines drawn on route maps: (category, name, colour, line width)
+MAP_LINES = (("physical", "coastline", "0.2", 0.6), ("cultural", "admin_0_boundary_lines_land", "0.5", 0.4))
+
+
+class _MapFrame(NamedTuple):
+    """A grid's map: projection, the grid's outline (lat, lon), polar or not
+    (and which pole, the edge latitude), and the extent [deg] of the lines
+    cut for it."""
+
+    proj: object
+    out_lat: np.ndarray
+    out_lon: np.ndarray
+    polar: bool
+    north: bool
+    edge: float
+    features_extent: tuple
+
+
+def _map_frame(grid) -> _MapFrame:
+    ccrs, _ = _cartopy()
+    c = grid.side
+    lon_c = float(np.mean(grid.lon[:, c]))
+    i = np.arange(grid.n_seg + 1)
+    jmax = grid.max_offset(i)
+    out_lat = np.concatenate([grid.lat[i, c + jmax], grid.lat[i[::-1], c - jmax[::-1]], grid.lat[:1, c]])
+    out_lon = np.concatenate([grid.lon[i, c + jmax], grid.lon[i[::-1], c - jmax[::-1]], grid.lon[:1, c]])
+    polar = float(np.abs(out_lat).max()) >= POLAR_LAT
+    north = float(out_lat.max()) >= POLAR_LAT
+    edge = 0.0
+    if polar:           # a route near a pole: a polar stereographic map around it (Lambert cannot hold it)
+        proj = (ccrs.NorthPolarStereo if north else ccrs.SouthPolarStereo)(central_longitude=lon_c)
+        edge = float(out_lat.min()) - MAP_PAD if north else float(out_lat.max()) + MAP_PAD
+        extent = (-180.0, 180.0, edge - 5.0, 90.0) if north else (-180.0, 180.0, -90.0, edge + 5.0)
+    else:
+        proj = ccrs.LambertConformal(central_longitude=lon_c, central_latitude=float(np.mean(grid.lat[:, c])))
+        extent = (out_lon.min() - MAP_PAD - 5.0, out_lon.max() + MAP_PAD + 5.0, out_lat.min() - MAP_PAD - 5.0,
+                  out_lat.max() + MAP_PAD + 5.0)
+    return _MapFrame(proj, out_lat, out_lon, polar, north, edge, extent)
+
+
+MAP_PAD = 4.0           # the map's margin around the grid's outline [deg]
 
 
 def _route_figure(grid, routes, wind, title: str, areas):
     """The figure :func:`route_map` saves."""
     plt = _plt()
-    ccrs, cfeature = _cartopy()
+    ccrs, _ = _cartopy()
     c = grid.side
-    lon_c = float(np.mean(grid.lon[:, c]))
     pc = ccrs.PlateCarree()
-    i = np.arange(grid.n_seg + 1)
-    jmax = grid.max_offset(i)
-    out_lat = np.concatenate([grid.lat[i, c + jmax], grid.lat[i[::-1], c - jmax[::-1]], grid.lat[:1, c]])
-    out_lon = np.concatenate([grid.lon[i, c + jmax], grid.lon[i[::-1], c - jmax[::-1]], grid.lon[:1, c]])
-    pad = 4.0
-    polar = POLAR_LAT if float(np.abs(out_lat).max()) >= POLAR_LAT else 0.0
-    if polar:           # a route near a pole: a polar stereographic map around it (Lambert cannot hold it)
-        north = float(out_lat.max()) >= POLAR_LAT
-        proj = (ccrs.NorthPolarStereo if north else ccrs.SouthPolarStereo)(central_longitude=lon_c)
-    else:
-        proj = ccrs.LambertConformal(central_longitude=lon_c, central_latitude=float(np.mean(grid.lat[:, c])))
+    frame = _map_frame(grid)
+    proj, out_lat, out_lon, polar = frame.proj, frame.out_lat, frame.out_lon, frame.polar
+    pad = MAP_PAD
     fig = plt.figure(figsize=(10, 6.2), dpi=110)
     ax = fig.add_subplot(1, 1, 1, projection=proj)
     if polar:           # the grid's outline in map coordinates, with a margin (set_extent degenerates here)
-        edge = float(out_lat.min()) - pad if north else float(out_lat.max()) + pad
         xy = proj.transform_points(pc, out_lon, out_lat)[:, :2]
         lo_xy, hi_xy = xy.min(axis=0), xy.max(axis=0)
         m = 0.08 * (hi_xy - lo_xy).max()
@@ -233,12 +273,8 @@ def _route_figure(grid, routes, wind, title: str, areas):
         else:
             ax.quiver(lo[::step, ::step], la[::step, ::step], u[::step, ::step], v[::step, ::step], transform=pc,
                       color="0.3", width=0.0025, scale=2500)
-    extent = (out_lon.min() - pad - 5.0, out_lon.max() + pad + 5.0, out_lat.min() - pad - 5.0, out_lat.max() + pad + 5.0)
-    if polar:
-        extent = (-180.0, 180.0, edge - 5.0, 90.0) if north else (-180.0, 180.0, -90.0, edge + 5.0)
-    for category, name, color, lw in (("physical", "coastline", "0.2", 0.6),
-                                      ("cultural", "admin_0_boundary_lines_land", "0.5", 0.4)):
-        ax.add_feature(_simplified(category, name, extent), facecolor="none", edgecolor=color,
+    for category, name, color, lw in MAP_LINES:
+        ax.add_feature(_simplified(category, name, frame.features_extent), facecolor="none", edgecolor=color,
                        linewidth=lw)
     line = ccrs.Geodetic() if polar else pc     # near a pole: lines as geodesics, whatever their longitudes
     ax.plot(out_lon, out_lat, color="0.4", lw=0.8, ls="--", transform=line, label="routing grid")
