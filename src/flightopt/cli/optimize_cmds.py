@@ -123,6 +123,19 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybri
     Example: flightopt optimize --from EGLL --to KJFK --aircraft B77W --departure 2011-01-15T12:00Z
     --mass-kg 301800 --fuel-kg 100000 --ci 30 --out opt/
     """
+    from flightopt.report.parallel import Painter
+
+    with Painter() as painter:      # forked first: the plot workers import matplotlib/cartopy while this one starts
+        s, out_dir = _optimize_run(scenario_name, ci, seed, population, generations, policy, hybrid, no_polish,
+                                   certify, operators, no_closure_cost, airspace_file, via, out_dir,
+                                   checkpoint_every, resume, max_wall_s, force, _flight(locals()), painter)
+    _print_optimize(s, out_dir)
+
+
+def _optimize_run(scenario_name, ci, seed, population, generations, policy, hybrid, no_polish, certify, operators,
+                  no_closure_cost, airspace_file, via, out_dir, checkpoint_every, resume, max_wall_s, force, flight,
+                  painter):
+    """optimize_cmd's run: (summary, output folder)."""
     from flightopt.workflows.common import run_options
     from flightopt.workflows.optimize import OptimizeSettings, optimize
 
@@ -133,7 +146,7 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybri
                                        "hybrid": hybrid, "no_polish": no_polish, "certify": certify,
                                        "no_closure_cost": no_closure_cost, "operators": operators,
                                        "out_dir": out_dir,
-                                       **_flight(locals())},
+                                       **flight},
                      {"seed": 1, "population": 30, "generations": 500, "policy": "ncfp", "hybrid": False,
                       "no_polish": False, "certify": False, "no_closure_cost": False, "operators": "tuned"},
                      "optimize",
@@ -144,8 +157,12 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybri
                           operators=o.get("operators") or "tuned",
                           checkpoint_every=checkpoint_every,
                           resume=resume is not None, max_wall_s=max_wall_s)
-    s = optimize(built.scenario(o, o["ci"]), st, out_dir=o["out_dir"], progress=rich_progress()).summary
-    out_dir = o["out_dir"]
+    s = optimize(built.scenario(o, o["ci"]), st, out_dir=o["out_dir"], progress=rich_progress(),
+                 painter=painter).summary
+    return s, o["out_dir"]
+
+
+def _print_optimize(s: dict, out_dir: str) -> None:
     table = Table(title=f"{s['scenario']}: CI {s['ci']:g}, seed {s['seed']}, {s['policy']}"
                   + (", GA + DP" if s["hybrid"] else ""), show_header=True)
     for col in ("plan", "fuel kg", "time", "total cost kg"):

@@ -67,13 +67,13 @@ def simulate_cmd(scenario_name, plan_path, policy, ci, out_dir, force, airspace_
 
     Example: flightopt simulate --scenario demo --plan plan.json --out sim/
     """
-    from flightopt.plan import FlightPlan
     from flightopt.report.parallel import Painter
-    from flightopt.workflows.simulate import fly
 
-    from flightopt.workflows.common import prepare_out_dir
+    with Painter(workers=1, maps=(False,)) as painter:    # forked first: matplotlib imported while the plan is flown
+        from flightopt.plan import FlightPlan
+        from flightopt.workflows.common import prepare_out_dir
+        from flightopt.workflows.simulate import fly
 
-    with Painter(workers=1, maps=(False,)) as painter:    # matplotlib imported while the plan is flown
         sc = scenario_named(scenario_name, member, airspace_file, via)
         p = FlightPlan.load(plan_path)
         prepare_out_dir(out_dir, force)

@@ -38,7 +38,7 @@ def write_optimum(out_dir: str, ctx: SimContext, result: object, summary: dict, 
     workers then have their imports done; the caller closes it, and the
     images are written when it does); None: one made here and closed before
     returning."""
-    from flightopt.report import convergence_plot, profile_plot, route_map
+    from flightopt.report import convergence_plot, profile_data, profile_plot, route_map
     from flightopt.report.parallel import Painter
     from flightopt.report.rta_page import plan_page
 
@@ -62,7 +62,7 @@ def write_optimum(out_dir: str, ctx: SimContext, result: object, summary: dict, 
                   title=f"{ctx.scenario.name}: optimum route (CI {summary['ci']:g}), wind at FL{main_alt // 100}")
         has_track = sim.trajectory is not None and len(sim.trajectory["time_s"])
         if has_track:
-            pt.submit(1, profile_plot, sim, os.path.join(out_dir, "profile.png"),
+            pt.submit(1, profile_plot, profile_data(sim), os.path.join(out_dir, "profile.png"),
                       f"{ctx.scenario.name}: optimum at CI {summary['ci']:g}")
         pt.submit(1, convergence_plot, history, os.path.join(out_dir, "convergence.png"), "GA convergence")
         with open(os.path.join(out_dir, "summary.json"), "w") as fh:

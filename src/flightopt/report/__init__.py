@@ -51,8 +51,26 @@ def envelope_plot(ac, mass_kg: float, path: str) -> None:
     plt.close(fig)
 
 
+class ProfileData(NamedTuple):
+    """What :func:`profile_plot` reads of a simulation result: its trajectory
+    (columns of arrays) and the TOC/EOC/TOD points (dicts). Plain data, so a
+    plot worker forked before the simulator was imported unpickles it without
+    importing the simulator (and numba) first."""
+
+    trajectory: dict
+    toc: dict
+    eoc: dict
+    tod: dict
+
+
+def profile_data(result) -> ProfileData:
+    """The parts of a SimResult that :func:`profile_plot` draws."""
+    return ProfileData(dict(result.trajectory), dict(result.toc), dict(result.eoc), dict(result.tod))
+
+
 def profile_plot(result, path: str, title: str = "") -> None:
-    """Altitude and speeds along the route (distance NM), TOC/EOC/TOD marked."""
+    """Altitude and speeds along the route (distance NM), TOC/EOC/TOD marked.
+    ``result``: a SimResult or its :func:`profile_data`."""
     plt = _plt()
     tr = result.trajectory
     d = np.asarray(tr["dist_nm"])
@@ -313,6 +331,26 @@ def convergence_plot(history, path: str, title: str = "") -> None:
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
+
+
+class RTAPlotData(NamedTuple):
+    """What :func:`rta_plots` reads of an RTA result (plain arrays and the
+    windows; see :class:`ProfileData`)."""
+
+    windows: object
+    reachable: np.ndarray
+    filled: np.ndarray
+    ts_fuel: np.ndarray
+    ts_time: np.ndarray
+    last_fuel: object
+    last_time: object
+    history: list
+
+
+def rta_plot_data(result) -> RTAPlotData:
+    """The parts of an RTA result that :func:`rta_plots` draws."""
+    return RTAPlotData(result.windows, result.reachable, result.filled, result.ts_fuel, result.ts_time,
+                       result.last_fuel, result.last_time, result.history)
 
 
 def rta_plots(result, ft0: float, objective_path: str, evolution_path: str) -> None:

@@ -33,16 +33,18 @@ def demo(out_dir: str = "demo-out", *, progress: ProgressFactory = no_progress,
     """Run the demo into ``out_dir``; ``say(text, heading)`` reports each
     stage as it starts (heading=True) and the optimum (the CLI prints them)."""
     from flightopt.report.parallel import Painter
-    from flightopt.scenario import load_scenario
 
     t_all = time.perf_counter()
     wall = {}
-    sc = load_scenario("demo")
-    say(f"flightopt demo: {sc.description}", True)
-    t = time.perf_counter()
-    # one pair of plotting workers for the whole demo: they import while the optimiser searches, draw its
-    # plots, then the RTA's and the demo's map (worker 0 holds cartopy and the grid's coastlines by then)
+    # one pair of plotting workers for the whole demo, forked first: they import while this process loads the
+    # scenario and the optimiser searches, draw its plots, then the RTA's and the demo's map (worker 0 holds
+    # cartopy and the grid's coastlines by then)
     with Painter(workers=2, maps=(True, False)) as painter:
+        from flightopt.scenario import load_scenario
+
+        sc = load_scenario("demo")
+        say(f"flightopt demo: {sc.description}", True)
+        t = time.perf_counter()
         opt = optimize(sc, OptimizeSettings(ci=30.0, seed=1, population=30, generations=500, policy="ncfp"),
                        out_dir=os.path.join(out_dir, "optimize"), progress=progress, painter=painter).summary
         wall["optimisation"] = time.perf_counter() - t

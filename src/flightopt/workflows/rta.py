@@ -118,7 +118,7 @@ def _rta_options(scenario, settings, out_dir, progress, weather, painter) -> RTA
     from flightopt import checkpoint as ckpt
     from flightopt import simulate as sim
     from flightopt.optimize import ga
-    from flightopt.report import rta_plots
+    from flightopt.report import rta_plot_data, rta_plots
 
     s = settings
     t_wall = time.perf_counter()
@@ -200,7 +200,7 @@ def _rta_options(scenario, settings, out_dir, progress, weather, painter) -> RTA
         rows = ensemble.add_columns(rows, ens)
         write_csv(os.path.join(out_dir, "rta_options.csv"), rows)
         write_csv(os.path.join(out_dir, "ensemble.csv"), ens["rows"])
-    painter.submit(0, rta_plots, res, ft0, os.path.join(out_dir, "objective_space.png"),
+    painter.submit(0, rta_plots, rta_plot_data(res), ft0, os.path.join(out_dir, "objective_space.png"),
                    os.path.join(out_dir, "evolution.png"))
     from flightopt.report.rta_page import rta_page
     from flightopt.simulate.constraints import map_areas

@@ -43,7 +43,7 @@ class SimulateResult:
         """summary.json, trajectory.csv, navlog.csv (a valid plan), profile.png
         (and the corrected plan.json under CFP). ``painter``: a report.parallel.Painter to draw with (None:
         drawn here)."""
-        from flightopt.report import profile_plot
+        from flightopt.report import profile_data, profile_plot
 
         r, ctx = self.result, self.ctx
         os.makedirs(out_dir, exist_ok=True)
@@ -52,7 +52,7 @@ class SimulateResult:
             if painter is None:
                 profile_plot(r, os.path.join(out_dir, "profile.png"), title)
             else:
-                painter.submit(0, profile_plot, r, os.path.join(out_dir, "profile.png"), title)
+                painter.submit(0, profile_plot, profile_data(r), os.path.join(out_dir, "profile.png"), title)
             r.write_csv(os.path.join(out_dir, "trajectory.csv"), ctx.start_time_s)
         if r.valid and r.trajectory is not None:
             from flightopt import navlog
