@@ -81,6 +81,23 @@ def test_cli_refuses_a_bad_area_file_with_one_line(tmp_path):
     assert not (tmp_path / "o").exists()
 
 
+def test_run_json_records_the_area_file_absolute(tmp_path, monkeypatch):
+    """optimize and rta record a relative --airspace as its absolute path in run.json, so that --resume from
+    another folder finds it (their plot workers are forked before the options are read)."""
+    from click.testing import CliRunner
+
+    from flightopt.cli import cli
+
+    monkeypatch.chdir(tmp_path)
+    write(tmp_path, fc(box("far", 0, 0, 1, 1)))
+    for cmd in (["optimize"], ["rta", "--windows", "3"]):
+        out = tmp_path / cmd[0]
+        r = CliRunner().invoke(cli, [*cmd, "--scenario", "demo", "--airspace", "areas.geojson", "--generations", "2",
+                                     "--max-wall-s", "0", "--out", str(out)])
+        assert r.exit_code == 0, r.output
+        assert json.loads((out / "run.json").read_text())["airspace_file"] == str(tmp_path / "areas.geojson")
+
+
 def test_an_area_over_the_start_or_closing_the_grid_is_refused(tmp_path, jet_grib):
     sc = _scenario(tmp_path, str(jet_grib), 1)
     with pytest.raises(AirspaceError, match="contains the start"):

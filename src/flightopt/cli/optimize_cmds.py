@@ -140,6 +140,8 @@ def _optimize_run(scenario_name, ci, seed, population, generations, policy, hybr
     from flightopt.workflows.optimize import OptimizeSettings, optimize
 
     airspace_file = _areas_first(airspace_file, via)
+    if airspace_file:                   # run.json records the file's absolute path (for --resume from elsewhere)
+        flight = dict(flight, airspace_file=airspace_file)
     built = _Built(lambda o: (o, o["ci"]))
     o = run_options(out_dir, resume, {"scenario_name": scenario_name, "ci": ci, "seed": seed,
                                        "population": population, "generations": generations, "policy": policy,
@@ -270,8 +272,8 @@ def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, 
     Example: flightopt rta --scenario demo --windows 31 --window-s 20 --rta0 auto --out rta/
     """
     from flightopt.errors import ScenarioError
+    from flightopt.report.parallel import Painter
     from flightopt.workflows.common import parse_window_list, run_options, utc_arg
-    from flightopt.workflows.rta import RTARunSettings, rta_options
 
     if polish and no_polish:
         raise click.UsageError("--polish and --no-polish: choose one (--polish adds the DP's route to the local "
@@ -282,32 +284,36 @@ def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, 
         parse_window_list(window_list)
     if rta0 is not None and rta0 != "auto":
         utc_arg(rta0, "--rta0")
-    airspace_file = _areas_first(airspace_file, via)
-    built = _Built(lambda o: (dict(o, member=_first_member(o)) if o.get("ensemble") and o.get("member") is None
-                              else o,))
-    o = run_options(out_dir, resume, {"scenario_name": scenario_name, "windows": windows, "window_s": window_s,
-                                       "rta0": rta0, "window_list": window_list, "variant": variant, "seed": seed,
-                                       "population": population, "generations": generations, "hybrid": hybrid,
-                                       "polish": polish, "no_polish": no_polish, "certify": certify,
-                                       "ensemble": ensemble,
-                                       "operators": operators, "out_dir": out_dir,
-                                       **_flight(locals())},
-                     {"variant": 1, "seed": 1, "population": 62, "hybrid": False, "polish": False,
-                      "no_polish": False, "certify": False,
-                      "ensemble": False, "operators": "tuned"},
-                     "rta",
-                     force=force, check=built.check)
-    st = RTARunSettings(windows=o["windows"], window_s=o["window_s"], rta0=o["rta0"], window_list=o["window_list"],
-                        variant=o["variant"], seed=o["seed"], population=o["population"],
-                        generations=o["generations"], hybrid=o.get("hybrid", False),
-                        polish=bool(o.get("polish", False)), local_search=not o.get("no_polish", False),
-                        certify=bool(o.get("certify", False)),
-                        ensemble=bool(o.get("ensemble", False)), operators=o.get("operators") or "tuned",
-                        checkpoint_every=checkpoint_every,
-                        resume=resume is not None, max_wall_s=max_wall_s)
-    if st.ensemble and o.get("member") is None:     # plan in the first member (ECMWF's control, 0)
-        o = dict(o, member=_first_member(o))
-    rr = rta_options(built.scenario(o), st, out_dir=o["out_dir"], progress=rich_progress())
+    with Painter(workers=1, maps=(False,)) as painter:     # forked first: its worker imports matplotlib meanwhile
+        from flightopt.workflows.rta import RTARunSettings, rta_options
+
+        airspace_file = _areas_first(airspace_file, via)
+        flight = _flight(locals())
+        built = _Built(lambda o: (dict(o, member=_first_member(o)) if o.get("ensemble") and o.get("member") is None
+                                  else o,))
+        o = run_options(out_dir, resume, {"scenario_name": scenario_name, "windows": windows, "window_s": window_s,
+                                           "rta0": rta0, "window_list": window_list, "variant": variant, "seed": seed,
+                                           "population": population, "generations": generations, "hybrid": hybrid,
+                                           "polish": polish, "no_polish": no_polish, "certify": certify,
+                                           "ensemble": ensemble,
+                                           "operators": operators, "out_dir": out_dir,
+                                           **flight},
+                         {"variant": 1, "seed": 1, "population": 62, "hybrid": False, "polish": False,
+                          "no_polish": False, "certify": False,
+                          "ensemble": False, "operators": "tuned"},
+                         "rta",
+                         force=force, check=built.check)
+        st = RTARunSettings(windows=o["windows"], window_s=o["window_s"], rta0=o["rta0"], window_list=o["window_list"],
+                            variant=o["variant"], seed=o["seed"], population=o["population"],
+                            generations=o["generations"], hybrid=o.get("hybrid", False),
+                            polish=bool(o.get("polish", False)), local_search=not o.get("no_polish", False),
+                            certify=bool(o.get("certify", False)),
+                            ensemble=bool(o.get("ensemble", False)), operators=o.get("operators") or "tuned",
+                            checkpoint_every=checkpoint_every,
+                            resume=resume is not None, max_wall_s=max_wall_s)
+        if st.ensemble and o.get("member") is None:     # plan in the first member (ECMWF's control, 0)
+            o = dict(o, member=_first_member(o))
+        rr = rta_options(built.scenario(o), st, out_dir=o["out_dir"], progress=rich_progress(), painter=painter)
     summary, rows = rr.summary, rr.rows
     _print_rta(summary, rows, o["variant"], o["seed"], o["out_dir"])
 
