@@ -90,7 +90,7 @@ def test_run_json_records_the_area_file_absolute(tmp_path, monkeypatch):
 
     monkeypatch.chdir(tmp_path)
     write(tmp_path, fc(box("far", 0, 0, 1, 1)))
-    for cmd in (["optimize"], ["rta", "--windows", "3"]):
+    for cmd in (["optimize", "--no-closure-cost"], ["rta", "--windows", "1", "--rta0", "2011-01-15T18:53:00Z"]):
         out = tmp_path / cmd[0]
         r = CliRunner().invoke(cli, [*cmd, "--scenario", "demo", "--airspace", "areas.geojson", "--generations", "2",
                                      "--max-wall-s", "0", "--out", str(out)])
