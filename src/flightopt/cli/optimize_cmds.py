@@ -126,22 +126,20 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybri
     from flightopt.report.parallel import Painter
 
     with Painter() as painter:      # forked first: the plot workers import matplotlib/cartopy while this one starts
+        airspace_file = _areas_first(airspace_file, via)
         s, out_dir = _optimize_run(scenario_name, ci, seed, population, generations, policy, hybrid, no_polish,
-                                   certify, operators, no_closure_cost, airspace_file, via, out_dir,
-                                   checkpoint_every, resume, max_wall_s, force, _flight(locals()), painter)
+                                   certify, operators, no_closure_cost, out_dir, checkpoint_every, resume,
+                                   max_wall_s, force, _flight(locals()), painter)
     _print_optimize(s, out_dir)
 
 
 def _optimize_run(scenario_name, ci, seed, population, generations, policy, hybrid, no_polish, certify, operators,
-                  no_closure_cost, airspace_file, via, out_dir, checkpoint_every, resume, max_wall_s, force, flight,
-                  painter):
-    """optimize_cmd's run: (summary, output folder)."""
+                  no_closure_cost, out_dir, checkpoint_every, resume, max_wall_s, force, flight, painter):
+    """optimize_cmd's run (``flight``: the --from/--to options, the area file's absolute path): (summary, output
+    folder)."""
     from flightopt.workflows.common import run_options
     from flightopt.workflows.optimize import OptimizeSettings, optimize
 
-    airspace_file = _areas_first(airspace_file, via)
-    if airspace_file:                   # run.json records the file's absolute path (for --resume from elsewhere)
-        flight = dict(flight, airspace_file=airspace_file)
     built = _Built(lambda o: (o, o["ci"]))
     o = run_options(out_dir, resume, {"scenario_name": scenario_name, "ci": ci, "seed": seed,
                                        "population": population, "generations": generations, "policy": policy,

@@ -222,17 +222,17 @@ def prepare_route_map(grid, areas=()) -> None:
 MAP_LINES = (("physical", "coastline", "0.2", 0.6), ("cultural", "admin_0_boundary_lines_land", "0.5", 0.4))
 
 
+MAP_PAD = 4.0           # the map's margin around the grid's outline [deg]
+
+
 class _MapFrame(NamedTuple):
-    """A grid's map: projection, the grid's outline (lat, lon), polar or not
-    (and which pole, the edge latitude), and the extent [deg] of the lines
-    cut for it."""
+    """A grid's map: projection, the grid's outline (lat, lon), polar or
+    not, and the extent [deg] of the coastlines and borders cut for it."""
 
     proj: object
     out_lat: np.ndarray
     out_lon: np.ndarray
     polar: bool
-    north: bool
-    edge: float
     features_extent: tuple
 
 
@@ -245,9 +245,8 @@ def _map_frame(grid) -> _MapFrame:
     out_lat = np.concatenate([grid.lat[i, c + jmax], grid.lat[i[::-1], c - jmax[::-1]], grid.lat[:1, c]])
     out_lon = np.concatenate([grid.lon[i, c + jmax], grid.lon[i[::-1], c - jmax[::-1]], grid.lon[:1, c]])
     polar = float(np.abs(out_lat).max()) >= POLAR_LAT
-    north = float(out_lat.max()) >= POLAR_LAT
-    edge = 0.0
     if polar:           # a route near a pole: a polar stereographic map around it (Lambert cannot hold it)
+        north = float(out_lat.max()) >= POLAR_LAT
         proj = (ccrs.NorthPolarStereo if north else ccrs.SouthPolarStereo)(central_longitude=lon_c)
         edge = float(out_lat.min()) - MAP_PAD if north else float(out_lat.max()) + MAP_PAD
         extent = (-180.0, 180.0, edge - 5.0, 90.0) if north else (-180.0, 180.0, -90.0, edge + 5.0)
@@ -255,10 +254,7 @@ def _map_frame(grid) -> _MapFrame:
         proj = ccrs.LambertConformal(central_longitude=lon_c, central_latitude=float(np.mean(grid.lat[:, c])))
         extent = (out_lon.min() - MAP_PAD - 5.0, out_lon.max() + MAP_PAD + 5.0, out_lat.min() - MAP_PAD - 5.0,
                   out_lat.max() + MAP_PAD + 5.0)
-    return _MapFrame(proj, out_lat, out_lon, polar, north, edge, extent)
-
-
-MAP_PAD = 4.0           # the map's margin around the grid's outline [deg]
+    return _MapFrame(proj, out_lat, out_lon, polar, extent)
 
 
 def _route_figure(grid, routes, wind, title: str, areas):
@@ -269,7 +265,6 @@ def _route_figure(grid, routes, wind, title: str, areas):
     pc = ccrs.PlateCarree()
     frame = _map_frame(grid)
     proj, out_lat, out_lon, polar = frame.proj, frame.out_lat, frame.out_lon, frame.polar
-    pad = MAP_PAD
     fig = plt.figure(figsize=(10, 6.2), dpi=110)
     ax = fig.add_subplot(1, 1, 1, projection=proj)
     if polar:           # the grid's outline in map coordinates, with a margin (set_extent degenerates here)
@@ -279,7 +274,8 @@ def _route_figure(grid, routes, wind, title: str, areas):
         ax.set_xlim(lo_xy[0] - m, hi_xy[0] + m)
         ax.set_ylim(lo_xy[1] - m, hi_xy[1] + m)
     else:
-        ax.set_extent([out_lon.min() - pad, out_lon.max() + pad, out_lat.min() - pad, out_lat.max() + pad], crs=pc)
+        ax.set_extent([out_lon.min() - MAP_PAD, out_lon.max() + MAP_PAD, out_lat.min() - MAP_PAD,
+                       out_lat.max() + MAP_PAD], crs=pc)
     if wind is not None:
         la, lo, u, v = wind
         spd = np.hypot(u, v) / KT_4DP
