@@ -16,17 +16,19 @@ from pathlib import Path
 GOLDEN = Path(__file__).resolve().parent / "golden" / "manifest.json"
 from flightopt.killtest import strip_timing as _strip  # noqa: E402  (JSON without its wall-clock keys)
 
-# (name, CLI arguments with {out} for the output folder and {tmp} for the run's scratch folder)
+# (name, CLI arguments with {out} for the output folder and {tmp} for the run's scratch folder). The images and
+# pages are not pinned (BINARY), so only the demo draws them (the same data files either way:
+# tests/test_parallel_plots.py); the others run with --no-plots
 COMMANDS = [
     ("demo", ["demo", "--out", "{out}"]),
     ("plan_ort", ["plan", "ort", "--scenario", "demo", "--alt-ft", "35000", "--mach", "0.84",
                   "--out", "{tmp}/ort.json"]),
-    ("simulate", ["simulate", "--scenario", "demo", "--plan", "{tmp}/ort.json", "--out", "{out}"]),
-    ("dp", ["dp", "--scenario", "demo", "--plan", "{tmp}/ort.json", "--out", "{out}"]),
-    ("hybrid", ["optimize", "--scenario", "demo", "--generations", "60", "--hybrid", "--seed", "3",
+    ("simulate", ["simulate", "--scenario", "demo", "--plan", "{tmp}/ort.json", "--no-plots", "--out", "{out}"]),
+    ("dp", ["dp", "--scenario", "demo", "--plan", "{tmp}/ort.json", "--no-plots", "--out", "{out}"]),
+    ("hybrid", ["optimize", "--scenario", "demo", "--generations", "60", "--hybrid", "--seed", "3", "--no-plots",
                 "--out", "{out}"]),
     ("rta_small", ["rta", "--scenario", "demo", "--windows", "5", "--generations", "40", "--seed", "2",
-                   "--out", "{out}"]),
+                   "--no-plots", "--out", "{out}"]),
     ("reference", ["reference", "--track", "src/flightopt/data/fr24_wk24_lszh_mmun_20240406.json",
                    "--aircraft", "A343", "--scenario", "wk24", "--generations", "15", "--out", "{out}"]),
 ]

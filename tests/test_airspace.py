@@ -93,7 +93,7 @@ def test_run_json_records_the_area_file_absolute(tmp_path, monkeypatch):
     for cmd in (["optimize", "--no-closure-cost"], ["rta", "--windows", "1", "--rta0", "2011-01-15T18:53:00Z"]):
         out = tmp_path / cmd[0]
         r = CliRunner().invoke(cli, [*cmd, "--scenario", "demo", "--airspace", "areas.geojson", "--generations", "2",
-                                     "--max-wall-s", "0", "--out", str(out)])
+                                     "--max-wall-s", "0", "--no-plots", "--out", str(out)])
         assert r.exit_code == 0, r.output
         assert json.loads((out / "run.json").read_text())["airspace_file"] == str(tmp_path / "areas.geojson")
 

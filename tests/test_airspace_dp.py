@@ -133,12 +133,12 @@ def test_commands_take_banded_areas_and_report_the_bound(small, tmp_path):  # no
     areas = write(tmp_path, fc(box("band", *AREA, lower_fl=300, upper_fl=400)))
     out = tmp_path / "full"
     r = _cli("dp", "--scenario", p, "--plan", plan, "--full", "--alt-levels", 0, "--mach-steps", 1,
-             "--airspace", areas, "--out", out)
+             "--airspace", areas, "--no-plots", "--out", out)
     assert r.exit_code == 0, r.output
     c = json.loads((out / "summary.json").read_text())["certificate"]
     assert c["lower_bound_kg"] <= c["best_kg"] and c["gap_pct"] >= 0.0
     assert c["certified"] == (c["gap_pct"] == 0.0)
     r = _cli("rta", "--scenario", p, "--hybrid", "--windows", 3, "--window-s", 120, "--generations", 20, "--population", 20,
-             "--airspace", areas, "--out", tmp_path / "r")
+             "--airspace", areas, "--no-plots", "--out", tmp_path / "r")
     assert r.exit_code == 0, r.output
     assert json.loads((tmp_path / "r" / "summary.json").read_text())["filled"] >= 1

@@ -78,7 +78,8 @@ def test_bad_flight_is_a_typed_error():
 
 def test_toml_free_cli_matches_the_api(result, tmp_path):
     args = ["optimize", "--from", "EGLL", "--to", "KJFK", "--aircraft", "B77W", "--departure", "2011-01-15T12:00Z",
-            "--mass-kg", "301800", "--fuel-kg", "100000", "--ci", "30", "--generations", "30", "--out", tmp_path / "o"]
+            "--mass-kg", "301800", "--fuel-kg", "100000", "--ci", "30", "--generations", "30", "--no-plots",
+            "--out", tmp_path / "o"]
     r = CliRunner().invoke(cli, list(map(str, args)))
     assert r.exit_code == 0, r.output
     s = json.loads((tmp_path / "o" / "summary.json").read_text())

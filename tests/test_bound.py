@@ -131,7 +131,8 @@ def test_bound_command(tmp_path, jet_grib):  # noqa: F811
     assert c["proven"] and not c["exact"] and "failed later" in c["not_exact_because"][0]
     assert c["found_better"] and d["lower_bound_kg"] < c["lower_bound_kg"] <= c["best_kg"] < d["plan_total_cost_kg"]
     assert 0.0 < c["gap_pct"] < 0.2 and c["upper_bound_kg"] == round(d["plan_total_cost_kg"], 3)
-    r2 = _cli("simulate", "--scenario", sc_file, "--plan", tmp_path / "bc" / "plan.json", "--out", tmp_path / "bcs")
+    r2 = _cli("simulate", "--scenario", sc_file, "--plan", tmp_path / "bc" / "plan.json", "--no-plots",
+              "--out", tmp_path / "bcs")
     assert r2.exit_code == 0, r2.output
     assert json.loads((tmp_path / "bcs" / "summary.json").read_text())["total_cost_kg"] == pytest.approx(
         c["best_kg"], abs=1e-3)

@@ -273,7 +273,7 @@ def test_optimize_certify_end_to_end(tmp_path):
     _scenario(tmp_path, "embedded", 1, cn="4", eoc=5)
     p = tmp_path / "s-1-40-5.toml"
     r = _cli("optimize", "--scenario", p, "--population", 10, "--generations", 8, "--seed", 2, "--certify",
-             "--out", tmp_path / "o")
+             "--no-plots", "--out", tmp_path / "o")
     assert r.exit_code == 0, r.output
     s = json.loads((tmp_path / "o" / "summary.json").read_text())
     c = s["certificate"]

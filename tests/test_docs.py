@@ -33,10 +33,12 @@ def test_python_api_example_runs(tmp_path, monkeypatch):
     assert blocks
     code = "\n".join(blocks)
     # the worked example with fewer generations, in a temporary folder
-    # (and without the local search, which plan_flight's own tests cover: from 20 generations it runs for seconds)
-    code = (code.replace("generations=300", "generations=20")
+    # (and without the local searches, which plan_flight's and rta's own tests cover: from 20 generations they run
+    # for seconds)
+    code = (code.replace("windows=5, generations=300)", "windows=5, generations=20, local_search=False)")
+            .replace("generations=300", "generations=20")
             .replace("seed=1, generations=500)", "seed=1, generations=20, polish=False)")
             .replace("generations=500", "generations=20"))
-    assert "polish=False" in code
+    assert "polish=False" in code and "local_search=False" in code
     monkeypatch.chdir(tmp_path)
     exec(compile(code, "python-api.md", "exec"), {"__name__": "__doc_example__"})

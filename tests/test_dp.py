@@ -2,6 +2,7 @@
 is simulated, and the DP must return the best one (and the best per window)."""
 
 import json
+import os
 
 import numpy as np
 import pytest
@@ -321,12 +322,12 @@ def test_dp_command_bad_input_is_one_line(small, tmp_path):
 
 def test_hybrid_commands_and_gap_experiment(small, tmp_path):
     p, _, _ = small
-    r = _cli("optimize", "--scenario", p, "--generations", 30, "--hybrid", "--out", tmp_path / "o")
+    r = _cli("optimize", "--scenario", p, "--generations", 30, "--hybrid", "--no-plots", "--out", tmp_path / "o")
     assert r.exit_code == 0, r.output
     s = json.loads((tmp_path / "o" / "summary.json").read_text())
     assert s["hybrid"] is True and "GA + DP" in r.output
     r = _cli("rta", "--scenario", p, "--windows", 5, "--window-s", 30, "--rta0", "auto", "--generations", 20,
-             "--hybrid", "--out", tmp_path / "r")
+             "--hybrid", "--no-plots", "--out", tmp_path / "r")
     assert r.exit_code == 0, r.output
     assert "windows_improved" in json.loads((tmp_path / "r" / "summary.json").read_text())["hybrid"]
     r = _cli("experiment", "gap", "--scenario", p, "--runs", 2, "--generations", 20, "--out", tmp_path / "g")
@@ -362,7 +363,8 @@ def test_dp_full_certifies_route_and_profile(small, tmp_path):
     with --rta, per window bound <= best."""
     p, plan, _ = small
     out = tmp_path / "full"
-    r = _cli("dp", "--scenario", p, "--plan", plan, "--full", "--alt-levels", 1, "--mach-steps", 1, "--out", out)
+    r = _cli("dp", "--scenario", p, "--plan", plan, "--full", "--alt-levels", 1, "--mach-steps", 1, "--no-plots",
+             "--out", out)
     assert r.exit_code == 0, r.output
     s = json.loads((out / "summary.json").read_text())
     c = s["certificate"]
@@ -371,8 +373,10 @@ def test_dp_full_certifies_route_and_profile(small, tmp_path):
     assert json.loads((out / "dp.json").read_text())["lower_bound_kg"] == c["lower_bound_kg"]
     again = simulate.simulate(FlightPlan.load(out / "plan.json"), simulate.context(load_scenario(str(p))), ci=30.0)
     assert again.total_cost_kg == pytest.approx(s["total_cost_kg"], abs=1e-6)
-    lateral_only = _cli("dp", "--scenario", p, "--plan", plan, "--out", tmp_path / "lat")
+    lateral_only = _cli("dp", "--scenario", p, "--plan", plan, "--no-plots", "--out", tmp_path / "lat")
     assert lateral_only.exit_code == 0
+    for d in (out, tmp_path / "lat"):                                   # --no-plots: neither images nor page
+        assert (d / "plan.json").exists() and not [f for f in os.listdir(d) if f.endswith((".png", ".html"))]
     assert s["total_cost_kg"] <= json.loads((tmp_path / "lat" / "summary.json").read_text())["total_cost_kg"] + 1e-9
     # the climb and descent laws around the plan's too (every 1 kt and 0.001): a larger space, no worse
     r = _cli("dp", "--scenario", p, "--plan", plan, "--full", "--alt-levels", 1, "--mach-steps", 1, "--climb-steps", 1,

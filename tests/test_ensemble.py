@@ -109,12 +109,12 @@ def test_member_on_simulate_dp_and_batch(ens_scenario, tmp_path):
     times = []
     for m in (0, 3):
         r = CliRunner().invoke(cli, ["simulate", "--scenario", str(ens_scenario), "--plan", str(tmp_path / "p.json"),
-                                     "--member", str(m), "--out", str(tmp_path / f"s{m}")])
+                                     "--member", str(m), "--no-plots", "--out", str(tmp_path / f"s{m}")])
         assert r.exit_code == 0, r.output
         times.append(json.loads((tmp_path / f"s{m}" / "summary.json").read_text())["time_s"])
     assert times[1] - times[0] > 60.0                      # member 3 flies against 6 m/s more headwind
     r = CliRunner().invoke(cli, ["dp", "--scenario", str(ens_scenario), "--plan", str(tmp_path / "p.json"),
-                                 "--member", "3", "--out", str(tmp_path / "d")])
+                                 "--member", "3", "--no-plots", "--out", str(tmp_path / "d")])
     assert r.exit_code == 0, r.output
     r = CliRunner().invoke(cli, ["simulate", "--scenario", str(ens_scenario), "--plan", str(tmp_path / "p.json"),
                                  "--out", str(tmp_path / "none")])

@@ -275,7 +275,7 @@ def test_os_and_encoding_errors_are_one_line(tmp_path):
         assert r.stderr.startswith("error: "), r.stderr
     out = tmp_path / "run"
     r = run("optimize", "--scenario", "demo", "--generations", 100_000, "--checkpoint-every", 5, "--max-wall-s", 0.5,
-            "--out", out)
+            "--no-plots", "--out", out)
     ck = out / "checkpoint.npz"
     assert r.exit_code == 0 and ck.exists(), r.output       # stopped by the deadline: the checkpoint is kept
     ck.write_bytes(ck.read_bytes()[:100])                   # truncated, then resumed
@@ -298,7 +298,7 @@ def test_an_output_folder_never_mixes_two_runs(tmp_path):
         r = run(*args, "--out", out)
         assert r.exit_code == 2 and "holds files of another run" in r.stderr and "--resume" in r.stderr, r.output
         assert {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()} == before   # nothing touched
-    r = run("rta", "--scenario", "demo", "--windows", 3, "--generations", 5, "--out", out, "--force")
+    r = run("rta", "--scenario", "demo", "--windows", 3, "--generations", 5, "--no-plots", "--out", out, "--force")
     assert r.exit_code == 0, r.output
     names = {p.name for p in out.iterdir()}
     assert "rta_options.csv" in names and not names & {"plan.json", "convergence.csv", "checkpoint.npz", "map.png"}
@@ -310,7 +310,7 @@ def test_an_output_folder_never_mixes_two_runs(tmp_path):
 
 def test_simulate_dp_and_reference_never_mix_two_runs_in_one_folder(tmp_path):
     out = tmp_path / "o"
-    assert run("optimize", "--scenario", "demo", "--generations", 5, "--no-polish", "--out", out).exit_code == 0
+    assert run("optimize", "--scenario", "demo", "--generations", 5, "--no-polish", "--no-plots", "--out", out).exit_code == 0
     plan = tmp_path / "plan.json"
     plan.write_text((out / "plan.json").read_text())
     for args in (["simulate", "--scenario", "demo", "--plan", plan], ["dp", "--scenario", "demo", "--plan", plan],
@@ -320,7 +320,7 @@ def test_simulate_dp_and_reference_never_mix_two_runs_in_one_folder(tmp_path):
         r = run(*args, "--out", out)
         assert r.exit_code == 2 and "holds files of another run" in r.output, (args[0], r.output)
         assert sorted(p.name for p in out.iterdir()) == before           # nothing touched
-    r = run("simulate", "--scenario", "demo", "--plan", plan, "--out", out, "--force")
+    r = run("simulate", "--scenario", "demo", "--plan", plan, "--no-plots", "--out", out, "--force")
     assert r.exit_code == 0, r.output
     assert not (out / "convergence.csv").exists() and (out / "navlog.csv").exists()   # the old run's files gone
     (out / "mine.txt").write_text("a user's file")

@@ -52,6 +52,25 @@ def test_abandoned_workers_leave(tmp_path):
             raise RuntimeError("the search failed")
 
 
+def test_abandon_kills_an_idle_worker_and_lets_a_drawing_one_finish(tmp_path, monkeypatch):
+    """A refused command abandons its painter: a worker still importing (here: for ever) with nothing to draw is
+    killed instead of waited for; one that was sent a drawing writes it whole."""
+    import threading
+    import time
+
+    from flightopt.report import parallel
+
+    monkeypatch.setattr(parallel, "_warm", lambda maps: time.sleep(600) if maps else None)
+    p = Painter()                                   # worker 0 (maps) never gets ready
+    p.prepare(0, write_text, tmp_path / "never", "a preparation is not a drawing")
+    p.submit(1, write_text, tmp_path / "drawn", "whole")
+    t = threading.Thread(target=p.abandon, daemon=True)
+    t.start()
+    t.join(120)
+    assert not t.is_alive(), "abandon waited for a worker that had nothing to draw"
+    assert (tmp_path / "drawn").read_text() == "whole" and not (tmp_path / "never").exists()
+
+
 def test_parallel_and_serial_plots_are_the_same_bytes(tmp_path, monkeypatch):
     from flightopt.scenario import load_scenario
     from flightopt.workflows.optimize import OptimizeSettings, optimize
@@ -63,6 +82,46 @@ def test_parallel_and_serial_plots_are_the_same_bytes(tmp_path, monkeypatch):
     optimize(sc, st, out_dir=str(tmp_path / "ser"))
     for f in ("map.png", "profile.png", "convergence.png", "trajectory.csv", "plan.json"):
         assert (tmp_path / "par" / f).read_bytes() == (tmp_path / "ser" / f).read_bytes(), f
+
+
+IMAGES = {"map.png", "profile.png", "convergence.png", "report.html", "objective_space.png", "evolution.png"}
+
+
+def test_no_plots_writes_the_same_data_and_no_image_and_forks_nothing(tmp_path, monkeypatch):
+    """--no-plots (optimize, rta, simulate; dp in test_dp.py): the data files of the run with plots, byte for byte, none of
+    its images or pages, and no plotting process started."""
+    import os
+
+    from click.testing import CliRunner
+
+    from flightopt.cli import cli
+
+    def run(*args):
+        r = CliRunner().invoke(cli, list(map(str, args)))
+        assert r.exit_code == 0, r.output
+        return r
+
+    opt = ["optimize", "--scenario", "demo", "--population", 10, "--generations", 3, "--no-polish"]
+    run(*opt, "--out", tmp_path / "plots")
+    with_plots = set(os.listdir(tmp_path / "plots"))
+    assert {"map.png", "profile.png", "convergence.png", "report.html"} <= with_plots
+
+    def no_fork():
+        raise AssertionError("a plotting process was started")
+
+    monkeypatch.setattr(os, "fork", no_fork)
+    run(*opt, "--no-plots", "--out", tmp_path / "data")
+    assert set(os.listdir(tmp_path / "data")) == with_plots - IMAGES
+    for f in with_plots - IMAGES - {"summary.json", "run.json"}:          # those two hold the wall time, the folder
+        assert (tmp_path / "data" / f).read_bytes() == (tmp_path / "plots" / f).read_bytes(), f
+    plan = tmp_path / "data" / "plan.json"
+    r = run("simulate", "--scenario", "demo", "--plan", plan, "--no-plots", "--out", tmp_path / "sim")
+    assert "profile.png" not in r.output
+    assert set(os.listdir(tmp_path / "sim")) == {"summary.json", "trajectory.csv", "navlog.csv", "navlog.txt"}
+    run("rta", "--scenario", "demo", "--windows", 3, "--generations", 2, "--no-polish", "--no-plots",
+        "--out", tmp_path / "rta")
+    assert set(os.listdir(tmp_path / "rta")) == {"rta_options.csv", "plans", "summary.json", "run.json"}
+    # dp --no-plots: tests/test_dp.py (test_dp_full_certifies_route_and_profile)
 
 
 def sleep_then_write(path, seconds):

@@ -150,10 +150,10 @@ def test_optimize_cli_with_published_operators(tmp_path):
     from flightopt.cli import cli
 
     r = CliRunner().invoke(cli, ["optimize", "--scenario", "demo", "--operators", "published", "--policy", "cfp",
-                                 "--generations", "5", "--out", str(tmp_path / "o")])
+                                 "--generations", "5", "--no-plots", "--out", str(tmp_path / "o")])
     assert r.exit_code == 0, r.output
     s = json.loads((tmp_path / "o" / "summary.json").read_text())
     assert s["operators"] == "published" and s["polish"] is None         # the method as written: no local search
     r = CliRunner().invoke(cli, ["optimize", "--scenario", "demo", "--operators", "published", "--generations", "2",
-                                 "--out", str(tmp_path / "n")])
+                                 "--no-plots", "--out", str(tmp_path / "n")])
     assert r.exit_code == 0 and "no valid plan found" in r.output           # ncfp: uniform draws all invalid

@@ -25,6 +25,7 @@ COMMANDS = {
     "rta": ["rta", "--scenario", "demo", "--windows", "11", "--checkpoint-every", "10"],
 }
 TIMING_KEYS = {"wall_s", "search_wall_s", "dp_wall_s"}     # wall-clock times: they differ between runs by nature
+NOT_RECORDED = ("--no-plots",)      # options run.json does not keep: a user gives them again with --resume
 
 
 def _run(args: list[str], **kw) -> subprocess.Popen:
@@ -88,7 +89,7 @@ def kill_anywhere(command: str = "optimize", kills: int = 10, seed: int = 1, gen
             how = "finished before the kill"
         elif os.path.exists(os.path.join(cut, "run.json")):
             how = "resumed"
-            if _run([command, "--resume", cut]).wait() != 0:
+            if _run([command, "--resume", cut, *(a for a in extra if a in NOT_RECORDED)]).wait() != 0:
                 how = "resume failed"
         else:
             how = "started again"

@@ -317,3 +317,9 @@ OPERATORS_OPTION = click.option(
          "random vertical plans, roulette proportional to 1 / total cost, single-gene mutation, lateral segments "
          "within the grid, Chapter 5's vertical crossover for RTA; no local search). See "
          "docs/thesis_reproduction.md.")
+
+NO_PLOTS_OPTION = click.option(
+    "--no-plots", "no_plots", is_flag=True,
+    help="Write the data files only (JSON, CSV, GeoJSON): no PNG plots and no report.html, and no plotting "
+         "processes started. For scripted runs: about 0.5-1 s less per command on demo. Not recorded in run.json "
+         "(a --resume chooses again).")

@@ -10,6 +10,7 @@ from rich.table import Table
 
 from flightopt.cli._helpers import (
     FLIGHT_KEYS,
+    NO_PLOTS_OPTION,
     OPERATORS_OPTION,
     SCENARIO_HELP,
     FiniteFloatRange,
@@ -99,16 +100,18 @@ def _flight(given: dict) -> dict:
                    "cost (summary.json 'closure_cost': kg and % over the unconstrained optimum).")
 @flight_options
 @resumable
+@NO_PLOTS_OPTION
 def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybrid, no_polish, certify,
                  operators, no_closure_cost, origin, destination, aircraft_type,
                  departure, mass_kg, fuel_kg, weather_files, member, airspace_file, via, out_dir, checkpoint_every, resume,
-                 max_wall_s, force):
+                 max_wall_s, force, no_plots):
     """Find the flight plan (route through the grid and altitude/speed profile)
     of minimum total cost = fuel [kg] + CI [kg/min] x time [min] with the
     genetic algorithm followed by a deterministic local search (vertical moves
     and the exact DP route for the vertical plan, until neither improves), and
     compare it with the best great-circle plan at one level and Mach. Writes summary.json, plan.json, trajectory.csv,
-    route.geojson, convergence.csv, map.png, profile.png. Ctrl-C, --max-wall-s
+    route.geojson, convergence.csv, navlog.csv and (unless --no-plots) map.png, profile.png, convergence.png
+    and report.html. Ctrl-C, --max-wall-s
     or a kill stop it; the first two still write the best plan found so far,
     and --resume DIR continues from the last checkpoint to the same result as
     an uninterrupted run.
@@ -125,7 +128,8 @@ def optimize_cmd(scenario_name, ci, seed, population, generations, policy, hybri
     """
     from flightopt.report.parallel import Painter
 
-    with Painter() as painter:      # forked first: the plot workers import matplotlib/cartopy while this one starts
+    # forked first: the plot workers import matplotlib/cartopy while this one starts
+    with Painter(draw=not no_plots) as painter:
         airspace_file = _areas_first(airspace_file, via)
         s, out_dir = _optimize_run(scenario_name, ci, seed, population, generations, policy, hybrid, no_polish,
                                    certify, operators, no_closure_cost, out_dir, checkpoint_every, resume,
@@ -253,14 +257,16 @@ def _print_optimize(s: dict, out_dir: str) -> None:
                    "fuel_spread_kg (max - min over the members), ensemble.csv one row per window and member.")
 @flight_options
 @resumable
+@NO_PLOTS_OPTION
 def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, population, generations, hybrid,
             polish, no_polish, certify, operators, ensemble, origin, destination, aircraft_type, departure, mass_kg,
-            fuel_kg, weather_files, member, airspace_file, via, out_dir, checkpoint_every, resume, max_wall_s, force):
+            fuel_kg, weather_files, member, airspace_file, via, out_dir, checkpoint_every, resume, max_wall_s, force,
+            no_plots):
     """One minimum-fuel plan per Required-Time-of-Arrival window at WPT_final
     (the thesis' NSGA-II variant): a dispatcher can pick the next window's plan
     when ATC refuses one. Writes rta_options.csv (window, arrival UTC, fuel kg,
-    flight time s, total cost kg, plan file), plans/, objective_space.png,
-    evolution.png and summary.json; windows outside the achievable flight
+    flight time s, total cost kg, plan file), plans/, summary.json and
+    (unless --no-plots) objective_space.png, evolution.png and report.html; windows outside the achievable flight
     times are reported unreachable with that range. Ctrl-C or --max-wall-s
     write the windows filled so far; --resume DIR continues a killed run from
     its last checkpoint to the same result as an uninterrupted run.
@@ -282,7 +288,8 @@ def rta_cmd(scenario_name, windows, window_s, rta0, window_list, variant, seed, 
         parse_window_list(window_list)
     if rta0 is not None and rta0 != "auto":
         utc_arg(rta0, "--rta0")
-    with Painter(workers=1, maps=(False,)) as painter:     # forked first: its worker imports matplotlib meanwhile
+    # forked first: its worker imports matplotlib meanwhile
+    with Painter(workers=1, maps=(False,), draw=not no_plots) as painter:
         from flightopt.workflows.rta import RTARunSettings, rta_options
 
         airspace_file = _areas_first(airspace_file, via)
@@ -424,16 +431,18 @@ def _print_rta(summary, rows, variant, seed, out_dir):
               "holding files is refused otherwise).")
 @constraint_options
 @member_option
+@NO_PLOTS_OPTION
 def dp_cmd(scenario_name, plan_path, ci, rta_mode, windows, window_s, rta0, window_list, bucket_s, label_cap, full,
-           alt_levels, mach_step, mach_steps, climb_steps, descent_steps, out_dir, force, airspace_file, via, member):
+           alt_levels, mach_step, mach_steps, climb_steps, descent_steps, out_dir, force, airspace_file, via, member,
+           no_plots):
     """The optimal route through the routing grid for a fixed vertical plan
     (altitudes and Machs of PLAN), by dynamic programming over every lateral
     plan with the simulator's physics: certified minimum total cost = fuel
     [kg] + CI [kg/min] x time [min], or with --rta the minimum-fuel route per
     arrival window (windows certified when their plan is also the best plan
     arriving by the window's end). Writes the same files as `optimize`
-    (summary.json, plan.json, trajectory.csv, route.geojson, map.png,
-    profile.png) plus dp.json (certificate and label statistics); with --rta
+    (summary.json, plan.json, trajectory.csv, route.geojson and, unless
+    --no-plots, map.png, profile.png, report.html) plus dp.json (certificate and label statistics); with --rta
     rta_options.csv and plans/. When PLAN has a route of its own, its total
     cost is shown for comparison.
 
@@ -449,7 +458,7 @@ def dp_cmd(scenario_name, plan_path, ci, rta_mode, windows, window_s, rta0, wind
     prepare_out_dir(out_dir, force)
     st = DPSettings(ci=ci, rta=rta_mode, windows=windows, window_s=window_s, rta0=rta0, window_list=window_list,
                     bucket_s=bucket_s, label_cap=label_cap, full=full, alt_levels=alt_levels, mach_step=mach_step,
-                    mach_steps=mach_steps, climb_steps=climb_steps, descent_steps=descent_steps)
+                    mach_steps=mach_steps, climb_steps=climb_steps, descent_steps=descent_steps, plots=not no_plots)
     res = route_for_vertical(sc, plan_path, st, out_dir=out_dir)
     if full:
         _print_full(res.summary, rta_mode, res.rows, out_dir)

@@ -7,6 +7,7 @@ from rich.table import Table
 
 from flightopt.cli._helpers import (
     FINITE,
+    NO_PLOTS_OPTION,
     SCENARIO_HELP,
     FiniteFloatRange,
     Group,
@@ -59,17 +60,19 @@ def plan_ort(scenario_name, alt_ft, mach, climb_cas_kt, descent_cas_kt, out):
               "holding files is refused otherwise).")
 @constraint_options
 @member_option
-def simulate_cmd(scenario_name, plan_path, policy, ci, out_dir, force, airspace_file, via, member):
+@NO_PLOTS_OPTION
+def simulate_cmd(scenario_name, plan_path, policy, ci, out_dir, force, airspace_file, via, member, no_plots):
     """Fly one plan in the scenario's weather and write summary.json (fuel kg,
     time s, total cost kg, validity, TOC/EOC/TOD), trajectory.csv (one row per
     integration point: time, distance NM, lat, lon, ft, kt, Mach, kg, kg/h,
-    phase) and profile.png.
+    phase), navlog.csv (a valid plan) and, unless --no-plots, profile.png.
 
     Example: flightopt simulate --scenario demo --plan plan.json --out sim/
     """
     from flightopt.report.parallel import Painter
 
-    with Painter(workers=1, maps=(False,)) as painter:    # forked first: matplotlib imported while the plan is flown
+    # forked first: matplotlib imported while the plan is flown
+    with Painter(workers=1, maps=(False,), draw=not no_plots) as painter:
         from flightopt.plan import FlightPlan
         from flightopt.workflows.common import prepare_out_dir
         from flightopt.workflows.simulate import fly
@@ -89,4 +92,6 @@ def simulate_cmd(scenario_name, plan_path, policy, ci, out_dir, force, airspace_
         for k in ("toc", "eoc", "tod"):
             table.add_row(k.upper(), f"{r.__dict__[k]['dist_nm']:,.1f} NM at {r.__dict__[k]['time_utc']}")
     console.print(table)
-    console.print(f"wrote {out_dir}/summary.json, trajectory.csv, navlog.csv, profile.png")
+    written = ["summary.json", "trajectory.csv", *(["navlog.csv", "navlog.txt"] if r.valid else []),
+               *([] if no_plots else ["profile.png"])]
+    console.print(f"wrote {out_dir}/{', '.join(written)}")

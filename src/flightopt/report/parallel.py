@@ -12,7 +12,9 @@ decides: an interrupted search still writes its best plan) and leave when
 the parent closes their pipe.
 
 Without fork (or with ``FLIGHTOPT_SERIAL_PLOTS=1``) the jobs run in the
-parent, one after the other; the files are the same either way.
+parent, one after the other; the files are the same either way. A painter
+made with ``draw=False`` (the commands' ``--no-plots``) forks nothing and
+drops its jobs: no image or page is written.
 """
 
 from __future__ import annotations
@@ -98,11 +100,14 @@ def _worker(jobs_fd: int, result_fd: int, maps: bool) -> None:
 class Painter:
     """``workers`` forked plotting processes (``maps``: which of them also
     load cartopy and the coastlines). Use as a context manager; ``submit``
-    jobs, ``close`` waits for them and raises the first worker error."""
+    jobs, ``close`` waits for them and raises the first worker error.
+    ``draw=False``: no workers, and every job is dropped (nothing drawn)."""
 
-    def __init__(self, workers: int = 2, maps: tuple[bool, ...] = (True, False)):
+    def __init__(self, workers: int = 2, maps: tuple[bool, ...] = (True, False), draw: bool = True):
         self._procs = []                            # (pid, jobs file, result fd)
-        if serial():
+        self._drawing: set[int] = set()             # the workers sent a drawing (not only a preparation)
+        self.draw = draw
+        if serial() or not draw:
             return
         sys.stdout.flush()
         sys.stderr.flush()
@@ -127,7 +132,9 @@ class Painter:
             self._procs.append((pid, os.fdopen(jw, "wb"), rr))
 
     def submit(self, worker: int, fn: Callable, *args, **kwargs) -> None:
-        """Draw ``fn(*args, **kwargs)`` in worker ``worker`` (here when serial)."""
+        """Draw ``fn(*args, **kwargs)`` in worker ``worker`` (here when serial; not at all unless ``draw``)."""
+        if not self.draw:
+            return
         if not self._procs:
             fn(*args, **kwargs)
             return
@@ -142,6 +149,8 @@ class Painter:
             self._send(worker, (fn, args, kwargs, True))
 
     def _send(self, worker: int, job: tuple) -> None:
+        if not job[3]:
+            self._drawing.add(worker % len(self._procs))
         _, fh, _ = self._procs[worker % len(self._procs)]
         try:
             pickle.dump(job, fh)
@@ -153,6 +162,7 @@ class Painter:
         """Wait for every job; raise the first error a worker met."""
         errors = []
         procs, self._procs = self._procs, []
+        self._drawing.clear()
         for pid, fh, fd in procs:
             try:
                 pickle.dump(None, fh)
@@ -172,15 +182,23 @@ class Painter:
             raise errors[0]
 
     def abandon(self) -> None:
-        """Stop the workers without waiting for their jobs (on an error)."""
+        """Stop the workers (on an error): one that was sent a drawing finishes the drawings it has (never a
+        half-written file); one that was not is killed at once, so that a refused command does not wait for
+        its workers' imports (0.5-0.8 s)."""
         procs, self._procs = self._procs, []
-        for pid, fh, fd in procs:
+        for q, (pid, fh, fd) in enumerate(procs):
+            if q not in self._drawing:
+                try:
+                    os.kill(pid, signal.SIGKILL)
+                except OSError:
+                    pass
             try:
                 fh.close()
             except OSError:
                 pass
             os.close(fd)
             os.waitpid(pid, 0)
+        self._drawing.clear()
 
     def __enter__(self) -> "Painter":
         return self

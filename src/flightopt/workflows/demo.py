@@ -61,6 +61,7 @@ class _Shifted:
 
     def __init__(self, painter):
         self._p = painter
+        self.draw = painter.draw
 
     def submit(self, worker: int, fn, *args, **kwargs) -> None:
         self._p.submit(worker + 1, fn, *args, **kwargs)

@@ -48,7 +48,8 @@ class DPSettings:
     space around the plan (optimize.certify: per section altitude
     +-alt_levels x 1,000 ft, Mach +-mach_steps x mach_step / 1000, the final
     Mach likewise; the climb law's CAS and Mach +-climb_steps x 1 kt / 0.001,
-    the descent's +-descent_steps)."""
+    the descent's +-descent_steps); plots: map.png, profile.png and
+    report.html too (False: the data files only)."""
 
     ci: float | None = None
     rta: bool = False
@@ -58,6 +59,7 @@ class DPSettings:
     window_list: str | None = None
     bucket_s: float | None = None
     label_cap: int = 0
+    plots: bool = True
     full: bool = False
     alt_levels: int = 1
     mach_step: int = 2
@@ -109,7 +111,8 @@ def route_for_vertical(scenario: Scenario, plan_path: str, settings: DPSettings 
         if lateral is not None:
             given = sim.simulate(FlightPlan(lateral, vertical), ctx, ci=ci)
             summary["input_plan_total_cost_kg"] = given.total_cost_kg if given.valid else None
-        summary = write_optimum(out_dir, ctx, _Optimum(r.plan), summary, [(0, r.total_cost_kg, r.total_cost_kg, 1.0)])
+        summary = write_optimum(out_dir, ctx, _Optimum(r.plan), summary, [(0, r.total_cost_kg, r.total_cost_kg, 1.0)],
+                                painter=_painter(s))
         return DPRunResult(summary, r, None, given if given is not None and given.valid else None)
     W = _windows_for(sc, ctx, vertical, s)
     bucket_s = float((W.hi - W.lo).min()) / 4.0 if s.bucket_s is None else s.bucket_s
@@ -156,7 +159,7 @@ def _full(sc, ctx, vertical, lateral, s: DPSettings, ci: float, out_dir: str) ->
         if inc is not None:
             summary["input_plan_total_cost_kg"] = inc
         summary = write_optimum(out_dir, ctx, _Optimum(plan), summary, [(0, best.total_cost_kg, best.total_cost_kg,
-                                                                         1.0)])
+                                                                         1.0)], painter=_painter(s))
         return DPRunResult(summary, c, None, given if inc is not None else None)
     W = _windows_for(sc, ctx, vertical, s)
     bounds, stats, reasons = certify.solve_windows(ctx, space, W)
@@ -173,6 +176,13 @@ def _full(sc, ctx, vertical, lateral, s: DPSettings, ci: float, out_dir: str) ->
     for fn in ("summary.json", "dp.json"):
         write_json(os.path.join(out_dir, fn), summary)
     return DPRunResult(summary, bounds, rows, None)
+
+
+def _painter(s: DPSettings):
+    """write_optimum's painter: None (it makes one and draws) or, without plots, one that draws nothing."""
+    from flightopt.report.parallel import Painter
+
+    return None if s.plots else Painter(draw=False)
 
 
 def _windows_for(sc, ctx, vertical, s: DPSettings):

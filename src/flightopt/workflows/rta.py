@@ -98,8 +98,9 @@ def rta_options(scenario: Scenario, settings: RTARunSettings = RTARunSettings(),
     rta_options.csv, plans/, objective_space.png, evolution.png, report.html
     (the interactive page, report.rta_page) and summary.json into
     ``out_dir``. ``painter``: a report.parallel.Painter whose worker 0 draws
-    the plots (the caller closes it); None: one made here, its worker
-    importing matplotlib while the windows are searched."""
+    the plots (the caller closes it; one made with ``draw=False``: neither
+    the plots nor the page); None: one made here, its worker importing
+    matplotlib while the windows are searched."""
     from flightopt.report.parallel import Painter
 
     pt = painter if painter is not None else Painter(workers=1, maps=(False,))
@@ -200,22 +201,10 @@ def _rta_options(scenario, settings, out_dir, progress, weather, painter) -> RTA
         rows = ensemble.add_columns(rows, ens)
         write_csv(os.path.join(out_dir, "rta_options.csv"), rows)
         write_csv(os.path.join(out_dir, "ensemble.csv"), ens["rows"])
-    painter.submit(0, rta_plots, rta_plot_data(res), ft0, os.path.join(out_dir, "objective_space.png"),
-                   os.path.join(out_dir, "evolution.png"))
-    from flightopt.report.rta_page import rta_page
-    from flightopt.simulate.constraints import map_areas
-
-    from flightopt.optimize.outputs import cruise_wind
-
-    mid = [k for k in range(W.n) if res.filled[k]]
-    wind = None
-    if mid:
-        alts = res.plan(mid[len(mid) // 2]).vertical.cruise_alt_ft
-        main_alt = max(set(alts), key=alts.count)
-        wind = (*cruise_wind(ctx, main_alt), f"wind at FL{main_alt // 100}")
-    rta_page(os.path.join(out_dir, "report.html"), out_dir, ctx.grid,
-             f"{sc.name}: RTA options (RTA0 {utc_iso(t0 + ft0)}, {W.n} windows)", wind,
-             areas=map_areas(ctx.airspace))
+    if painter.draw:
+        painter.submit(0, rta_plots, rta_plot_data(res), ft0, os.path.join(out_dir, "objective_space.png"),
+                       os.path.join(out_dir, "evolution.png"))
+        _page(out_dir, sc, ctx, res, W, t0, ft0)
     summary = {"scenario": sc.name, "windows": W.n, "filled": int(res.filled.sum()),
                "unreachable": int((~res.reachable).sum()), "not_found": int((res.reachable & ~res.filled).sum()),
                "reachable_flight_time_s": [round(res.reach_range[0], 1), round(res.reach_range[1], 1)],
@@ -237,3 +226,20 @@ def _rta_options(scenario, settings, out_dir, progress, weather, painter) -> RTA
         ckpt.remove(out_dir)           # finished: nothing to resume
     return RTARunResult(summary, rows, res, ctx)
 
+
+
+def _page(out_dir: str, sc, ctx, res, W, t0: float, ft0: float) -> None:
+    """report.html: the interactive page of the windows' plans, over the wind at the middle window's main level."""
+    from flightopt.optimize.outputs import cruise_wind
+    from flightopt.report.rta_page import rta_page
+    from flightopt.simulate.constraints import map_areas
+
+    mid = [k for k in range(W.n) if res.filled[k]]
+    wind = None
+    if mid:
+        alts = res.plan(mid[len(mid) // 2]).vertical.cruise_alt_ft
+        main_alt = max(set(alts), key=alts.count)
+        wind = (*cruise_wind(ctx, main_alt), f"wind at FL{main_alt // 100}")
+    rta_page(os.path.join(out_dir, "report.html"), out_dir, ctx.grid,
+             f"{sc.name}: RTA options (RTA0 {utc_iso(t0 + ft0)}, {W.n} windows)", wind,
+             areas=map_areas(ctx.airspace))
