@@ -391,7 +391,7 @@ def test_batch_flights_follow_the_template_constraints(tmp_path):
     poly = shapely.box(-4.5, 44.5, -1.0, 47.5)
     crossed = {}
     for name, template in (("free", "demo"), ("closed", str(tpl))):
-        s = batch.run(str(flights), str(tmp_path / name), workers=1, generations=40, template=template)
+        s = batch.run(str(flights), str(tmp_path / name), workers=0, generations=40, template=template)
         assert s["ok"] == 1
         route = json.loads((tmp_path / name / "plans" / "B1" / "route.geojson").read_text())
         # the file draws the legs straight in lon/lat, the plan flies geodesics: 3 NM of slack at the edges

@@ -55,6 +55,19 @@ def test_eleven_ok_and_one_error_row(full):
     assert not (full / "plans" / "F000").exists()
 
 
+def test_in_process_batch_gives_the_cluster_s_results(flights, full, tmp_path):
+    """--workers 0 (no cluster, the flights planned here one after another): the same rows as the 2-worker
+    cluster's, on the error row and two flights of the same set."""
+    few = tmp_path / "few.csv"
+    few.write_text("\n".join(Path(flights).read_text().splitlines()[:4]) + "\n")
+    r = CliRunner().invoke(cli, ["batch", str(few), "--out", str(tmp_path / "o"), "--workers", "0",
+                                 "--generations", GEN])
+    assert r.exit_code == 0, r.output
+    here = _results(tmp_path / "o")
+    assert list(here.id) == ["F000", "F001", "F002"]
+    pd.testing.assert_frame_equal(here, _results(full).iloc[:3])
+
+
 def test_killed_batch_resumes_to_the_same_results(flights, full, tmp_path):
     out = tmp_path / "cut"
     p = subprocess.Popen([EXE, "batch", flights, "--out", str(out), "--workers", "2", "--generations", GEN],
@@ -117,7 +130,7 @@ def test_rta_mode_and_lat_lon_points(tmp_path):
     p.write_text("id,aircraft,origin,destination,departure_utc,mass_kg,fuel_kg,ci,windows,window_s\n"
                  'R1,A320,"51.47,-0.45",LEMD,2011-01-15T10:00:00Z,66000,9000,20,5,30\n')
     out = tmp_path / "o"
-    s = batch.run(str(p), str(out), mode="rta", workers=1, generations=40)
+    s = batch.run(str(p), str(out), mode="rta", workers=0, generations=40)
     assert s["ok"] == 1
     df = pd.read_parquet(out / "results.parquet")
     assert df.windows_filled[0] >= 3
@@ -158,7 +171,7 @@ def test_a_flight_outside_its_forecast_is_an_error_row(tmp_path):
     p.write_text("id,aircraft,origin,destination,departure_utc,mass_kg,fuel_kg,ci,weather\n"
                  f"IN,A320,EGLL,LEMD,2011-01-15T12:00:00Z,66000,9000,20,{wx}\n"
                  f"OUT,A320,EGLL,LGAV,2011-01-15T12:00:00Z,66000,9000,20,{wx}\n")
-    s = batch.run(str(p), str(tmp_path / "o"), workers=1, generations=30)
+    s = batch.run(str(p), str(tmp_path / "o"), workers=0, generations=30)
     df = pd.read_parquet(tmp_path / "o" / "results.parquet").set_index("id")
     assert s["ok"] == 1 and df.loc["IN", "status"] == "ok"
     assert df.loc["OUT", "status"] == "error" and "longitude" in df.loc["OUT", "error"]
@@ -167,7 +180,7 @@ def test_a_flight_outside_its_forecast_is_an_error_row(tmp_path):
 def test_a_changed_flight_is_planned_again_never_reused(tmp_path):
     """#24 class 1: a finished flight is reused only while its inputs are the
     same (row, mode, seed, template, generations, search settings, forecast files, version)."""
-    gens = {"workers": 1, "generations": 5, "search": {"polish": False}}
+    gens = {"workers": 0, "generations": 5, "search": {"polish": False}}     # in this process: no cluster
     src = batch.synthetic_flights(str(tmp_path / "f.csv"), 3, bad=0)
     out = str(tmp_path / "out")
     first = batch.run(src, out, **gens)
@@ -189,7 +202,7 @@ def test_a_changed_flight_is_planned_again_never_reused(tmp_path):
     assert all(r["seed"] == 2 for r in batch.load_results(out))
     # the local search (optimize's default, and batch's): every flight again, never worse than its GA answer
     ga_only = {r["id"]: r["total_cost_kg"] for r in batch.load_results(out)}
-    polished = batch.run(src, out, workers=1, generations=5, seed=2)
+    polished = batch.run(src, out, workers=0, generations=5, seed=2)
     assert polished["planned"] == 3 and polished["changed"] == 3
     assert all(r["total_cost_kg"] <= ga_only[r["id"]] + 1e-9 for r in batch.load_results(out))
     assert any(r["total_cost_kg"] < ga_only[r["id"]] - 1.0 for r in batch.load_results(out))
@@ -201,7 +214,7 @@ def test_a_changed_flight_is_planned_again_never_reused(tmp_path):
            ("ga", {"polish": False}))}
     assert fp["default"] == fp["polish"] and len({fp["default"], fp["published"], fp["ga"]}) == 3
     with pytest.raises(ScenarioError, match="search settings"):
-        batch.run(src, out, workers=1, generations=5, search={"policy": "always"})
+        batch.run(src, out, workers=0, generations=5, search={"policy": "always"})
 
 
 def test_short_routes_get_levels_their_climb_can_reach():

@@ -124,7 +124,7 @@ def test_member_on_simulate_dp_and_batch(ens_scenario, tmp_path):
     f.write_text("id,aircraft,origin,destination,departure_utc,mass_kg,fuel_kg,ci,weather,member\n"
                  f"M0,A320,EGLL,LEMD,2011-01-15T12:00:00Z,66000,9000,20,{grib},0\n"
                  f"M9,A320,EGLL,LEMD,2011-01-15T12:00:00Z,66000,9000,20,{grib},9\n")
-    s = batch.run(str(f), str(tmp_path / "b"), workers=1, generations=20)
+    s = batch.run(str(f), str(tmp_path / "b"), workers=0, generations=20)
     rows = {r["id"]: r for r in batch.load_results(str(tmp_path / "b"))}
     assert s["ok"] == 1 and rows["M0"]["status"] == "ok"
     assert rows["M9"]["status"] == "error" and "no ensemble member 9" in rows["M9"]["error"]

@@ -12,8 +12,9 @@ from flightopt.cli._helpers import OPERATORS_OPTION, FiniteFloatRange, console, 
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Output folder.")
 @click.option("--mode", type=click.Choice(["optimize", "rta"]), default="optimize", show_default=True,
               help="optimize: the CI-optimal plan; rta: also one minimum-fuel plan per arrival window.")
-@click.option("--workers", type=click.IntRange(1, 512), default=2, show_default=True,
-              help="Worker processes of the local Dask cluster.")
+@click.option("--workers", type=click.IntRange(0, 512), default=2, show_default=True,
+              help="Worker processes of the local Dask cluster; 0: no cluster, the flights planned in this process "
+                   "one after another (the same results; for small batches and debugging).")
 @click.option("--scheduler", default=None,
               help="Address of a running Dask scheduler instead: tls://HOST:PORT (mutual TLS, with --tls-*) or "
                    "tcp://HOST:PORT (unencrypted, unauthenticated: trusted networks only, see README).")
@@ -67,7 +68,7 @@ def batch_cmd(flights_csv, out_dir, mode, workers, scheduler, tls_ca_file, tls_c
     load(template, check=False).airspace_areas()
     with rich_progress()("batch", None, failed=0, running=0) as update:
         def progress(done, failed, left, total):
-            update(completed=done, total=total, failed=failed, running=min(left, workers))
+            update(completed=done, total=total, failed=failed, running=min(left, max(workers, 1)))
 
         s = batch.run(flights_csv, out_dir, mode=mode, workers=workers, scheduler=scheduler, seed=seed,
                       template=template, generations=generations, progress=progress, tls=tls,

@@ -306,12 +306,12 @@ def run(flights_csv: str, out_dir: str, *, mode: str = "optimize", workers: int 
         search: dict | None = None, progress: Callable[[int, int, int, int], None] | None = None, tls: dict | None = None) -> dict:
     """Plan every flight not yet in OUT/results.parquet on a Dask cluster
     (a LocalCluster of ``workers`` processes, or the scheduler at ``scheduler``,
-    over mutual TLS for a tls:// address: :func:`security`).
+    over mutual TLS for a tls:// address: :func:`security`); ``workers`` 0
+    without a scheduler: in this process, one flight after another (the same
+    results, no cluster to start).
     ``search``: policy, operators and local search of every flight
     (:func:`plan_row`). ``progress(done, failed, running, total)`` after
     every finished flight."""
-    from dask.distributed import Client, LocalCluster, as_completed
-
     from flightopt.scenario import load_scenario
 
     if mode not in ("optimize", "rta"):
@@ -332,7 +332,24 @@ def run(flights_csv: str, out_dir: str, *, mode: str = "optimize", workers: int 
     changed = sum(r["id"] in results for r in todo)          # done before, with other inputs: planned again
     skipped = len(rows) - len(todo)
     t0 = time.perf_counter()
-    if todo:
+    done = failed = 0
+
+    def record(res: dict) -> None:
+        nonlocal done, failed
+        res["fingerprint"] = fps[res["id"]]
+        results[res["id"]] = res
+        write_results(out_dir, list(results.values()))
+        done += 1
+        failed += res["status"] != "ok"
+        if progress is not None:
+            progress(done, failed, len(todo) - done, len(todo))
+
+    if todo and workers == 0 and not scheduler:
+        for r in todo:                  # in this process, one flight after another: no cluster
+            record(plan_row(r, template, mode, seed, out_dir, generations, places or {}, search))
+    elif todo:
+        from dask.distributed import Client, LocalCluster, as_completed
+
         cluster = None
         if scheduler:
             try:
@@ -350,16 +367,8 @@ def run(flights_csv: str, out_dir: str, *, mode: str = "optimize", workers: int 
             client.run(warm)
             futures = [client.submit(plan_row, r, template, mode, seed, out_dir, generations, places or {}, search,
                                      key=f"flight-{r['id']}-{seed}", pure=False) for r in todo]
-            done = failed = 0
             for fut in as_completed(futures):
-                res = fut.result()
-                res["fingerprint"] = fps[res["id"]]
-                results[res["id"]] = res
-                write_results(out_dir, list(results.values()))
-                done += 1
-                failed += res["status"] != "ok"
-                if progress is not None:
-                    progress(done, failed, len(todo) - done, len(todo))
+                record(fut.result())
         finally:
             client.close()
             if cluster is not None:
