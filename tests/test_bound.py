@@ -122,21 +122,23 @@ def test_bound_command(tmp_path, jet_grib):  # noqa: F811
     assert "lower bound" in r.output and "within" in r.output
     # --certify over the same wide space: branch and bound below the great-circle plan's cost finds a cheaper
     # plan (written, and the simulator agrees); heavy flights fail at slow Machs (unstable speed) where the lighter
-    # ones they pruned might not, so the search is not exact, but its backward bound is proven and tighter than
-    # the relaxation's (the exact case: tests/test_certify_wide.py)
+    # ones they pruned might not, so the first search is not exact; searched again with the same bounds, pruning
+    # only by no heavier flights, it is: the certificate is exact, above the backward bound (the cases against
+    # enumeration: tests/test_certify_wide.py)
     r = _cli("bound", "--scenario", sc_file, "--plan", tmp_path / "ort.json", "--mach-step", 40, "--speed-step", 100,
              "--levels", "31-39", "--certify", "--out", tmp_path / "bc")
     assert r.exit_code == 0, r.output
     c = json.loads((tmp_path / "bc" / "bound.json").read_text())["certificate"]
-    assert c["proven"] and not c["exact"] and "failed later" in c["not_exact_because"][0]
-    assert c["found_better"] and d["lower_bound_kg"] < c["lower_bound_kg"] <= c["best_kg"] < d["plan_total_cost_kg"]
-    assert 0.0 < c["gap_pct"] < 0.2 and c["upper_bound_kg"] == round(d["plan_total_cost_kg"], 3)
+    assert "failed later" in c["stats"]["first_search"]["reasons"][0] and "no heavier" in c["pruning"]
+    assert c["proven"] and c["exact"] and c["not_exact_because"] == [] and c["gap_pct"] == 0.0
+    assert c["found_better"] and d["lower_bound_kg"] < c["backward_bound_kg"] <= c["lower_bound_kg"] == c["best_kg"]
+    assert c["best_kg"] < d["plan_total_cost_kg"] and c["upper_bound_kg"] == round(d["plan_total_cost_kg"], 3)
     r2 = _cli("simulate", "--scenario", sc_file, "--plan", tmp_path / "bc" / "plan.json", "--no-plots",
               "--out", tmp_path / "bcs")
     assert r2.exit_code == 0, r2.output
     assert json.loads((tmp_path / "bcs" / "summary.json").read_text())["total_cost_kg"] == pytest.approx(
         c["best_kg"], abs=1e-3)
-    assert "branch and bound not exact" in r.output and "a cheaper plan" in r.output
+    assert "certified by branch and bound" in r.output and "a cheaper plan" in r.output
     no_route = _cli("bound", "--scenario", sc_file, "--certify", "--out", tmp_path / "bd")
     assert no_route.exit_code == 2 and "--plan" in no_route.output, no_route.output
     bad = _cli("bound", "--scenario", sc_file, "--levels", "39-31", "--out", tmp_path / "c")

@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from test_certify import SPACE, enumerate_space
-from test_dp import T_START, T_START_S, _scenario, moving_jet, write_grib2
+from test_certify import SPACE, _vertical_rows, enumerate_space
+from test_dp import T_START, T_START_S, _scenario, all_laterals, moving_jet, write_grib2
 from test_dp import jet_grib as jet_grib  # noqa: F401  (the fixture)
 
 from flightopt import simulate
@@ -286,3 +286,58 @@ def test_optimize_certify_end_to_end(tmp_path):
     text = " ".join(r.output.split())               # the console wraps long lines
     assert "the space:" in text and "whole range" in text and "not proven outside the space" in text
     assert abs(c["best_kg"] - s["total_cost_kg"]) < 1e-3
+
+
+@pytest.fixture(scope="module")
+def heavy(tmp_path_factory):
+    """The small route in the real GFS field at 260 t: near the ceiling the envelope binds (climb margin,
+    unstable speed at slow Machs, no room to descend after the EOC from the highest levels)."""
+    from test_dp import SMALL
+
+    from flightopt.scenario import load_scenario
+
+    p = tmp_path_factory.mktemp("heavy") / "s.toml"
+    p.write_text(SMALL.format(wx="embedded", nw=1, dev=40, cn="4", eoc=5).replace("mass_kg = 250000",
+                                                                                  "mass_kg = 260000"))
+    return simulate.context(load_scenario(str(p)))
+
+
+def _high(a0: int, machs: tuple) -> certify.Space:
+    return certify.Space(climbs=((310, 840), (330, 850)),
+                         sections=(tuple((a, m) for a in (a0, a0 + 2) for m in machs),
+                                   tuple((a, m) for a in (a0 + 2, a0 + 4) for m in machs)),
+                         finals=(840, 720), descents=((840, 290),))
+
+
+def test_a_heavier_flights_failure_is_searched_again_by_lighter_flights_only(heavy):
+    """Flights that had pruned lighter ones fail later (the climb margin, unstable speed): the search is run
+    again with the same bounds, pruning only by no heavier flights; it is exact, and its optimum is the
+    enumerated one."""
+    space = _high(37, (700, 740, 840))
+    r, best = enumerate_space(heavy, space)
+    assert np.isfinite(best)
+    for ub in (best + 40.0, best):
+        w = certify_wide.solve(heavy, 30.0, space, ub)
+        if ub > best:                       # (at the optimum itself the bounds leave too few labels to fail)
+            first = w.stats["first_search"]
+            assert first["marked_fails"] > 0 and "failed later" in first["reasons"][0]
+            assert w.stats["search"]["pruning"] == certify_wide.LIGHTER_ONLY
+            assert w.stats["search"]["marked_fails"] == 0
+        assert w.exact and w.best_kg is not None and abs(w.best_kg - best) < 1e-6, (w.best_kg, best)
+
+
+def test_a_backward_flight_that_cannot_descend_after_the_eoc_proves_nothing(heavy):
+    """From the highest levels a flight standing for a group at the EOC may find no room to descend (TOD before
+    the EOC) where a heavier flight of the group would: its bound is not proven (before, it was dropped and the
+    bounds cut every plan: a certificate of 'nothing cheaper' over a space holding cheaper plans)."""
+    space = _high(39, (700, 760, 840))
+    r, best = enumerate_space(heavy, space)
+    assert np.isfinite(best)
+    w = certify_wide.solve(heavy, 30.0, space, best + 40.0)
+    assert not w.exact and any("from the EOC" in x for x in w.reasons), w.reasons
+    # the certificate of the space around the enumerated optimum: never a bound above a plan of the space
+    lat = all_laterals(heavy.grid).astype(np.int64)
+    rows = _vertical_rows(space)
+    k = int(np.argmin(np.where(r["valid"], r["total_cost_kg"], np.inf)))
+    c = certify_wide.solve_space(heavy, 30.0, space, rows[k % rows.shape[0]], lat[k // rows.shape[0]], best)
+    assert c.bound_kg is None or c.bound_kg <= best + 1e-6

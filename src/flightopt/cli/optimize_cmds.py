@@ -415,8 +415,10 @@ def _print_rta(summary, rows, variant, seed, out_dir):
                    "them); dp.json holds the certificate "
                    "(lower_bound_kg, gap_pct, space). With --rta: per window a lower bound on fuel [kg] and the "
                    "space's best plan inside it, from one search.")
-@click.option("--alt-levels", type=click.IntRange(0, 3), default=1, show_default=True,
-              help="With --full: altitudes +- this many 1,000 ft levels per section.")
+@click.option("--alt-levels", type=click.IntRange(0, 30), default=1, show_default=True,
+              help="With --full: altitudes +- this many 1,000 ft levels per section, clipped to the template's "
+                   "cruise levels (15 on demo: every level FL280-FL430 in every section; with Mach +-0.002 about "
+                   "5 min and 4.6 GB on demo).")
 @click.option("--mach-step", type=click.IntRange(1, 20), default=2, show_default=True,
               help="With --full: Mach step in thousandths.")
 @click.option("--mach-steps", type=click.IntRange(0, 3), default=1, show_default=True,

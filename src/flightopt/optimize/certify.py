@@ -302,9 +302,10 @@ class _Front:
 
 
 def _search(ctx: SimContext, ci: float, space: Space, max_labels: int, merge: bool = False,
-            mass_bin_kg: float = 0.0, cost_dom: bool = False, togo=None) -> _Front:
+            mass_bin_kg: float = 0.0, cost_dom: bool | int = False, togo=None) -> _Front:
     """The label search over ``space``: every (time, mass) final no other
-    plan of the space beats in both (see the module doc); ``merge``: the
+    plan of the space beats in both (see the module doc; ``cost_dom`` 2:
+    pruning only by cost so far, dp_labels.label_search); ``merge``: the
     relaxed search of :mod:`flightopt.optimize.bound` (finals that bound,
     not plans), merging within mass bins of ``mass_bin_kg`` (0: one bin)."""
     ctx = ctx.with_policy("ncfp")
@@ -323,7 +324,7 @@ def _search(ctx: SimContext, ci: float, space: Space, max_labels: int, merge: bo
     lab, n_lab, fin, n_fin, fpath, st = label_search(
         ac.backend_id, ac.params, ctx.w4, ctx.adm_args, ctx.grid_args, edge_ok, kind, sec_of, sec_end, *arrays, cf,
         ctx.ic, ctx.cn, float(mass_bin_kg) if merge else 0.0, 0, dp.FINISH_DEPTH, np.zeros((g.n_seg + 1, 2 * g.side + 1)),
-        np.inf, int(max_labels), int(bool(merge)), int(bool(cost_dom)),
+        np.inf, int(max_labels), int(bool(merge)), int(cost_dom) if cost_dom == 2 else int(bool(cost_dom)),
         *((0, NO_TOGO, NO_TOGO, NO_TOGO, NO_TOGO, np.inf) if togo is None else togo))
     if st[S_ERROR]:
         raise PlanError(f"certify: space not supported: {ERRORS[int(st[S_ERROR])]} (from node {int(st[S_ERR_NODE])})")

@@ -32,9 +32,14 @@ space cheaper than the upper bound keeps all its labels, so the search's best
 final, or the upper bound when none is cheaper, is a lower bound of the space
 and the best plan of the space is found when it is cheaper: the certificate
 is *exact*. When the search is not (a flight that pruned a lighter one
-failed later, near the envelope), the backward pass's bound at the start
-still bounds every plan of the space from below (it does not rest on the
-search's pruning). The certificate needs the forecast of one time (the
+failed later, near the envelope: the climb margin near the ceiling, unstable
+speed at slow Machs), it is run again with the bounds already made, a label
+pruned only by a no heavier one (no later, of no more cost so far): no
+pruning then rests on a heavier flight, and the bounds keep the labels few
+(on demo's every level x Mach +-0.002: 0.96 M labels, 5 s, against the
+passes' 5 min). When that one is not exact either (or passes the label
+limit), the backward pass's bound at the start still bounds every plan of
+the space from below (it does not rest on the search's pruning). The certificate needs the forecast of one time (the
 bounds fly the earliest time) and no areas with a level band or an active
 period.
 """
@@ -91,7 +96,8 @@ class WideCertificate:
                 and self.best_kg < self.upper_bound_kg - UB_TOL_KG,
                 "gap_pct": None if lb is None else round(max(0.0, (best - lb) / best * 100.0), 5),
                 "backward_bound_kg": None if self.root_bound_kg is None else round(self.root_bound_kg, 3),
-                "space": self.space.describe(grid), "pruning": certify.PRUNING,
+                "space": self.space.describe(grid),
+                "pruning": (f"the search {LIGHTER_ONLY}" if "first_search" in self.stats else certify.PRUNING),
                 "bounds": "cost to go bounded from below by flights no heavier than any flight of their group that "
                           "can end below the upper bound (a lighter flight continues at no more cost)",
                 "wall_s": round(self.wall_s, 3), "stats": self.stats}
@@ -176,6 +182,10 @@ def solve_window(ctx: SimContext, space: certify.Space, window, incumbent_kg: fl
     return b, {**e.stats, "method": "branch and bound below the window's plan", "passes": out.stats}, reasons
 
 
+LIGHTER_ONLY = ("only by a flight no heavier, no later and of no more cost so far (searched again: a flight that "
+                "had pruned a lighter one failed later)")
+
+
 def solve(ctx: SimContext, ci: float, space: certify.Space, upper_bound_kg: float,
           max_labels: int = certify.MAX_LABELS) -> WideCertificate:
     """The branch-and-bound certificate over ``space`` at cost index ``ci``
@@ -191,6 +201,18 @@ def solve(ctx: SimContext, ci: float, space: certify.Space, upper_bound_kg: floa
     t = time.perf_counter()
     e = certify._search(ctx, ci, space, max_labels, cost_dom=True, togo=(0, hc, NO_TOGO, NO_TOGO, NO_TOGO, ub))
     out.stats["search"] = {**e.stats, "wall_s": round(time.perf_counter() - t, 3)}
+    if e.reasons and not e.aborted:
+        # a flight that had pruned a lighter one failed later (the climb margin near the ceiling): the search
+        # again with the bounds already made, pruning only by lighter-or-equal flights of no more cost so far
+        t = time.perf_counter()
+        e2 = certify._search(ctx, ci, space, max_labels, cost_dom=2, togo=(0, hc, NO_TOGO, NO_TOGO, NO_TOGO, ub))
+        again = {**e2.stats, "wall_s": round(time.perf_counter() - t, 3), "pruning": LIGHTER_ONLY}
+        if not e2.reasons:
+            out.stats["first_search"] = {**out.stats["search"], "reasons": list(e.reasons)}
+            out.stats["search"] = again
+            e = e2
+        else:
+            out.stats["search_by_lighter_only"] = {**again, "reasons": list(e2.reasons)}
     out.search_reasons = list(e.reasons)
     if e.n_fin:
         cost = total_cost(e.fuel_kg, e.time_s, float(ci)) + e.avoid_kg

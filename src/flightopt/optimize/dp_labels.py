@@ -136,7 +136,9 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
     ``cost_dom`` (total cost, no time buckets): a label is also pruned by an
     earlier-or-equal one of no more cost so far (fuel + CI x time + avoid
     cost), lighter or not -- exact when a lighter flight continues at no more
-    cost; the pruning label is marked as for the other rule. ``ub`` < inf: no
+    cost; the pruning label is marked as for the other rule; ``cost_dom`` 2: that rule alone, by a pruning
+    label no heavier (so that no pruning rests on a heavier flight, whose failure later -- the climb margin
+    near the ceiling -- the lighter one might not meet). ``ub`` < inf: no
     label whose cost so far plus ``hc[node, column, state]`` (a lower bound
     of its cost to go) passes ``ub`` is kept. ``mode`` 1, the backward pass
     (:mod:`flightopt.optimize.dp_togo`): from the last node to the first, one

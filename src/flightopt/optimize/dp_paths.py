@@ -243,5 +243,9 @@ def _finish_all(b, P, w4, adm, grid, edge_ok, cf, ic, lab, li, i, j0, n, side, n
                 elif flag and breaks(int(res[LY.R_REASON]), merge, flag):
                     stats[S_MARKED_FAILS] += 1
                     stats[S_FAIL0 + int(res[LY.R_REASON])] += 1
+                elif int(lab[a, L_PAR]) < 0 and breaks(int(res[LY.R_REASON]), 1, 0):
+                    # a cost-to-go label (the backward pass's, at the EOC) standing for heavier flights failed in
+                    # its descent (TOD before the EOC, ...): a heavier one might not, so its bound is not proven
+                    stats[S_SPILL_FAILS] += 1
         cur[d] += 1
     return fin, n_fin, fpath, n_fp

@@ -50,7 +50,8 @@ def _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline, n_st, 
     bound ``hc[i, column, state]`` passes ``ub`` (inf: off). ``by_origin``:
     groups are also split by the label's climb-index field (the backward
     pass's zone keeps its EOC label's column there). With ``cost_dom`` also those an
-    earlier-or-equal label of no more cost so far is. With ``merge`` each mass bin of
+    earlier-or-equal label of no more cost so far is; ``cost_dom`` 2: only those (the rule whose
+    pruning a heavier flight's failure later cannot break: the pruning label is never heavier). With ``merge`` each mass bin of
     ``bucket_s`` kg (0: the whole group) leaves one label: the one of least
     cost so far, given the bin's least mass and earliest time and, as a
     credit in its avoid cost, that least cost (no real flight: a relaxation,
@@ -148,7 +149,7 @@ def _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline, n_st, 
         dom = -1
         best_g = np.inf                 # cost_dom: the least cost so far of the kept labels, and its label
         gdom = -1
-        flat = True                     # no avoid cost in the group: the (time, mass) sweep
+        flat = cost_dom != 2            # no avoid cost in the group: the (time, mass) sweep
         for r in range(start, end):
             if av[o[r]] != av[o[start]]:
                 flat = False
@@ -176,7 +177,7 @@ def _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline, n_st, 
                             dom = kept[q]
                             mark = F_MARKED_L
                             break
-                if dom < 0:
+                if dom < 0 and cost_dom != 2:
                     for q in range(n_kept - 1, -1, -1):
                         if mm[kept[q]] >= mm[k] and av[kept[q]] <= av[k]:
                             dom = kept[q]
