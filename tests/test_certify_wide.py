@@ -341,3 +341,13 @@ def test_a_backward_flight_that_cannot_descend_after_the_eoc_proves_nothing(heav
     k = int(np.argmin(np.where(r["valid"], r["total_cost_kg"], np.inf)))
     c = certify_wide.solve_space(heavy, 30.0, space, rows[k % rows.shape[0]], lat[k // rows.shape[0]], best)
     assert c.bound_kg is None or c.bound_kg <= best + 1e-6
+
+
+def test_every_level_of_the_template_is_a_space(ctx1):
+    """dp --full --alt-levels 15 (the option's range 0-30): the levels clipped to the template's cruise levels, so
+    every level of the template is in every section (the demo's every-level certificate: docs/optimality.md)."""
+    lo, hi = (int(a // 1000) for a in ctx1.scenario.vertical.cruise_alt_ft)
+    space = certify.default_space(ctx1, ROW, alt_levels=15, mach_step=2, mach_steps=1)
+    for k, sec in enumerate(space.sections):
+        assert sorted({a for a, _ in sec}) == list(range(lo, hi + 1))
+        assert sorted({m for _, m in sec}) == [ROW[4 + k] - 2, ROW[4 + k], ROW[4 + k] + 2]
