@@ -39,9 +39,9 @@ pruning then rests on a heavier flight, and the bounds keep the labels few
 (on demo's every level x Mach +-0.002: 0.96 M labels, 5 s, against the
 passes' 5 min). When that one is not exact either (or passes the label
 limit), the backward pass's bound at the start still bounds every plan of
-the space from below (it does not rest on the search's pruning). The certificate needs the forecast of one time (the
-bounds fly the earliest time) and no areas with a level band or an active
-period.
+the space from below (it does not rest on the search's pruning). The
+certificate needs the forecast of one time (the bounds fly the earliest
+time) and no areas with a level band or an active period.
 """
 
 from __future__ import annotations
@@ -201,7 +201,7 @@ def solve(ctx: SimContext, ci: float, space: certify.Space, upper_bound_kg: floa
     t = time.perf_counter()
     e = certify._search(ctx, ci, space, max_labels, cost_dom=True, togo=(0, hc, NO_TOGO, NO_TOGO, NO_TOGO, ub))
     out.stats["search"] = {**e.stats, "wall_s": round(time.perf_counter() - t, 3)}
-    if e.reasons and not e.aborted:
+    if e.reasons and not e.aborted and not out.reasons:       # (with unproven bounds nothing would be exact)
         # a flight that had pruned a lighter one failed later (the climb margin near the ceiling): the search
         # again with the bounds already made, pruning only by lighter-or-equal flights of no more cost so far
         t = time.perf_counter()
