@@ -321,5 +321,5 @@ OPERATORS_OPTION = click.option(
 NO_PLOTS_OPTION = click.option(
     "--no-plots", "no_plots", is_flag=True,
     help="Write the data files only (JSON, CSV, GeoJSON): no PNG plots and no report.html, and no plotting "
-         "processes started. For scripted runs: about 0.5-1 s less per command on demo. Not recorded in run.json "
+         "processes started. For scripted runs: about 2 s of CPU less per `optimize` on demo. Not recorded in run.json "
          "(a --resume chooses again).")

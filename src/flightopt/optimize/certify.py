@@ -324,7 +324,7 @@ def _search(ctx: SimContext, ci: float, space: Space, max_labels: int, merge: bo
     lab, n_lab, fin, n_fin, fpath, st = label_search(
         ac.backend_id, ac.params, ctx.w4, ctx.adm_args, ctx.grid_args, edge_ok, kind, sec_of, sec_end, *arrays, cf,
         ctx.ic, ctx.cn, float(mass_bin_kg) if merge else 0.0, 0, dp.FINISH_DEPTH, np.zeros((g.n_seg + 1, 2 * g.side + 1)),
-        np.inf, int(max_labels), int(bool(merge)), int(cost_dom) if cost_dom == 2 else int(bool(cost_dom)),
+        np.inf, int(max_labels), int(bool(merge)), int(cost_dom),
         *((0, NO_TOGO, NO_TOGO, NO_TOGO, NO_TOGO, np.inf) if togo is None else togo))
     if st[S_ERROR]:
         raise PlanError(f"certify: space not supported: {ERRORS[int(st[S_ERROR])]} (from node {int(st[S_ERR_NODE])})")

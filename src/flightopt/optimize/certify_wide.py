@@ -61,6 +61,9 @@ if TYPE_CHECKING:
     from flightopt.simulate.context import SimContext
 
 UB_TOL_KG = 1.0     # labels up to this above the upper bound are kept (the simulator's TOD loop converges to 1 kg)
+# the pruning of the search run again when a heavier pruning flight failed later (solve)
+LIGHTER_ONLY = ("only by a flight no heavier, no later and of no more cost so far (searched again: a flight that "
+                "had pruned a lighter one failed later)")
 
 
 @dataclasses.dataclass
@@ -180,10 +183,6 @@ def solve_window(ctx: SimContext, space: certify.Space, window, incumbent_kg: fl
     reasons = out.reasons + list(e.reasons)
     (b,) = certify.windows_of(e, window, not reasons, cap_kg=ub)
     return b, {**e.stats, "method": "branch and bound below the window's plan", "passes": out.stats}, reasons
-
-
-LIGHTER_ONLY = ("only by a flight no heavier, no later and of no more cost so far (searched again: a flight that "
-                "had pruned a lighter one failed later)")
 
 
 def solve(ctx: SimContext, ci: float, space: certify.Space, upper_bound_kg: float,

@@ -54,14 +54,15 @@ def write_optimum(out_dir: str, ctx: SimContext, result: object, summary: dict, 
     la, lo = plan.lateral.latlon(g)
     alts = plan.vertical.cruise_alt_ft
     main_alt = max(set(alts), key=alts.count)
-    wind = cruise_wind(ctx, main_alt)
+    draw = painter is None or painter.draw
+    wind = cruise_wind(ctx, main_alt) if draw else None      # for the map and the page only
     with nullcontext(painter) if painter is not None else Painter() as pt:     # a caller's painter: it closes it
         # the plots first, so the workers draw while the files below are written
         pt.submit(0, route_map, g, [("optimum", la, lo, {"color": "tab:red", "lw": 2.2})],
                   os.path.join(out_dir, "map.png"), wind=wind, areas=AS.map_areas(ctx.airspace),
                   title=f"{ctx.scenario.name}: optimum route (CI {summary['ci']:g}), wind at FL{main_alt // 100}")
         has_track = sim.trajectory is not None and len(sim.trajectory["time_s"])
-        if has_track:
+        if has_track and draw:
             pt.submit(1, profile_plot, profile_data(sim), os.path.join(out_dir, "profile.png"),
                       f"{ctx.scenario.name}: optimum at CI {summary['ci']:g}")
         pt.submit(1, convergence_plot, history, os.path.join(out_dir, "convergence.png"), "GA convergence")
@@ -86,8 +87,9 @@ def write_optimum(out_dir: str, ctx: SimContext, result: object, summary: dict, 
                 w.writerow([int(row[0]), f"{row[1]:.3f}", f"{row[2]:.3f}", f"{row[3]:.3f}"])
         if has_track:
             sim.write_csv(os.path.join(out_dir, "trajectory.csv"), ctx.start_time_s)
-        # the interactive page reads the files just written; the map worker has cartopy and the coastlines loaded
-        pt.submit(0, plan_page, os.path.join(out_dir, "report.html"), out_dir, g,
-                  f"{ctx.scenario.name}: optimum at CI {summary['ci']:g}", (*wind, f"wind at FL{main_alt // 100}"),
-                  areas=AS.map_areas(ctx.airspace))
+        if draw:
+            # the interactive page reads the files just written; the map worker has cartopy and the coastlines loaded
+            pt.submit(0, plan_page, os.path.join(out_dir, "report.html"), out_dir, g,
+                      f"{ctx.scenario.name}: optimum at CI {summary['ci']:g}", (*wind, f"wind at FL{main_alt // 100}"),
+                      areas=AS.map_areas(ctx.airspace))
     return summary

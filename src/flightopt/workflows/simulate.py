@@ -51,7 +51,7 @@ class SimulateResult:
             title = f"{ctx.scenario.name}: {'valid' if r.valid else 'INVALID: ' + r.reason + ' (' + r.where() + ')'}"
             if painter is None:
                 profile_plot(r, os.path.join(out_dir, "profile.png"), title)
-            else:
+            elif painter.draw:
                 painter.submit(0, profile_plot, profile_data(r), os.path.join(out_dir, "profile.png"), title)
             r.write_csv(os.path.join(out_dir, "trajectory.csv"), ctx.start_time_s)
         if r.valid and r.trajectory is not None:
