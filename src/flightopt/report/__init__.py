@@ -197,25 +197,106 @@ def route_map(grid, routes, path: str, *, wind=None, title: str = "", areas=()) 
     ``areas`` ([(label, kind, [(lon array, lat array), ...])]: closed areas
     hatched red, avoid areas orange, each labelled with its levels and period)."""
     fig = _route_figure(grid, routes, wind, title, areas)
-    fig.savefig(path, bbox_inches="tight")
+    _save_tight(fig, path)
     _plt().close(fig)
 
 
+def _save_tight(fig, path: str, pad_in: float = 0.1) -> None:
+    """Save ``fig`` as a PNG cut to its artists' bounding box plus ``pad_in``
+    [in] -- savefig's ``bbox_inches="tight"`` -- from a single draw: the
+    figure is rendered once and its pixels cropped (savefig drew a map twice
+    to find the box, half of a map's time). The box is kept inside the
+    figure (a map's labels are)."""
+    from matplotlib.image import imsave
+
+    canvas = fig.canvas
+    canvas.draw()
+    box = fig.get_tightbbox(canvas.get_renderer()).padded(pad_in)
+    rgba = np.asarray(canvas.buffer_rgba())
+    h, w = rgba.shape[:2]
+    dpi = fig.dpi
+    x0, x1 = max(0, int(round(box.x0 * dpi))), min(w, int(round(box.x1 * dpi)))
+    top, bottom = max(0, h - int(round(box.y1 * dpi))), min(h, h - int(round(box.y0 * dpi)))
+    imsave(path, rgba[top:bottom, x0:x1], dpi=dpi)
+
+
 def prepare_route_map(grid, areas=()) -> None:
-    """Project the coastlines and borders of ``grid``'s map into its map
-    projection, without drawing anything: cartopy keeps each geometry's
-    projected path in this process, so a :func:`route_map` of the same grid
-    drawn later skips that work (most of a first map's time). Plot workers
-    run it while the search runs; the map drawn afterwards is the same, byte
-    for byte. ``areas`` is accepted for the caller's convenience (airspace
-    areas are drawn from their own rings, nothing to prepare)."""
-    plt = _plt()
-    frame = _map_frame(grid)
-    fig = plt.figure(figsize=(10, 6.2), dpi=110)
-    ax = fig.add_subplot(1, 1, 1, projection=frame.proj)
-    for category, name, _, _ in MAP_LINES:
-        ax.add_feature(_simplified(category, name, frame.features_extent)).get_paths()
-    plt.close(fig)
+    """Cut, simplify and project the coastlines and borders of ``grid``'s map
+    into its map projection and draw the map once without saving it: the
+    lines are kept in this process, and a :func:`route_map` of the same grid
+    drawn later skips that work and the first figure's set-up. Plot workers run it while the search runs; the map
+    drawn afterwards is the same, byte for byte. ``areas`` is accepted for
+    the caller's convenience (airspace areas are drawn from their own rings,
+    nothing to prepare)."""
+    fig = _route_figure(grid, [], None, "", areas)     # drawn once, not saved: the first figure's set-up (fonts,
+    fig.canvas.draw()                                   # projections' transformers, gridlines) done here too
+    _plt().close(fig)
+
+
+MAP_STEP_DEG = 0.25     # lines are cut into pieces no longer than this [deg] before they are projected
+
+
+@lru_cache(maxsize=8)
+def _projected_lines(category: str, name: str, extent: tuple, proj) -> tuple:
+    """The lines of a :func:`_simplified` feature in ``proj``'s map coordinates
+    [m], as (n, 2) arrays: each lon/lat segment cut into pieces of at most
+    MAP_STEP_DEG (a straight lon/lat segment is a curve on the map, e.g. a
+    border along a parallel), the points projected at once (pyproj) and the
+    lines split where a point has no place on the map. Drawn as one line
+    collection in the map's own coordinates, they cost the draw nothing to
+    project: cartopy projected each feature geometry with shapely at every
+    draw (0.28 s per map for 5,000 points, twice per saved map)."""
+    import shapely
+
+    ccrs, _ = _cartopy()
+    pc = ccrs.PlateCarree()
+    out = []
+    for geom in _simplified(category, name, extent).geometries():
+        for part in shapely.get_parts(geom):
+            if part.geom_type != "LineString" or len(part.coords) < 2:
+                continue
+            xy = _densified(np.asarray(part.coords)[:, :2], MAP_STEP_DEG)
+            pts = proj.transform_points(pc, xy[:, 0], xy[:, 1])[:, :2]
+            ok = np.isfinite(pts).all(axis=1)
+            cuts = np.flatnonzero(np.diff(ok.astype(np.int8))) + 1
+            out.extend(run for run in np.split(pts, cuts) if len(run) >= 2 and np.isfinite(run).all())
+    return tuple(out)
+
+
+def _densified(xy: np.ndarray, step: float) -> np.ndarray:
+    """The polyline ``xy`` (n, 2) with points added on each segment so that
+    none is longer than ``step`` (same units); its own points kept."""
+    seg = np.hypot(*np.diff(xy, axis=0).T)
+    k = np.maximum(1, np.ceil(seg / step)).astype(np.int64)
+    at = np.concatenate([[0], np.cumsum(k)])        # the polyline's points on the fine index
+    fine = np.arange(at[-1] + 1)
+    return np.column_stack([np.interp(fine, at, xy[:, 0]), np.interp(fine, at, xy[:, 1])])
+
+
+def _map_wind(frame, lat2d, lon2d, speed):
+    """The wind field's points inside the map's feature extent, in map
+    coordinates [m] (x, y, speed): columns taken in longitude order from
+    the extent's west edge (any longitude convention), the first column
+    repeated at the end when the field goes round the globe (no seam)."""
+    ccrs, _ = _cartopy()
+    lon0, lon1, lat0, lat1 = frame.features_extent
+    lons = lon2d[0]
+    east = (lons - lon0) % 360.0
+    cols = np.argsort(east, kind="stable")
+    cols = cols[east[cols] <= lon1 - lon0]
+    rows = np.flatnonzero((lat2d[:, 0] >= lat0) & (lat2d[:, 0] <= lat1))
+    if cols.size < 2 or rows.size < 2:
+        return None
+    lon = lon0 + east[cols]
+    if lon1 - lon0 >= 360.0 and cols.size == lons.size:
+        cols, lon = np.append(cols, cols[0]), np.append(lon, lon[0] + 360.0)
+    la = lat2d[rows][:, cols]
+    lo = np.broadcast_to(lon, la.shape)
+    xy = frame.proj.transform_points(ccrs.PlateCarree(), lo, la)
+    spd = speed[rows][:, cols]
+    if not np.isfinite(xy[..., :2]).all():
+        return None
+    return xy[..., 0], xy[..., 1], spd
 
 
 # the shipped Natural Earth lines drawn on route maps: (category, name, colour, line width)
@@ -279,7 +360,12 @@ def _route_figure(grid, routes, wind, title: str, areas):
     if wind is not None:
         la, lo, u, v = wind
         spd = np.hypot(u, v) / KT_4DP
-        cs = ax.contourf(lo, la, spd, levels=np.arange(0, 221, 20), cmap="Blues", alpha=0.75, transform=pc)
+        field = _map_wind(frame, la, lo, spd)     # contoured in map coordinates: nothing projected at draw
+        levels = np.arange(0, 221, 20)
+        if field is not None:
+            cs = ax.contourf(*field, levels=levels, cmap="Blues", alpha=0.75, transform=proj)
+        else:
+            cs = ax.contourf(lo, la, spd, levels=levels, cmap="Blues", alpha=0.75, transform=pc)
         fig.colorbar(cs, ax=ax, shrink=0.7, label="wind speed at cruise level (kt)")
         step = max(1, la.shape[0] // 12)
         if polar:       # the vectors regridded onto the map (east/north components turn with the meridians)
@@ -287,12 +373,21 @@ def _route_figure(grid, routes, wind, title: str, areas):
         else:
             ax.quiver(lo[::step, ::step], la[::step, ::step], u[::step, ::step], v[::step, ::step], transform=pc,
                       color="0.3", width=0.0025, scale=2500)
-    for category, name, color, lw in MAP_LINES:
-        ax.add_feature(_simplified(category, name, frame.features_extent), facecolor="none", edgecolor=color,
-                       linewidth=lw)
-    line = ccrs.Geodetic() if polar else pc     # near a pole: lines as geodesics, whatever their longitudes
-    ax.plot(out_lon, out_lat, color="0.4", lw=0.8, ls="--", transform=line, label="routing grid")
-    ax.plot(grid.lon[:, c], grid.lat[:, c], color="k", lw=1.2, transform=line, label="orthodrome")
+    from matplotlib.collections import LineCollection
+
+    for category, name, color, lw in MAP_LINES:     # at cartopy's feature level, above the wind
+        ax.add_collection(LineCollection(_projected_lines(category, name, frame.features_extent, proj),
+                                         colors=color, linewidths=lw, transform=proj, zorder=1.5), autolim=False)
+    def line(lon, lat, **style):
+        if polar:       # near a pole: lines as geodesics, whatever their longitudes
+            ax.plot(lon, lat, transform=ccrs.Geodetic(), **style)
+        else:           # straight in lon/lat, as PlateCarree lines are drawn, projected here once (see _projected_lines)
+            xy = _densified(np.column_stack([lon, lat]).astype(float), MAP_STEP_DEG)
+            xy = proj.transform_points(pc, xy[:, 0], xy[:, 1])
+            ax.plot(xy[:, 0], xy[:, 1], transform=proj, **style)
+
+    line(out_lon, out_lat, color="0.4", lw=0.8, ls="--", label="routing grid")
+    line(grid.lon[:, c], grid.lat[:, c], color="k", lw=1.2, label="orthodrome")
     for label, kind, rings in areas:
         color = "crimson" if kind == "closed" else "darkorange"
         for lo, la in rings:
@@ -302,7 +397,7 @@ def _route_figure(grid, routes, wind, title: str, areas):
         ax.text(float(np.mean(lo)), float(np.mean(la)), label, transform=pc, fontsize=7, color=color, ha="center",
                 va="center", wrap=True)
     for label, la, lo, style in routes:
-        ax.plot(lo, la, transform=line, label=label, **({"color": "tab:red", "lw": 2.0} | (style or {})))
+        line(lo, la, label=label, **({"color": "tab:red", "lw": 2.0} | (style or {})))
     _gridlines(ax)
     ax.legend(loc="lower left", fontsize=8)
     if title:
