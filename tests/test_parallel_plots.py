@@ -52,23 +52,45 @@ def test_abandoned_workers_leave(tmp_path):
             raise RuntimeError("the search failed")
 
 
-def test_abandon_kills_an_idle_worker_and_lets_a_drawing_one_finish(tmp_path, monkeypatch):
-    """A refused command abandons its painter: a worker still importing (here: for ever) with nothing to draw is
-    killed instead of waited for; one that was sent a drawing writes it whole."""
+def test_abandon_kills_workers_with_nothing_to_draw_and_lets_drawings_finish(tmp_path, monkeypatch):
+    """A refused command abandons its painter: workers still importing (here: for ever) with nothing to draw are
+    killed instead of waited for; a drawing sent to any worker is written whole (worker 1, forked by worker 0
+    once ready, included)."""
     import threading
     import time
 
     from flightopt.report import parallel
 
-    monkeypatch.setattr(parallel, "_warm", lambda maps: time.sleep(600) if maps else None)
-    p = Painter()                                   # worker 0 (maps) never gets ready
+    monkeypatch.setattr(parallel, "_warm", lambda maps: time.sleep(600))
+    p = Painter()                                   # worker 0 never gets ready, nor forks worker 1
     p.prepare(0, write_text, tmp_path / "never", "a preparation is not a drawing")
-    p.submit(1, write_text, tmp_path / "drawn", "whole")
     t = threading.Thread(target=p.abandon, daemon=True)
     t.start()
     t.join(120)
-    assert not t.is_alive(), "abandon waited for a worker that had nothing to draw"
-    assert (tmp_path / "drawn").read_text() == "whole" and not (tmp_path / "never").exists()
+    assert not t.is_alive(), "abandon waited for workers that had nothing to draw"
+    assert not (tmp_path / "never").exists()
+    monkeypatch.setattr(parallel, "_warm", lambda maps: time.sleep(0.5))
+    p = Painter()
+    p.submit(1, write_text, tmp_path / "drawn", "whole")
+    p.abandon()
+    assert (tmp_path / "drawn").read_text() == "whole"
+
+
+def test_worker_0_forks_the_others_ready(tmp_path):
+    """One import for every worker: the second worker is a fork of the first, made once it is ready (it has
+    matplotlib before its first job), and both draw at once."""
+    with Painter() as p:
+        for q in (0, 1):
+            p.submit(q, note_process, tmp_path / f"w{q}")
+    (pid0, ppid0, mpl0), (pid1, ppid1, mpl1) = [(tmp_path / f"w{q}").read_text().split() for q in (0, 1)]
+    assert ppid1 == pid0 and pid0 != pid1 and mpl0 == mpl1 == "True"
+
+
+def note_process(path):
+    import os
+    import sys
+
+    path.write_text(f"{os.getpid()} {os.getppid()} {'matplotlib.pyplot' in sys.modules}")
 
 
 def test_parallel_and_serial_plots_are_the_same_bytes(tmp_path, monkeypatch):
