@@ -20,10 +20,14 @@ INSTALL = if [ -x $(BIN)/uv ] && $(BIN)/uv pip install --quiet --compile-bytecod
 COMMA := ,
 BYTECODE = $(BIN)/python -m compileall -q -j 2 src > /dev/null
 
+# The venv is made without pip (ensurepip's own install of pip took 7.6 s of a fresh `make demo`, upgrading it 2.9 s):
+# the interpreter's pip puts uv in it and uv adds pip (1 s), for the user's later installs. Without uv, or a pip
+# that cannot install into another environment (pip < 22.3, none), ensurepip gives the venv its pip, as before.
 $(BIN)/python:
-	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet uv || echo "uv could not be installed: pip installs the packages"
+	$(PYTHON) -m venv --without-pip $(VENV)
+	$(PYTHON) -m pip --python $(BIN)/python install --quiet uv || echo "uv could not be installed: pip installs the packages"
+	if [ -x $(BIN)/uv ] && $(BIN)/uv pip install --quiet --python $(BIN)/python pip; then :; \
+	else $(BIN)/python -m ensurepip --upgrade --default-pip; fi
 
 $(STAMP): $(BIN)/python pyproject.toml
 	$(call INSTALL,-e .)

@@ -416,10 +416,10 @@ def convergence_plot(history, path: str, title: str = "") -> None:
     ax.set_xlabel("generation")
     ax.set_ylabel("total cost (kg)")
     ax.grid(alpha=0.3)
-    ax.legend()
+    ax.legend(loc="lower left")         # below the early best costs ("best" searched every point for a place)
     if title:
         ax.set_title(title)
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.13, right=0.97, bottom=0.12, top=0.92)    # fixed: tight_layout drew it once more
     fig.savefig(path)
     plt.close(fig)
 
