@@ -73,7 +73,7 @@ def _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline, n_st, 
     tt = np.empty(cnt)
     mm = np.empty(cnt)
     av = np.empty(cnt)
-    key = np.empty(cnt, dtype=np.int64)
+    key = np.empty(cnt)          # integers held exactly (< 2**53) as floats: one mergesort compiled, not two
     gg = np.empty(cnt)
     for k in range(cnt):
         tt[k] = lab[ids[k], L_T]
@@ -203,9 +203,9 @@ def _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline, n_st, 
             lab[ids[k], L_FLAG] = int(lab[ids[k], L_FLAG]) | F_PRUNED
         start = end
     if cap > 0:
-        jj = np.empty(cnt, dtype=np.int64)
+        jj = np.empty(cnt)                   # the columns as floats, exact (see key above)
         for k in range(cnt):
-            jj[k] = int(lab[ids[k], L_J])
+            jj[k] = lab[ids[k], L_J]
         cost = total_cost(cf[LY.M0] - mm, tt - cf[LY.T0], cf[LY.CI]) + av
         o = np.argsort(cost, kind='mergesort')
         o = o[np.argsort(jj[o], kind='mergesort')]
