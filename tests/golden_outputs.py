@@ -30,7 +30,7 @@ COMMANDS = [
     ("rta_small", ["rta", "--scenario", "demo", "--windows", "5", "--generations", "40", "--seed", "2",
                    "--no-plots", "--out", "{out}"]),
     ("reference", ["reference", "--track", "src/flightopt/data/fr24_wk24_lszh_mmun_20240406.json",
-                   "--aircraft", "A343", "--scenario", "wk24", "--generations", "15", "--out", "{out}"]),
+                   "--aircraft", "A343", "--scenario", "wk24", "--generations", "15", "--no-plots", "--out", "{out}"]),
 ]
 BINARY = (".png", ".html")          # images and the report embed fonts/metadata: not pinned
 

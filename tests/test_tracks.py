@@ -241,8 +241,18 @@ def test_cli_track_info_and_reference(tmp_path):
                                  "--ci", "30", "--generations", "20", "--out", str(out)])
     assert r.exit_code == 0, r.output
     for f in ("reference_plan.json", "optimized_plan.json", "comparison.json", "comparison.md", "map.png",
-              "profile.png"):
+              "profile.png", "report.html"):
         assert (out / f).exists(), f
+    bare = tmp_path / "bare"              # --no-plots: the same data files, no image, no page
+    r = CliRunner().invoke(cli, ["reference", "--track", WK24, "--aircraft", "A343", "--scenario", "wk24",
+                                 "--ci", "30", "--generations", "20", "--out", str(bare), "--no-plots"])
+    assert r.exit_code == 0, r.output
+    data = {"reference_plan.json", "optimized_plan.json", "comparison.md", "reference_navlog.csv",
+            "optimized_navlog.csv", "reference_route.geojson", "optimized_route.geojson"}
+    assert {p.name for p in bare.iterdir()} == data | {"comparison.json", "reference_navlog.txt",
+                                                       "optimized_navlog.txt"}
+    for f in data:
+        assert (bare / f).read_bytes() == (out / f).read_bytes(), f
     c = json.loads((out / "comparison.json").read_text())
     assert c["reference"]["valid"] and c["optimized"]["valid"]
     assert c["reference_route"]["max_track_deviation_nm"] <= 5.0

@@ -7,7 +7,16 @@ import json
 import click
 from rich.table import Table
 
-from flightopt.cli._helpers import FiniteFloatRange, Group, console, constraint_options, load, parse_via, rich_progress
+from flightopt.cli._helpers import (
+    NO_PLOTS_OPTION,
+    FiniteFloatRange,
+    Group,
+    console,
+    constraint_options,
+    load,
+    parse_via,
+    rich_progress,
+)
 
 
 @click.group(cls=Group)
@@ -76,14 +85,18 @@ def track_info(file, as_json):
 @click.option("--force", is_flag=True, help="Replace the flightopt outputs of an earlier run in OUT (a folder "
               "holding files is refused otherwise).")
 @constraint_options
-def reference_cmd(track_file, aircraft, scenario_name, ci, seed, generations, out_dir, force, airspace_file, via):
+@NO_PLOTS_OPTION
+def reference_cmd(track_file, aircraft, scenario_name, ci, seed, generations, out_dir, force, airspace_file, via,
+                  no_plots):
     """How much would the optimum have saved? Builds the reference plan of a
     recorded flight (cut at its 10,000 ft points; route within 5 NM of the
     track; the recorded cruise levels; speeds optimised: population 30, 300
     generations, best of 5 runs) and the optimum on the routing grid with the
     same mass, weather and cost index, and compares their total costs
     (fuel [kg] + CI [kg/min] x time [min]). Writes reference_plan.json,
-    optimized_plan.json, comparison.json, comparison.md, map.png, profile.png.
+    optimized_plan.json, comparison.json, comparison.md, both plans' navlogs
+    and routes (CSV, GeoJSON) and, unless --no-plots, map.png, profile.png
+    and report.html.
 
     Example: flightopt reference --track src/flightopt/data/fr24_wk24_lszh_mmun_20240406.json
     --aircraft A343 --scenario wk24 --ci 30 --out ref/
@@ -92,7 +105,7 @@ def reference_cmd(track_file, aircraft, scenario_name, ci, seed, generations, ou
 
     st = ReferenceSettings(aircraft=aircraft, scenario=load(scenario_name) if scenario_name else None, ci=ci,
                            seed=seed, generations=generations, airspace=airspace_file,
-                           via=tuple(parse_via(v) for v in via or ()))
+                           via=tuple(parse_via(v) for v in via or ()), plots=not no_plots)
     from flightopt.workflows.common import prepare_out_dir
 
     prepare_out_dir(out_dir, force)

@@ -41,23 +41,37 @@ class ReferenceSettings:
     generations: int | None = None
     airspace: str | None = None         # GeoJSON areas both plans must respect (docs/constraints.md)
     via: tuple = ()                     # (lat, lon, within_nm) points the optimum's route must pass
+    plots: bool = True                  # False: the data files only (no map.png, profile.png, report.html)
 
 
 def compare(track_file: str, settings: ReferenceSettings = ReferenceSettings(), *, out_dir: str,
             progress: ProgressFactory = no_progress) -> dict:
     """Reference plan of a recorded track vs the optimum; writes
     reference_plan.json, optimized_plan.json, reference_/optimized_navlog.csv
-    (and .txt), reference_/optimized_route.geojson, report.html (the
-    optimum's page),
-    comparison.json/.md, map.png and profile.png into ``out_dir`` and
-    returns the comparison."""
+    (and .txt), reference_/optimized_route.geojson, comparison.json/.md and,
+    unless ``settings.plots`` is False, report.html (the optimum's page),
+    map.png and profile.png into ``out_dir`` and returns the comparison.
+    The plots are drawn by forked workers that import matplotlib and
+    cartopy while the searches run (report.parallel)."""
+    from flightopt.report.parallel import Painter
+
+    painter = Painter(draw=settings.plots)
+    try:
+        comp = _compare(track_file, settings, out_dir, progress, painter)
+    except BaseException:
+        painter.abandon()
+        raise
+    painter.close()
+    return comp
+
+
+def _compare(track_file: str, s: ReferenceSettings, out_dir: str, progress: ProgressFactory, painter) -> dict:
     from flightopt import geo, tracks
     from flightopt.optimize import reference as R
     from flightopt.optimize.outputs import cruise_wind
-    from flightopt.report import comparison_profile, route_map
+    from flightopt.report import comparison_profile, prepare_route_map, profile_data, route_map
     from flightopt.units import NM
 
-    s = settings
     seed, generations = s.seed, s.generations
     tr = tracks.clean(tracks.read(track_file))
     i0, i1 = tracks.cut_points(tr)
@@ -69,6 +83,7 @@ def compare(track_file: str, settings: ReferenceSettings = ReferenceSettings(), 
         sc = sc.with_vias(list(s.via))
     ci = sc.cost.ci if s.ci is None else s.ci
     os.makedirs(out_dir, exist_ok=True)
+    painter.prepare(0, prepare_route_map, sc.grid_model())      # map.png's worker, while the searches run
     with progress("count", R.REFERENCE_RUNS * ((generations or R.REFERENCE_GA["generations"]) + 1),
                   description="reference plan (speed-only GA, 5 runs)") as update:
         ref = R.reference_plan(sc, route, ci, seed=seed, runs=s.runs or R.REFERENCE_RUNS, generations=generations,
@@ -118,14 +133,14 @@ def compare(track_file: str, settings: ReferenceSettings = ReferenceSettings(), 
         with open(os.path.join(out_dir, "optimized_route.geojson"), "w") as fh:
             json.dump({"type": "FeatureCollection", "features": navlog.route_features(
                 flown, res.plan(), ctx, rows, {"name": "optimum", "total_cost_kg": opt.total_cost_kg})}, fh)
-        from flightopt.optimize.outputs import cruise_wind as _wind
         from flightopt.report.rta_page import plan_page
 
-        alt0 = max(set(res.plan().vertical.cruise_alt_ft), key=res.plan().vertical.cruise_alt_ft.count)
-        plan_page(os.path.join(out_dir, "report.html"), out_dir, ctx.grid,
-                  f"{comp['track']}: the optimum (CI {ci:g}) of the recorded flight",
-                  (*_wind(ctx, alt0), f"wind at FL{alt0 // 100}"),
-                  names=("", "optimized_route.geojson", "optimized_navlog.csv"), summary=comp["optimized"])
+        if painter.draw:
+            alt0 = max(set(res.plan().vertical.cruise_alt_ft), key=res.plan().vertical.cruise_alt_ft.count)
+            painter.submit(0, plan_page, os.path.join(out_dir, "report.html"), out_dir, ctx.grid,
+                           f"{comp['track']}: the optimum (CI {ci:g}) of the recorded flight",
+                           (*cruise_wind(ctx, alt0), f"wind at FL{alt0 // 100}"),
+                           names=("", "optimized_route.geojson", "optimized_navlog.csv"), summary=comp["optimized"])
     fmt_t = hours_minutes
     md = [f"# {comp['track']}: reference plan vs optimum (CI {ci:g})", "",
           f"Scenario `{sc.name}`, aircraft {sc.aircraft.type} ({ctx.aircraft.backend}), seed {seed}; start mass "
@@ -143,6 +158,8 @@ def compare(track_file: str, settings: ReferenceSettings = ReferenceSettings(), 
           comp["weather_note"] + "."]
     with open(os.path.join(out_dir, "comparison.md"), "w") as fh:
         fh.write("\n".join(md) + "\n")
+    if not painter.draw:
+        return comp
     g = ctx.grid
     la_o, lo_o = res.plan().lateral.latlon(g)
     routes = [("recorded track", tr.lat[i0:i1 + 1], np.asarray(geo.unwrap_lon(tr.lon[i0:i1 + 1])),
@@ -150,11 +167,12 @@ def compare(track_file: str, settings: ReferenceSettings = ReferenceSettings(), 
               ("reference plan", route.lat, route.lon, {"color": "tab:blue", "lw": 1.6}),
               ("optimum", la_o, lo_o, {"color": "tab:red", "lw": 2.0})]
     alt = max(set(res.plan().vertical.cruise_alt_ft), key=res.plan().vertical.cruise_alt_ft.count)
-    route_map(g, routes, os.path.join(out_dir, "map.png"), wind=cruise_wind(ctx, alt),
-              title=f"{comp['track']}: recorded, reference and optimum (CI {ci:g}), wind at FL{alt // 100}")
+    painter.submit(0, route_map, g, routes, os.path.join(out_dir, "map.png"), wind=cruise_wind(ctx, alt),
+                   title=f"{comp['track']}: recorded, reference and optimum (CI {ci:g}), wind at FL{alt // 100}")
     d = tr.along_track_m()
-    comparison_profile(((d[i0:i1 + 1] - d[i0]) / NM, tr.alt_ft[i0:i1 + 1]), ref.result, opt,
-                       os.path.join(out_dir, "profile.png"), f"{comp['track']}: vertical profiles (CI {ci:g})")
+    painter.submit(1, comparison_profile, ((d[i0:i1 + 1] - d[i0]) / NM, tr.alt_ft[i0:i1 + 1]),
+                   profile_data(ref.result), profile_data(opt), os.path.join(out_dir, "profile.png"),
+                   f"{comp['track']}: vertical profiles (CI {ci:g})")
     return comp
 
 
