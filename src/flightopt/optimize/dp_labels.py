@@ -175,7 +175,7 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
     stats = np.zeros(N_S)
     head = -np.ones(n + 1, dtype=np.int64)
     lab = np.empty((4096, N_L))
-    n_lab = 0
+    n_lab = E.as_int(cf, 0)
     fin = np.empty((1024, N_G))
     n_fin = E.as_int(cf, 0)           # typed counters, not literals: _finish_all compiles once
     fpath = np.empty(8192, dtype=np.int64)
@@ -201,10 +201,14 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
     rec0 = E.as_flag(cf, False)
 
     # the root: WPT_init
-    lab, n_lab = _add(lab, n_lab, head, 0, side, -1, 0.0, cf[LY.T0], cf[LY.M0], F_VIRTUAL, -1, -1, -1, edge_ok, nw)
+    # the labels' integer fields as typed values, not literals (nil, below): _add then compiles once, not once per
+    # literal combination (numba specialises a callee for literal arguments, also while a loop's types settle)
+    nil = E.as_int(cf, -1)
+    lab, n_lab = _add(lab, n_lab, head, E.as_int(cf, 0), side, nil, 0.0, cf[LY.T0], cf[LY.M0], E.as_int(cf, F_VIRTUAL),
+                      nil, nil, nil, edge_ok, nw)
     hnode = np.full(n + 1, np.inf)          # backward: per node the least bound of its groups
-    pend = -1                               # backward: the label whose expansion is being settled
-    fin0 = fp0 = handled = 0
+    pend = nil                              # backward: the label whose expansion is being settled
+    fin0 = fp0 = handled = E.as_int(cf, 0)
     fails0 = spill0 = 0.0
     fb = np.inf
     gj = gv = np.zeros(1, dtype=np.int64)
@@ -224,7 +228,7 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
                     hc[i, gj[q], gv[q]] = np.inf                # no plan below ub through it: nothing to fly again
                     continue
                 ms = TG.start_mass(cf, mlo, tlo, hc, hnode, kind, i, gj[q], gv[q], n, fd, eoc, ub, ii >= nz)
-                lab, n_lab = _add(lab, n_lab, head, i, gj[q], -1, 0.0, cf[LY.T0], ms, 0, gv[q] // (n_fm + 1),
+                lab, n_lab = _add(lab, n_lab, head, i, gj[q], nil, 0.0, cf[LY.T0], ms, E.as_int(cf, 0), gv[q] // (n_fm + 1),
                                   gj[q], gv[q] % (n_fm + 1) - 1, edge_ok, nw)
                 # its cost so far set to 0 (a credit in its avoid cost): the zone's labels then carry their cost
                 # since their EOC label, whose column they keep in the climb-index field (the zone merges only
@@ -251,17 +255,17 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
                     n_fin, n_fp = fin0, fp0
                     if pend == 0:
                         stats[S_ROOT_H] = val
-                        n_lab = 1
+                        n_lab = E.as_int(cf, 1)
                     else:
                         q = (it - 1) // 2
                         if (it - 1) % 2 == 0 or val > hc[i, gj[q], gv[q]]:
                             hc[i, gj[q], gv[q]] = val
                         n_lab = pend
-                    pend = -1
+                    pend = nil
                 if it == todo.size:
                     break
                 if i == 0:
-                    li = 0
+                    li = E.as_int(cf, 0)
                 else:
                     q = it // 2
                     # no plan below ub through the group (by the floor of the nodes after, or after the first
@@ -271,11 +275,11 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
                         hc[i, gj[q], gv[q]] = np.inf
                         continue
                     ms = TG.start_mass(cf, mlo, tlo, hc, hnode, kind, i, gj[q], gv[q], n, fd, eoc, ub, it % 2 == 1)
-                    lab, n_lab = _add(lab, n_lab, head, i, gj[q], -1, 0.0, cf[LY.T0], ms, F_MARKED,
-                                      gv[q] // (n_fm + 1), 0, gv[q] % (n_fm + 1) - 1, edge_ok, nw)
+                    lab, n_lab = _add(lab, n_lab, head, i, gj[q], nil, 0.0, cf[LY.T0], ms, E.as_int(cf, F_MARKED),
+                                      gv[q] // (n_fm + 1), E.as_int(cf, 0), gv[q] % (n_fm + 1) - 1, edge_ok, nw)
                     li = n_lab - 1
                 pend = li
-                fin0, fp0, handled = n_fin, n_fp, 0
+                fin0, fp0, handled = n_fin, n_fp, E.as_int(cf, 0)
                 fails0, spill0 = stats[S_MARKED_FAILS], stats[S_SPILL_FAILS]
                 fb = np.inf
             else:

@@ -57,7 +57,7 @@ def _grow1(a):
     return out
 
 
-@njit(cache=True, error_model='numpy', fastmath=LY.FAST)
+@njit(cache=True, inline='always', error_model='numpy', fastmath=LY.FAST)
 def by_node_desc(lab, lo, hi):
     """Labels lo..hi-1 by node, the last node first: (their indices in that
     order, the bounds of each node's run: run k is order[runs[k]:runs[k + 1]])."""
@@ -72,7 +72,7 @@ def by_node_desc(lab, lo, hi):
     return order, runs[:n_runs + 1]
 
 
-@njit(cache=True, error_model='numpy', fastmath=LY.FAST, _nrt=False)
+@njit(cache=True, inline='always', error_model='numpy', fastmath=LY.FAST, _nrt=False)
 def _set_node(grid, i0, side, nw, cols, q, cum, plat, plon, azd, aza, nid, L):
     """Fill entry q of the local path arrays (node i0 + q, column cols[q]) and
     the segment arriving at it, as ``engine.path`` does for a whole plan."""
@@ -92,7 +92,7 @@ def _set_node(grid, i0, side, nw, cols, q, cum, plat, plon, azd, aza, nid, L):
         cum[q] = cum[q - 1] + L[q - 1]
 
 
-@njit(cache=True, error_model='numpy', fastmath=LY.FAST, _nrt=False)
+@njit(cache=True, inline='always', error_model='numpy', fastmath=LY.FAST, _nrt=False)
 def _dfs_next(cols, cur, d, i, side, nw, edge_ok):
     """Depth-first walk over the paths from node i (column cols[0]): from the
     candidate cur[d] at depth d, the next valid one (its column put in
@@ -118,7 +118,7 @@ def _dfs_next(cols, cur, d, i, side, nw, edge_ok):
     return 0
 
 
-@njit(cache=True, error_model='numpy', fastmath=LY.FAST, _nrt=False)
+@njit(cache=True, inline='always', error_model='numpy', fastmath=LY.FAST, _nrt=False)
 def _path_from(lab, li, n_back, cols, depth, out):
     """Columns of the path from the label ``n_back`` parent links above label
     ``li`` to WPT_final: the labels' columns down to ``li``, then ``cols``."""
@@ -135,7 +135,7 @@ _FUEL, _TOD_EARLY, _TOD_LOOP, _NO_DESCENT = (int(LY.Reason.FUEL), int(LY.Reason.
 _SPEED_LIMIT, _MAX_ALT = int(LY.Reason.SPEED_LIMIT), int(LY.Reason.ABOVE_MAX_ALT)
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def breaks(code, merge, flag):
     """Does a marked flight's failure (reason ``code``; ``flag``: its marks)
     break the search's argument? For a flight that pruned a lighter one (or

@@ -106,7 +106,7 @@ from flightopt.simulate.steps import (
 from flightopt.units import FT, KT_4DP
 
 
-@njit(cache=True, error_model='numpy', fastmath=FAST, _nrt=False)
+@njit(cache=True, inline='always', error_model='numpy', fastmath=FAST, _nrt=False)
 def fail(res, code, stage, sec, s, m, t, h):
     """Record the first violation: reason ``code`` at distance s [m] in
     ``stage`` (ST_*) of section ``sec``, with the mass, time and altitude there."""

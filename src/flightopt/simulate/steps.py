@@ -101,7 +101,7 @@ def path(offsets, seg_len, az_dep, az_arr, glat, glon, node_id, side, nw):
     return L, cum, azd, aza, nid, plat, plon
 
 
-@njit(cache=True, inline='always', error_model='numpy', fastmath=FAST)
+@njit(cache=True, error_model='numpy', fastmath=FAST)
 def position(s, cum, plat, plon, azd, aza):
     """(lat, lon, track direction, segment index, fraction) at distance s; the
     direction (cos + i sin of the azimuth) is interpolated between the
@@ -145,7 +145,7 @@ def weather_at(w4, adm, s, h, p, t, cum, plat, plon, azd, aza, nid, level):
     return T, U, V, lat, lon, trk
 
 
-@njit(cache=True, error_model='numpy', fastmath=FAST, _nrt=False)
+@njit(cache=True, inline='always', error_model='numpy', fastmath=FAST, _nrt=False)
 def record_row(buf, n, t, s, lat, lon, h, cas, tas, mach, gs, m, ff, ph):
     if n >= buf.shape[0]:
         return n
