@@ -193,3 +193,35 @@ def test_the_wheel_draws_what_numpy_choice_draws():
             f = 1.0 / np.maximum(c, 1e-9)
             assert np.array_equal(op.spin(b, pw, k), a.choice(n, size=k, p=f / f.sum()))
         assert a.random() == b.random()                                  # the streams stayed together
+
+
+def test_the_sorted_median_is_numpys():
+    """The GA's history takes the median of its sorted costs from their middle values (ga._median_sorted):
+    bit for bit np.median, for odd and even sizes, ties, penalised (1e12) and infinite members and NaN."""
+    gen = np.random.default_rng(5)
+    for trial in range(2000):
+        n = int(gen.integers(1, 70))
+        c = 60_000.0 + gen.random(n) * gen.choice([1e-6, 1.0, 5_000.0])
+        if trial % 4 == 0:
+            c[gen.random(n) < 0.3] = 1e12
+        if trial % 7 == 0:
+            c[gen.random(n) < 0.2] = np.inf
+        if trial % 11 == 0:
+            c[int(gen.integers(0, n))] = np.nan
+        if trial % 13 == 0:
+            c = np.round(c, -3)                                              # ties
+        c = np.sort(c, kind="stable")
+        want, got = float(np.median(c)), ga._median_sorted(c)
+        assert (np.isnan(want) and np.isnan(got)) or got == want, (c, got, want)
+
+
+def test_mass_bin_is_searchsorted_then_clip(ctx):
+    """Envelope.mass_bin (plain Python, asked by every mutation) equals np.searchsorted + np.clip, the table's
+    masses themselves, the range's ends and beyond included."""
+    env = op.envelope_for(ctx)
+    m = env.masses_kg
+    probes = np.concatenate([m, m - 0.5, m + 0.5, [m[0] - 1e5, m[-1] + 1e5, -np.inf, np.inf, np.nan],
+                             np.random.default_rng(0).uniform(m[0] - 3e3, m[-1] + 3e3, 500)])
+    for x in probes:
+        want = int(np.clip(np.searchsorted(m, x), 0, m.size - 1))
+        assert env.mass_bin(float(x)) == want and env.mass_bin(np.float64(x)) == want

@@ -132,6 +132,17 @@ def initial_population(rng: np.random.Generator, ctx: SimContext, env: op.Envelo
 ROULETTE_POWER = 4.0
 
 
+def _median_sorted(c: np.ndarray) -> float:
+    """``np.median`` of the ascending ``c`` (NaN sorted last: NaN as numpy
+    gives it), from its middle values: the GA asks once per generation, and
+    numpy's partition costs 60 us where two look-ups do."""
+    n = c.size
+    if n == 0 or c[n - 1] != c[n - 1]:
+        return float(np.median(c))
+    h = n // 2
+    return float(c[h]) if n % 2 else float((c[h - 1] + c[h]) / 2.0)
+
+
 def _wheel(cost, penalty):
     """The roulette wheel of one population (its cumulative shares,
     :func:`operators.wheel`; the population's size when no member is valid:
@@ -238,7 +249,7 @@ def run(ctx: SimContext, ci: float, settings: GASettings = GASettings(), seed: i
                 row, tc, _ = hybrid.dp_route(prob.ctx, vert[0], ci)
                 if row is not None and tc < res.best_cost:
                     res.best_lat, res.best_vert, res.best_cost, res.best_valid = row, vert[0].copy(), tc, True
-            res.history.append((gen, float(cost[0]), float(np.median(cost)), float(valid.mean())))
+            res.history.append((gen, float(cost[0]), _median_sorted(cost), float(valid.mean())))
             if progress is not None:
                 progress(gen, float(cost[0]), float(valid.mean()))
             if gen == settings.generations:

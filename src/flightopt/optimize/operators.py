@@ -6,7 +6,9 @@ global random state, so a seed reproduces a run.
 
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numba import njit
@@ -41,8 +43,19 @@ class Envelope:
     mach_hi: np.ndarray
     mass_at_node: np.ndarray    # (N + 1,) estimated mass along the route
 
+    @cached_property
+    def _masses(self) -> list:
+        return self.masses_kg.tolist()
+
+    def mass_bin(self, mass_kg: float) -> int:
+        """The table's column for ``mass_kg``: the first mass at or above it,
+        the heaviest beyond the table (``np.searchsorted`` then ``np.clip``, in
+        plain Python: the GA's mutations ask thousands of times per run)."""
+        b = bisect.bisect_left(self._masses, mass_kg) if mass_kg == mass_kg else len(self._masses)
+        return min(b, len(self._masses) - 1)
+
     def mach_range(self, level_idx: int, mass_kg: float):
-        b = int(np.clip(np.searchsorted(self.masses_kg, mass_kg), 0, self.masses_kg.size - 1))
+        b = self.mass_bin(mass_kg)
         return self.mach_lo[level_idx, b], self.mach_hi[level_idx, b]
 
 
@@ -340,7 +353,8 @@ def _mutate_section(rng, child, k, K, env, bounds, template, lv0, alt: bool, u=N
     m = env.mass_at_node[_node_of_section(template, k)]
     if alt:
         lo_level = 0 if k == 0 else int(child[v_alt(K, k - 1)]) - lv0
-        cand = [j for j in range(max(lo_level, 0), env.levels_ft.size) if np.isfinite(env.mach_range(j, m)[0])]
+        ok = np.isfinite(env.mach_lo[:, env.mass_bin(m)]).tolist()
+        cand = [j for j in range(max(lo_level, 0), env.levels_ft.size) if ok[j]]
         if not cand:
             cand = list(range(max(lo_level, 0), env.levels_ft.size))
         j = int(_pick(rng, cand))
