@@ -23,6 +23,7 @@ from flightopt.optimize import operators as op
 from flightopt.optimize import published as pub
 from flightopt.optimize.memo import Memo, simulate_once
 from flightopt.plan import decode, encode
+from flightopt.randomstream import Stream
 
 if TYPE_CHECKING:
     from collections.abc import Callable
@@ -194,7 +195,7 @@ def run(ctx: SimContext, ci: float, settings: GASettings = GASettings(), seed: i
     from flightopt import checkpoint as ckpt
 
     t0 = time.perf_counter()
-    rng = np.random.default_rng(seed)
+    rng = Stream(np.random.default_rng(seed))   # numpy's draws, faster
     env = op.envelope_for(ctx)
     bounds = op.bounds_for(ctx)
     K = 1 + len(ctx.scenario.vertical.change_nodes)
@@ -212,7 +213,7 @@ def run(ctx: SimContext, ci: float, settings: GASettings = GASettings(), seed: i
         res = GAResult(best_lat=arr["best_lat"], best_vert=arr["best_vert"], best_cost=float(meta["best_cost"]),
                        best_valid=bool(meta["best_valid"]),
                        history=[tuple(row) for row in arr["history"].tolist()])
-        rng.bit_generator.state = meta["rng"]
+        rng.state = meta["rng"]
         prob.evaluations = int(meta["evaluations"])
         start = int(meta["next_gen"])
         t0 -= float(meta["wall_s"])
@@ -228,7 +229,7 @@ def run(ctx: SimContext, ci: float, settings: GASettings = GASettings(), seed: i
                   {"lat": lat, "vert": vert, "cost": cost, "valid": valid, "best_lat": res.best_lat,
                    "best_vert": res.best_vert, "history": np.array(res.history, dtype=np.float64)},
                   {"next_gen": next_gen, "best_cost": res.best_cost, "best_valid": res.best_valid,
-                   "rng": rng.bit_generator.state, "evaluations": prob.evaluations,
+                   "rng": rng.state, "evaluations": prob.evaluations,
                    "wall_s": time.perf_counter() - t0})
 
     try:

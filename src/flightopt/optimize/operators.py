@@ -28,7 +28,6 @@ from flightopt.plan import (
     v_final_mach,
     v_mach,
     v_machs,
-    v_width,
 )
 from flightopt.units import FT, KT
 
@@ -443,9 +442,11 @@ def section_table(ctx, env: Envelope) -> SectionTable:
 def random_vertical_row(rng, tab: SectionTable, bounds: Bounds) -> np.ndarray:
     """Encoded random vertical plan (see :func:`flightopt.plan.encode`) drawn
     inside the envelope: the initial level among those valid for the mass after
-    the climb, then per section stay or climb one or two levels where valid."""
+    the climb, then per section stay or climb one or two levels where valid.
+    The genes are gathered in a list in the row's order (altitudes, Machs at
+    :func:`v_alt` and :func:`v_mach`), drawn in the order of the plan."""
     K = len(tab.draws)
-    row = np.empty(v_width(K), dtype=np.int64)
+    alts, machs = [], []
     cm_lo, cm_hi = bounds.cruise_mach
     li = -1
     for k in range(K):
@@ -457,15 +458,15 @@ def random_vertical_row(rng, tab: SectionTable, bounds: Bounds) -> np.ndarray:
         else:
             j = up[int(rng.integers(0, len(up)))]
         li = j
-        row[v_alt(K, k)] = tab.lv0 + j
+        alts.append(tab.lv0 + j)
         _, _, here, lo, hi = tab.draws[k][j + 1]
-        row[v_mach(K, k)] = int(rng.integers(lo, hi + 1)) if here else int(rng.integers(cm_lo, cm_hi + 1))
-    row[V_CLIMB_CAS] = int(rng.integers(bounds.climb_cas[0], bounds.climb_cas[1] + 1))
-    row[V_CLIMB_MACH] = int(rng.integers(max(bounds.climb_mach[0], 700), bounds.climb_mach[1] + 1))
-    row[v_final_mach(K)] = row[v_mach(K, K - 1)]        # final Mach = last section's
-    row[v_descent_mach(K)] = int(rng.integers(max(bounds.descent_mach[0], 700), bounds.descent_mach[1] + 1))
-    row[v_descent_cas(K)] = int(rng.integers(bounds.descent_cas[0], bounds.descent_cas[1] + 1))
-    return row
+        machs.append(int(rng.integers(lo, hi + 1)) if here else int(rng.integers(cm_lo, cm_hi + 1)))
+    climb_cas = int(rng.integers(bounds.climb_cas[0], bounds.climb_cas[1] + 1))
+    climb_mach = int(rng.integers(max(bounds.climb_mach[0], 700), bounds.climb_mach[1] + 1))
+    descent_mach = int(rng.integers(max(bounds.descent_mach[0], 700), bounds.descent_mach[1] + 1))
+    descent_cas = int(rng.integers(bounds.descent_cas[0], bounds.descent_cas[1] + 1))
+    # final Mach = last section's
+    return np.array([climb_cas, climb_mach, *alts, *machs, machs[-1], descent_mach, descent_cas], dtype=np.int64)
 
 
 def random_speeds_row(rng, tab: SectionTable, bounds: Bounds, alts) -> np.ndarray:

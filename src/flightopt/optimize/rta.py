@@ -26,6 +26,7 @@ from flightopt.optimize import published as pub
 from flightopt.optimize.memo import Memo, simulate_once
 from flightopt.optimize.windows import Windows
 from flightopt.plan import decode, v_width
+from flightopt.randomstream import Stream
 
 if TYPE_CHECKING:
     from collections.abc import Callable
@@ -204,7 +205,7 @@ def run(ctx: SimContext, windows: Windows, ft0: float, settings: RTASettings = R
     from flightopt import checkpoint as ckpt
 
     t0 = time.perf_counter()
-    rng = np.random.default_rng(seed)
+    rng = Stream(np.random.default_rng(seed))   # numpy's draws, faster
     if reach is None:
         reach = reachable_range(ctx, seed)
     fp = fingerprint(ctx, windows, ft0, settings, seed, reach) if checkpoint_dir else None
@@ -244,7 +245,7 @@ def run(ctx: SimContext, windows: Windows, ft0: float, settings: RTASettings = R
         ts_fuel[:], ts_time[:], ts_lat[:], ts_vert[:], first[:] = (arr[k] for k in ("ts_fuel", "ts_time", "ts_lat",
                                                                                       "ts_vert", "first"))
         res.history.extend(list(arr["history"]))
-        rng.bit_generator.state = meta["rng"]
+        rng.state = meta["rng"]
         ev.evaluations = int(meta["evaluations"])
         start = int(meta["next_gen"])
         t0 -= float(meta["wall_s"])
@@ -260,7 +261,7 @@ def run(ctx: SimContext, windows: Windows, ft0: float, settings: RTASettings = R
                   {"lat": lat, "vert": vert, "fuel": fuel, "ft": ft, "valid": valid, "win": win,
                    "ts_fuel": ts_fuel, "ts_time": ts_time, "ts_lat": ts_lat, "ts_vert": ts_vert,
                    "first": first, "history": np.array(res.history)},
-                  {"next_gen": next_gen, "rng": rng.bit_generator.state, "evaluations": ev.evaluations,
+                  {"next_gen": next_gen, "rng": rng.state, "evaluations": ev.evaluations,
                    "wall_s": time.perf_counter() - t0, "ft0": float(ft0),
                    "reach": [float(reach[0]), float(reach[1])], "windows_lo": windows.lo.tolist(),
                    "windows_hi": windows.hi.tolist(), "lo_closed": windows.lo_closed.tolist(),
