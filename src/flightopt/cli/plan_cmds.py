@@ -73,6 +73,9 @@ def simulate_cmd(scenario_name, plan_path, policy, ci, out_dir, force, airspace_
 
     # forked first: matplotlib imported while the plan is flown
     with Painter(workers=1, maps=(False,), draw=not no_plots) as painter:
+        from flightopt.report import prepare_plot
+
+        painter.prepare(0, prepare_plot, "profile")     # profile.png's axes made while the plan is flown
         from flightopt.plan import FlightPlan
         from flightopt.workflows.common import prepare_out_dir
         from flightopt.workflows.simulate import fly

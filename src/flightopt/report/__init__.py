@@ -68,13 +68,42 @@ def profile_data(result) -> ProfileData:
     return ProfileData(dict(result.trajectory), dict(result.toc), dict(result.eoc), dict(result.tod))
 
 
+# Figures made before their data comes (a plot worker's idle time while the search runs, Painter.prepare):
+# the axes and their first ticks, which are a third of a profile plot's time; taken by the next plot of the kind.
+# Made and taken in the same order of calls as a figure made at once, so the PNG is the same bytes (tested).
+_READY: dict = {}
+_TICKS = 10         # ticks made per axis beforehand (a plot makes more if its locator wants them; extra ones unused)
+
+
+def _profile_axes():
+    """The profile plot's figure: altitude above, speeds below, Mach on the right of the speeds."""
+    fig, (ax1, ax2) = _plt().subplots(2, 1, figsize=(9, 6), dpi=110, sharex=True)
+    return fig, ax1, ax2, ax2.twinx()
+
+
+def _convergence_axes():
+    return _plt().subplots(figsize=(7, 4), dpi=110)
+
+
+def prepare_plot(kind: str) -> None:
+    """Make the next ``kind`` ('profile' or 'convergence') figure's axes and
+    ticks now (in a plot worker, while the search runs)."""
+    made = _profile_axes() if kind == "profile" else _convergence_axes()
+    for ax in made[1:]:
+        ax.xaxis.get_major_ticks(_TICKS)
+        ax.yaxis.get_major_ticks(_TICKS)
+    old = _READY.pop(kind, None)
+    if old is not None:
+        _plt().close(old[0])
+    _READY[kind] = made
+
+
 def profile_plot(result, path: str, title: str = "") -> None:
     """Altitude and speeds along the route (distance NM), TOC/EOC/TOD marked.
     ``result``: a SimResult or its :func:`profile_data`."""
-    plt = _plt()
     tr = result.trajectory
     d = np.asarray(tr["dist_nm"])
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(9, 6), dpi=110, sharex=True)
+    fig, ax1, ax2, ax3 = _READY.pop("profile", None) or _profile_axes()
     ax1.plot(d, tr["alt_ft"], "k-", lw=1.5)
     ax1.set_ylabel("altitude (ft)")
     for name, pt, col in (("TOC", result.toc, "tab:green"), ("EOC", result.eoc, "tab:orange"),
@@ -88,7 +117,6 @@ def profile_plot(result, path: str, title: str = "") -> None:
     ax2.plot(d, tr["gs_kt"], label="ground speed (kt)", alpha=0.7)
     ax2.set_ylabel("speed (kt)")
     ax2.set_xlabel("distance from WPT_init (NM)")
-    ax3 = ax2.twinx()
     ax3.plot(d, tr["mach"], "m:", label="Mach (right axis)")
     ax3.set_ylabel("Mach")
     lines = ax2.get_lines()[-3:] + ax3.get_lines()
@@ -108,7 +136,6 @@ def _finish_two_panels(fig, ax1, ax2, path, title, right=0.975):
         ax1.set_title(title)
     fig.subplots_adjust(right=right, **TWO_PANELS)
     fig.savefig(path)
-    fig.clf()
     _plt().close(fig)
 
 
@@ -408,7 +435,7 @@ def _route_figure(grid, routes, wind, title: str, areas):
 def convergence_plot(history, path: str, title: str = "") -> None:
     plt = _plt()
     h = np.asarray(history, dtype=float)
-    fig, ax = plt.subplots(figsize=(7, 4), dpi=110)
+    fig, ax = _READY.pop("convergence", None) or _convergence_axes()
     ax.plot(h[:, 0], h[:, 1], label="best total cost")
     ax.plot(h[:, 0], h[:, 2], label="median total cost", alpha=0.6)
     lo, hi = h[:, 1].min(), np.percentile(h[:, 2], 90)

@@ -99,10 +99,12 @@ def optimize(scenario: Scenario, settings: OptimizeSettings = OptimizeSettings()
         ctx = sim.context(sc, policy=s.policy, weather=weather)
         deadline = None if s.max_wall_s is None else time.perf_counter() + s.max_wall_s
         if painter is not None and out_dir is not None:
-            from flightopt.report import prepare_route_map
+            from flightopt.report import prepare_plot, prepare_route_map
             from flightopt.simulate import constraints as AS
 
             painter.prepare(0, prepare_route_map, ctx.grid, AS.map_areas(ctx.airspace))    # map.png's worker
+            painter.prepare(1, prepare_plot, "profile")         # profile.png's and convergence.png's
+            painter.prepare(1, prepare_plot, "convergence")
         out = _optimize(sc, s, ctx, deadline, out_dir, progress, painter if out_dir is not None else None)
     except BaseException:
         if own:
