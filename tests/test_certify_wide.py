@@ -211,24 +211,62 @@ def test_a_window_by_branch_and_bound_equals_enumeration_and_the_plain_search(ct
     assert stats["over_ub"] > 0
 
 
+def _made_up(real, reason: str):
+    """``real`` (returning a (result, statistics, reasons) triple) with a made-up reason appended."""
+    def wrapped(*a, **kw):
+        r, st, rs = real(*a, **kw)
+        return r, st, rs + [reason]
+    return wrapped
+
+
 def test_a_window_branch_and_bound_does_not_certify_falls_back_to_the_plain_search(ctx1, monkeypatch):
     """rta --certify's window: when branch and bound is not certified (here a made-up failure), the plain
     windows' search is run and its certificate kept."""
     from flightopt.optimize import certify_rta
     fuel, win, inside = _window_case(ctx1)
     k = int(np.nonzero(inside)[0][0])                  # a plan inside the window: its fuel is the upper bound
-    real = certify_wide.solve_window
-
-    def failing(*a, **kw):
-        b, stats, reasons = real(*a, **kw)
-        return b, stats, reasons + ["2 flights standing for others failed (made up)"]
-
-    monkeypatch.setattr(certify_wide, "solve_window", failing)
+    monkeypatch.setattr(certify_wide, "solve_window", _made_up(certify_wide.solve_window,
+                                                               "2 flights standing for others failed (made up)"))
     # the plan's rows are only used under areas with a level band: none here
     b, stats, reasons = certify_rta._window(ctx1, SPACE, win, None, None, float(fuel[k]), certify.MAX_LABELS)
     assert reasons == [] and b.certified and stats["method"] == "label search"
     assert stats["branch_and_bound"]["not_certified_because"][-1].endswith("(made up)")
     assert abs(b.best_kg - float(fuel[inside].min())) < 1e-6
+
+
+def test_a_window_search_not_exact_is_bounded_by_the_backward_pass(ctx1, monkeypatch):
+    """rta --certify's window when the bounds are proven but the branch and bound's search is not exact (here a
+    made-up failure of a pruning flight; on demo's window 24 a TOD that jumps with the mass): the window's lower
+    bound is the backward pass's, below every plan of the space inside the window, certified with its gap; the
+    plain search is tried too and its certificate kept when it is exact, else the backward bound with the
+    cheaper of the two plans."""
+    from flightopt.optimize import certify_rta
+    fuel, win, inside = _window_case(ctx1)
+    best = float(fuel[inside].min())
+    k = int(np.nonzero(inside)[0][0])
+    real_search = certify._search
+
+    def not_exact(*a, **kw):
+        f = real_search(*a, **kw)
+        togo = kw.get("togo")
+        if togo is not None and togo[0] == 0:           # the search below the bounds, not the passes making them
+            f.reasons = list(f.reasons) + ["1 flight that had pruned another failed later (made up)"]
+        return f
+
+    monkeypatch.setattr(certify, "_search", not_exact)
+    b, stats, reasons = certify_wide.solve_window(ctx1, SPACE, win, float(fuel[k]))
+    assert reasons == [] and b.certified and stats["search_not_exact_because"][-1].endswith("(made up)")
+    root = stats["passes"]["backward"]
+    assert b.lower_bound_kg <= best + 1e-6 and b.best_kg >= best - 1e-6 and b.gap_pct >= 0.0, (b, best, root)
+    assert "backward pass" in stats["lower_bound_from"]
+    c, cstats, creasons = certify_rta._window(ctx1, SPACE, win, None, None, float(fuel[k]), certify.MAX_LABELS)
+    assert creasons == [] and cstats["method"] == "label search" and abs(c.lower_bound_kg - best) < 1e-6
+    monkeypatch.setattr(certify, "solve_windows", _made_up(certify.solve_windows,
+                                                           "2 flights that had pruned another failed later (made up)"))
+    d, dstats, dreasons = certify_rta._window(ctx1, SPACE, win, None, None, float(fuel[k]), certify.MAX_LABELS)
+    assert dreasons == [] and d.certified and "backward pass" in dstats["lower_bound_from"]
+    assert d.lower_bound_kg == b.lower_bound_kg and abs(d.best_kg - best) < 1e-6
+    assert dstats["label_search"]["not_certified_because"][-1].endswith("(made up)")
 
 
 def test_whole_range_laws_find_a_cheaper_descent_and_none_past_the_best(ctx1):
@@ -326,15 +364,20 @@ def test_a_heavier_flights_failure_is_searched_again_by_lighter_flights_only(hea
         assert w.exact and w.best_kg is not None and abs(w.best_kg - best) < 1e-6, (w.best_kg, best)
 
 
-def test_a_backward_flight_that_cannot_descend_after_the_eoc_proves_nothing(heavy):
+def test_a_backward_flight_that_cannot_descend_after_the_eoc_counts_its_group_at_no_cost(heavy):
     """From the highest levels a flight standing for a group at the EOC may find no room to descend (TOD before
-    the EOC) where a heavier flight of the group would: its bound is not proven (before, it was dropped and the
-    bounds cut every plan: a certificate of 'nothing cheaper' over a space holding cheaper plans)."""
+    the EOC) where a heavier flight of the group would. It used to be dropped, and the bounds
+    cut every plan (a certificate of 'nothing cheaper' over a space holding cheaper plans); then its failure made
+    every bound unproven; now its EOC label's bound is 0 (no cost to go, true of every flight): the bounds are
+    proven, and the certificate is the enumerated optimum."""
     space = _high(39, (700, 760, 840))
     r, best = enumerate_space(heavy, space)
     assert np.isfinite(best)
     w = certify_wide.solve(heavy, 30.0, space, best + 40.0)
-    assert not w.exact and any("from the EOC" in x for x in w.reasons), w.reasons
+    back = w.stats["backward"]
+    assert back["zone_fails_at_no_cost"] >= 1 and back["zone_fails"] == 0 and not w.reasons, (back, w.reasons)
+    assert w.root_bound_kg <= best + 1e-6
+    assert w.exact and w.lower_bound_kg == pytest.approx(best, abs=1.0), (w.lower_bound_kg, best)
     # the certificate of the space around the enumerated optimum: never a bound above a plan of the space
     lat = all_laterals(heavy.grid).astype(np.int64)
     rows = _vertical_rows(space)

@@ -19,6 +19,7 @@ is not certified -- as the plain label search.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from typing import TYPE_CHECKING, Callable
 
@@ -35,21 +36,29 @@ CLIMB_STEPS = 4     # the climb laws of each window's space: CAS and Mach +- thi
 
 def _window(ctx: SimContext, space, one, lat, vert, fuel_kg: float, max_labels: int) -> tuple:
     """One window's certificate: by branch and bound below its plan where it
-    applies; when that is not certified (e.g. a flight standing for others
-    failed in the bounds' search from the EOC), by the plain label search,
-    whose result is kept when it is certified or finds the cheaper plan."""
+    applies; when that is not exact (e.g. a flight that had pruned another
+    failed later; its lower bound then, if any, the backward pass's, with a
+    gap), also by the plain label search, whose result is kept when it is
+    exact or finds the cheaper plan."""
     if not certify_wide.applies(ctx):
         (b,), stats, reasons = certify.solve_windows(ctx, space, one, max_labels=max_labels, candidates=[(lat, vert)])
         return b, stats, reasons
     b, stats, reasons = certify_wide.solve_window(ctx, space, one, fuel_kg, max_labels=max_labels)
-    if not reasons:
+    if not reasons and "lower_bound_from" not in stats:
         return b, stats, reasons
     (p,), pstats, preasons = certify.solve_windows(ctx, space, one, max_labels=max_labels, candidates=[(lat, vert)])
-    tried = {"branch_and_bound": {"labels": stats["labels"], "not_certified_because": reasons}}
-    if not preasons or b.best_kg is None or (p.best_kg is not None and p.best_kg <= b.best_kg):
+    tried = {"branch_and_bound": {"labels": stats["labels"],
+                                  "not_certified_because": reasons or stats["search_not_exact_because"]}}
+    if not preasons:
         return p, {**pstats, "method": "label search", **tried}, preasons
-    return b, {**stats, "label_search": {"labels": pstats["labels"], "not_certified_because": preasons}}, \
-        reasons + preasons
+    searched = {"label_search": {"labels": pstats["labels"], "not_certified_because": preasons}}
+    if not reasons:                     # the backward pass's bound, and the better of the two plans
+        if p.best_kg is not None and (b.best_kg is None or p.best_kg < b.best_kg):
+            b = dataclasses.replace(b, best_kg=p.best_kg, lat=p.lat, vert=p.vert, time_s=p.time_s)
+        return b, {**stats, **searched}, reasons
+    if b.best_kg is None or (p.best_kg is not None and p.best_kg <= b.best_kg):
+        return p, {**pstats, "method": "label search", **tried}, preasons
+    return b, {**stats, **searched}, reasons + preasons
 
 
 def certify_windows(ctx: SimContext, res: RTAResult, *, max_labels: int = certify.MAX_LABELS,
@@ -90,7 +99,8 @@ def certify_windows(ctx: SimContext, res: RTAResult, *, max_labels: int = certif
         incumbent = float(res.ts_fuel[k])
         row.update(b.summary(), incumbent_kg=round(incumbent, 3), incumbent_in_space=space.contains(vert),
                    not_certified_because=reasons, labels=stats["labels"], vertical_plans=space.vertical_plans(),
-                   wall_s=round(time.perf_counter() - tk, 3))
+                   wall_s=round(time.perf_counter() - tk, 3),
+                   **{k: stats[k] for k in ("lower_bound_from", "search_not_exact_because") if k in stats})
         if b.best_kg is not None and b.best_kg < incumbent - 1e-9:
             res.ts_fuel[k] = b.best_kg
             res.ts_lat[k] = b.lat.astype(res.ts_lat.dtype)

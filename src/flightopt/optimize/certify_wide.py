@@ -13,8 +13,11 @@ The cost-to-go bounds come from two passes over the space before the search:
    search on to WPT_final (TOD fallbacks back to the EOC included; flights
    merged only with flights of the same EOC label), each EOC group bounded by
    the least final cost through its label -- twice, the second time from the
-   masses the first bounds give; then node by node towards the
-   start, one label per group, flown from the least mass a flight of the
+   masses the first bounds give; a flight of the zone that fails where a
+   heavier one it stands for might not (the descent's failures: a TOD that
+   does not converge, ...) bounds its EOC label's group, and the groups of
+   its column and cruise state, by 0 instead (true of every flight); then
+   node by node towards the start, one label per group, flown from the least mass a flight of the
    group can have and still end below the upper bound (its least mass in the
    relaxation, or its cost so far at its earliest time plus its cost to go,
    the bound of a first flight), its bound the least over its steps of what
@@ -39,8 +42,8 @@ pruning then rests on a heavier flight, and the bounds keep the labels few
 (on demo's every level x Mach +-0.002: 0.96 M labels, 5 s, against the
 passes' 5 min). When that one is not exact either (or passes the label
 limit), the backward pass's bound at the start still bounds every plan of
-the space from below (it does not rest on the search's pruning). The
-certificate needs the forecast of one time (the bounds fly the earliest
+the space from below (it does not rest on the search's pruning): an arrival
+window's certificate then has that bound and a gap. The certificate needs the forecast of one time (the bounds fly the earliest
 time) and no areas with a level band or an active period.
 """
 
@@ -152,6 +155,7 @@ def _bounds(ctx: SimContext, ci: float, space: certify.Space, ub: float, max_lab
     out.stats["backward"] = {"expansions": b.stats["expansions"], "zone_labels": b.stats["labels"],
                              "failed_steps_at_no_cost": b.stats["marked_fails"] - b.stats["zone_fails"],
                              "zone_fails": b.stats["zone_fails"], "finishes": b.stats["finishes"],
+                             "zone_fails_at_no_cost": b.stats["zone_fails_at_no_cost"],
                              "wall_s": round(time.perf_counter() - t, 3)}
     out.root_bound_kg = min(b.stats["root_bound_kg"], out.upper_bound_kg)
     if b.stats["zone_fails"]:
@@ -170,7 +174,9 @@ def solve_window(ctx: SimContext, space: certify.Space, window, incumbent_kg: fl
     dropping every label whose fuel so far plus its bound passes the
     incumbent (+1 kg). As :func:`flightopt.optimize.certify.solve_windows`:
     (its WindowBound, the search's statistics with every pass's, the reasons
-    nothing is certified)."""
+    nothing is certified). When the bounds are proven but the search is not
+    exact, the window's lower bound is the backward pass's (the least fuel of
+    any plan of the space): certified, with the gap to the best plan kept."""
     ub = float(incumbent_kg) + UB_TOL_KG
     out = WideCertificate(space, 0.0, float(incumbent_kg))
     hc = _bounds(ctx, 0.0, space, ub, max_labels, out)
@@ -182,7 +188,16 @@ def solve_window(ctx: SimContext, space: certify.Space, window, incumbent_kg: fl
     out.stats["search"] = {**e.stats, "wall_s": round(time.perf_counter() - t, 3)}
     reasons = out.reasons + list(e.reasons)
     (b,) = certify.windows_of(e, window, not reasons, cap_kg=ub)
-    return b, {**e.stats, "method": "branch and bound below the window's plan", "passes": out.stats}, reasons
+    stats = {**e.stats, "method": "branch and bound below the window's plan", "passes": out.stats}
+    if reasons and not out.reasons and out.root_bound_kg is not None and np.isfinite(out.root_bound_kg):
+        # the search is not exact (a flight that had pruned another failed later: near a TOD that jumps with the
+        # mass), but the backward pass's bound is proven and does not rest on the search's pruning: no plan of the
+        # space burns less than it, whenever it arrives -- a lower bound for the window too, with a gap
+        b = dataclasses.replace(b, lower_bound_kg=float(out.root_bound_kg), certified=True)
+        stats.update(lower_bound_from="the backward pass's bound: the least fuel of any plan of the space, "
+                                      "whenever it arrives", search_not_exact_because=reasons)
+        reasons = []
+    return b, stats, reasons
 
 
 def solve(ctx: SimContext, ci: float, space: certify.Space, upper_bound_kg: float,

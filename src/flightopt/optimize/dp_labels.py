@@ -53,6 +53,7 @@ from flightopt.optimize.dp_paths import (
     S_SPILL_FAILS,
     _dfs_next,
     breaks,
+    failed,
     _finish_all,
     _grow,
     _set_node,
@@ -410,6 +411,10 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
                             if flag and breaks(code, merge, flag):
                                 stats[S_MARKED_FAILS] += 1
                                 stats[S_FAIL0 + code] += 1
+                                if mode == 1 and i >= eoc:      # the zone: its EOC label's bound at no cost
+                                    failed(lab, li, stats, True)
+                            elif mode == 1 and i >= eoc and merge and breaks(code, 1, 0):
+                                failed(lab, li, stats, False)
                             if mode == 1 and flag and breaks(code, merge, flag):   # a heavier flight might fly it on
                                 handled += 1
                                 fb = min(fb, TG.floor_after(hnode, kind, i, n, fd, eoc))
@@ -451,6 +456,10 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
                     if flag and breaks(code, merge, flag):
                         stats[S_MARKED_FAILS] += 1
                         stats[S_FAIL0 + code] += 1
+                        if mode == 1 and i >= eoc:              # the zone: its EOC label's bound at no cost
+                            failed(lab, li, stats, True)
+                    elif mode == 1 and i >= eoc and merge and breaks(code, 1, 0):
+                        failed(lab, li, stats, False)
                     if mode == 1 and flag and breaks(code, merge, flag):
                         handled += 1
                         fb = min(fb, 0.0 if TG.is_finish(kind, i + 1, n, fd, eoc)

@@ -26,13 +26,15 @@ LATE_MARGIN_S = 60.0      # windows: labels later than the last window by more t
 (L_I, L_J, L_PAR, L_S, L_T, L_M, L_FLAG, L_NEXT, L_ST, L_CL, L_FM, L_AV, N_L) = range(13)
 F_VIRTUAL, F_PRUNED, F_MARKED, F_SPILL = 1, 2, 4, 8       # F_SPILL: landed past the EOC by a manoeuvre
 F_MARKED_L = 16           # pruned a heavier label by its lower cost so far (it or a label it continues)
+F_FAILED = 32             # a flight continuing this label failed in a way a heavier one might not (the backward
+#                           pass's zone counts its EOC label's cost to go at no cost: dp_togo.zone_bounds)
 # final columns: start label, arrival time, final mass, path pointer, path length, final-Mach and descent indices,
 # the avoid areas' cost [kg] of the whole route
 (G_LAB, G_T, G_M, G_PTR, G_LEN, G_FM, G_DESC, G_AV, N_G) = range(9)
 # statistics
 (S_ERROR, S_ERR_NODE, S_EXPANSIONS, S_PRUNED, S_CAPPED, S_FINAL_KILLS, S_MARKED_FAILS, S_MAX_LABELS, S_FINISHES,
  S_FALLBACKS, S_LABELS, S_LATE, S_SPILL_FAILS, S_SPILL_EXCLUDED, S_ABORTED, S_OVER_UB, S_ROOT_H,
- S_ZONE_FAILS, S_FAIL0) = range(19)
+ S_ZONE_FAILS, S_ZONE_HANDLED, S_FAIL0) = range(20)
 N_S = S_FAIL0 + 16        # S_FAIL0 + reason code: the marked flights' failures by reason (simulate.layout.Reason)
 ERRORS = {1: "a manoeuvre (speed change / step climb) reaches WPT_final's segment",
           2: f"a manoeuvre (speed change / step climb) reaches more than {MAX_SUPER} segments"}
@@ -157,6 +159,18 @@ def breaks(code, merge, flag):
     return code == _FUEL or code == _TOD_EARLY or code == _TOD_LOOP or code == _NO_DESCENT
 
 
+@njit(cache=True, inline='always')
+def failed(lab, li, stats, counted):
+    """Label ``li``'s flight failed in a way that breaks the search's argument
+    (:func:`breaks`): flag it (F_FAILED), and count the failure as handled
+    when ``counted`` (it was counted as a marked or spill failure): in the
+    backward pass's zone its EOC label's bound is then 0, which holds
+    whatever the flights it stood for would have cost."""
+    lab[li, L_FLAG] = float(int(lab[li, L_FLAG]) | F_FAILED)
+    if counted:
+        stats[S_ZONE_HANDLED] += 1
+
+
 @njit(cache=True, error_model='numpy', fastmath=LY.FAST)
 def _finish_all(b, P, w4, adm, grid, edge_ok, cf, ic, lab, li, i, j0, n, side, nw, eoc, st_alt, st_mach, st_level,
                 finals, descents, cols, cur, cum, plat, plon, azd, aza, nid, L, chain, buf, dbuf, res, fin, n_fin,
@@ -208,9 +222,11 @@ def _finish_all(b, P, w4, adm, grid, edge_ok, cf, ic, lab, li, i, j0, n, side, n
                         break
                     if int(lab[a, L_FLAG]) & F_SPILL:       # its EOC lies inside the manoeuvre that brought it here
                         stats[S_SPILL_FAILS] += 1
+                        failed(lab, li, stats, True)
                         break
                     if int(lab[a, L_PAR]) < 0:            # a cost-to-go label: no past to fall back to
                         stats[S_SPILL_FAILS] += 1
+                        failed(lab, li, stats, True)
                         break
                     # the TOD lies before this label's node: start from the label before it
                     a = int(lab[a, L_PAR])
@@ -243,9 +259,13 @@ def _finish_all(b, P, w4, adm, grid, edge_ok, cf, ic, lab, li, i, j0, n, side, n
                 elif flag and breaks(int(res[LY.R_REASON]), merge, flag):
                     stats[S_MARKED_FAILS] += 1
                     stats[S_FAIL0 + int(res[LY.R_REASON])] += 1
+                    failed(lab, li, stats, True)
                 elif int(lab[a, L_PAR]) < 0 and breaks(int(res[LY.R_REASON]), 1, 0):
                     # a cost-to-go label (the backward pass's, at the EOC) standing for heavier flights failed in
                     # its descent (TOD before the EOC, ...): a heavier one might not, so its bound is not proven
                     stats[S_SPILL_FAILS] += 1
+                    failed(lab, li, stats, True)
+                elif merge and breaks(int(res[LY.R_REASON]), 1, 0):
+                    failed(lab, li, stats, False)     # a merged search's flight stands for heavier ones too
         cur[d] += 1
     return fin, n_fin, fpath, n_fp

@@ -13,6 +13,7 @@ from numba import njit
 from flightopt.objective import total_cost
 from flightopt.simulate import layout as LY
 from flightopt.optimize.dp_paths import (
+    F_FAILED,
     F_PRUNED,
     F_VIRTUAL,
     G_LAB,
@@ -35,6 +36,7 @@ from flightopt.optimize.dp_paths import (
     S_MARKED_FAILS,
     S_SPILL_FAILS,
     S_ZONE_FAILS,
+    S_ZONE_HANDLED,
     by_node_desc,
 )
 
@@ -138,9 +140,14 @@ def zone_bounds(cf, lab, n_lab, fin, n_fin, z0, hc, n_fm, eoc, stats, second):
     group of its own EOC label (the zone prunes only within one: a label
     of another EOC label counts its cost from another mass and time).
     Written into ``hc`` at the EOC (``second``: the second pass, from the
-    first's masses; the larger bound kept); a failed marked flight makes a
-    group's least unsafe: stats[S_ZONE_FAILS] counts them."""
-    stats[S_ZONE_FAILS] = stats[S_MARKED_FAILS] + stats[S_SPILL_FAILS]
+    first's masses; the larger bound kept). A flight that failed in a way a
+    heavier one it stood for might not (flagged F_FAILED: the descent's
+    failures, fuel) makes its EOC label's least unsafe: the bound of that
+    EOC label -- and of every EOC label of its column and cruise state, with
+    whose flights it may have been compared -- is then 0 (no cost to go: true
+    of every flight). stats[S_ZONE_FAILS] counts the failures left
+    unaccounted (none when every counted one was flagged)."""
+    stats[S_ZONE_FAILS] = stats[S_MARKED_FAILS] + stats[S_SPILL_FAILS] - stats[S_ZONE_HANDLED]
     C = np.full(n_lab, np.inf)
     for f in range(n_fin):
         a = int(fin[f, G_LAB])
@@ -171,10 +178,19 @@ def zone_bounds(cf, lab, n_lab, fin, n_fin, z0, hc, n_fm, eoc, stats, second):
                 C[p] = min(C[p], v)
         for q in range(r, e):
             best[_zone_key(lab, order[q], nj, nv, n_fm)] = np.inf
+    unsafe = np.zeros((nj, nv // (n_fm + 1) + 1), dtype=np.bool_)     # per EOC column and cruise state
+    for c in range(z0, n_lab):
+        if int(lab[c, L_FLAG]) & F_FAILED:
+            r = c
+            while int(lab[r, L_PAR]) >= 0:
+                r = int(lab[r, L_PAR])
+            if int(lab[r, L_J]) < nj:
+                unsafe[int(lab[r, L_J]), int(lab[r, L_ST])] = True
     for c in range(z0, n_lab):
         if int(lab[c, L_I]) == eoc and int(lab[c, L_PAR]) < 0:
             j = int(lab[c, L_J])
             v = int(lab[c, L_ST]) * (n_fm + 1) + int(lab[c, L_FM]) + 1
             if j < nj and v < nv:
                 g0 = total_cost(cf[LY.M0] - lab[c, L_M], lab[c, L_T] - cf[LY.T0], cf[LY.CI]) + lab[c, L_AV]
-                hc[eoc, j, v] = max(hc[eoc, j, v], C[c] - g0) if second else C[c] - g0
+                h = 0.0 if unsafe[j, int(lab[c, L_ST])] else C[c] - g0
+                hc[eoc, j, v] = max(hc[eoc, j, v], h) if second else h
