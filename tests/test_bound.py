@@ -146,3 +146,49 @@ def test_bound_command(tmp_path, jet_grib):  # noqa: F811
     _scenario(tmp_path, str(jet_grib), 2, cn="4", eoc=5)
     multi = _cli("bound", "--scenario", tmp_path / "s-2-40-5.toml", "--out", tmp_path / "d")
     assert multi.exit_code == 2 and "one time" in multi.output, multi.output
+
+
+def test_failed_finishes_count_at_their_cost_so_far_and_the_bound_holds(tmp_path):
+    """At 260 t with the EOC at node 6 the relaxation's optimistic flights fail their descent (TOD not converged,
+    no room to descend from the high levels) where the heavier flights they stand for might not: every such
+    failure was in a finish, so each counts at its label's cost so far (no cost to go): the bound is proven, at
+    most the relaxed value, and below every plan of the space flown one by one."""
+    from test_dp import SMALL
+
+    from flightopt.optimize import certify
+    from flightopt.scenario import load_scenario
+
+    p = tmp_path / "s.toml"
+    p.write_text(SMALL.format(wx="embedded", nw=1, dev=40, cn="4", eoc=6).replace("mass_kg = 250000",
+                                                                                  "mass_kg = 260000"))
+    ctx = simulate.context(load_scenario(str(p)))
+    space = certify.Space(climbs=((310, 840),),
+                          sections=(tuple((a, m) for a in (37, 39) for m in (760, 800, 840)),
+                                    tuple((a, m) for a in (37, 39, 41) for m in (760, 800, 840))),
+                          finals=(840, 800, 760), descents=((840, 290), (780, 250)))
+    b = bound.solve(ctx, 30.0, space)
+    st = b.stats
+    assert st["marked_fails"] > 0 and st["marked_fails"] + st["spill_fails"] == st["zone_fails_at_no_cost"]
+    assert b.reasons == [] and b.lower_bound_kg is not None
+    assert b.lower_bound_kg == pytest.approx(min(b.relaxed_kg, st["fail_floor_kg"]))
+    assert st["failures_at_no_cost"]["finishes"] == st["marked_fails"] + st["spill_fails"]
+    _, best = enumerate_space(ctx, space)
+    assert np.isfinite(best) and b.lower_bound_kg <= best + 1e-6, (b.lower_bound_kg, best)
+
+
+def test_a_failure_outside_a_finish_still_proves_nothing():
+    """The failures' floor only when every one was in a finish: one elsewhere (an expansion) keeps the reason."""
+    from flightopt.optimize import dp
+
+    reason = f"3 {dp.MARKED_FAILS_REASON} climb margin 3"
+    stats = {"marked_fails": 3, "spill_fails": 0, "zone_fails_at_no_cost": 2, "fail_floor_kg": 9000.0}
+
+    class F:                            # what bound.solve reads of a search
+        pass
+
+    f = F()
+    f.stats = stats
+    out = bound.Bound(None, 30.0, stats={}, reasons=[reason])
+    assert bound._failures_at_no_cost(f, out) == np.inf and out.reasons == [reason]
+    f.stats = {**stats, "zone_fails_at_no_cost": 3}
+    assert bound._failures_at_no_cost(f, out) == 9000.0 and out.reasons == []

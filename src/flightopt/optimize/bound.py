@@ -23,7 +23,12 @@ and the search saw none of the events that break the argument: a flight
 standing for others (marked) that failed (for instance out of fuel: a
 lighter flight has less fuel left), a TOD that fell back before a label's
 node (the fallback flies one label's own past), the label limit. Each is a
-reason the result is not proven, never ignored. The monotonicity is the
+reason the result is not proven, never ignored -- except failures in a
+finish (the descent's: a TOD loop that does not converge, no room to
+descend): when every failure was one, each counts at its label's cost so
+far with no cost to go (cost only grows along a flight, so every flight it
+stood for costs at least that), and the bound is the least of the finals
+and those floors, proven. The monotonicity is the
 model's physics, checked on random plans by the tests, not proven. What the
 space does not hold (Machs between the grid's, a speed change or step climb
 at a change node that reaches the next change node or the EOC: long step
@@ -138,6 +143,24 @@ def check_modelled(ctx: SimContext, what: str) -> None:
         raise PlanError(f"{what}{' ' if why.startswith('needs') else ': '}{why}")
 
 
+def _failures_at_no_cost(f, out: Bound) -> float:
+    """When every failure of a flight standing for others that the search met
+    was in a finish (its descent: TOD not converged, ...), each is counted at
+    its label's cost so far, with no cost to go -- at least what every flight
+    it stood for costs, since cost only grows along a flight: those reasons
+    leave ``out.reasons`` and the least such cost is returned (a floor of the
+    bound; inf when there were none, or when some failure was elsewhere)."""
+    from flightopt.optimize import dp
+
+    st = f.stats
+    fails = st["marked_fails"] + st["spill_fails"]
+    if not fails or fails != st["zone_fails_at_no_cost"] or st["fail_floor_kg"] is None:
+        return np.inf
+    out.reasons = [r for r in out.reasons if dp.MARKED_FAILS_REASON not in r and dp.SPILL_FAILS_REASON not in r]
+    out.stats["failures_at_no_cost"] = {"finishes": int(fails), "least_cost_so_far_kg": round(st["fail_floor_kg"], 3)}
+    return float(st["fail_floor_kg"])
+
+
 def solve(ctx: SimContext, ci: float, space: certify.Space, max_labels: int = MAX_LABELS,
           mass_bin_kg: float = MASS_BIN_KG) -> Bound:
     """The relaxed label search over ``space`` at cost index ``ci``: its least
@@ -160,7 +183,8 @@ def solve(ctx: SimContext, ci: float, space: certify.Space, max_labels: int = MA
         out.relaxed_kg = float(np.min(total_cost(f.fuel_kg, f.time_s, float(ci)) + f.avoid_kg))
     elif not f.aborted:
         out.reasons.append("no final: no plan of the space reaches WPT_final")
+    floor = _failures_at_no_cost(f, out)
     if not out.reasons and out.relaxed_kg is not None:
-        out.lower_bound_kg = out.relaxed_kg
+        out.lower_bound_kg = min(out.relaxed_kg, floor)
     out.wall_s = time.perf_counter() - t0
     return out

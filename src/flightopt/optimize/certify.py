@@ -63,6 +63,8 @@ from flightopt.optimize.dp_paths import (
     S_SPILL_EXCLUDED,
     S_ZONE_FAILS,
     S_ZONE_HANDLED,
+    S_FAIL_FLOOR,
+    S_SPILL_FAILS,
 )
 from flightopt.plan import V_CLIMB_CAS, V_CLIMB_MACH, decode, v_alt, v_descent_cas, v_descent_mach, v_final_mach, \
     v_mach, v_sections, v_width
@@ -334,7 +336,8 @@ def _search(ctx: SimContext, ci: float, space: Space, max_labels: int, merge: bo
              "excluded_manoeuvres": int(st[S_SPILL_EXCLUDED]), "states": int(arrays[1].shape[0]),
              "marked_fails": int(st[S_MARKED_FAILS]), "tod_fallbacks": int(st[S_FALLBACKS]),
              "over_ub": int(st[S_OVER_UB]), "root_bound_kg": float(st[S_ROOT_H]), "zone_fails": int(st[S_ZONE_FAILS]),
-             "zone_fails_at_no_cost": int(st[S_ZONE_HANDLED])}
+             "zone_fails_at_no_cost": int(st[S_ZONE_HANDLED]), "spill_fails": int(st[S_SPILL_FAILS]),
+             "fail_floor_kg": float(st[S_FAIL_FLOOR]) if np.isfinite(st[S_FAIL_FLOOR]) else None}
     reasons = dp.uncertified_because(st)
     if st[S_ABORTED]:
         reasons.append(f"more than {max_labels:,} labels: the search stopped (a smaller space would finish)")

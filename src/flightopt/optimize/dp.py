@@ -189,6 +189,11 @@ def _node_tables(ctx):
     return kind, sec_of, sec_end
 
 
+# the reasons of :func:`uncertified_because` for failures a search meets (after their count)
+MARKED_FAILS_REASON = "flights that had pruned another failed later (the pruned one might not have):"
+SPILL_FAILS_REASON = "flights had their TOD inside the manoeuvre that passed the EOC (not represented by the DP)"
+
+
 def uncertified_because(st: np.ndarray, cap: int = 0) -> list[str]:
     """Why a label search's result is not exact, from its statistics (none: exact)."""
     reasons = []
@@ -197,12 +202,10 @@ def uncertified_because(st: np.ndarray, cap: int = 0) -> list[str]:
     if st[S_MARKED_FAILS]:
         codes = [(int(st[S_FAIL0 + c]), LY.Reason(c).name.lower().replace("_", " ")) for c in range(len(LY.Reason))
                  if st[S_FAIL0 + c]]
-        reasons.append(f"{int(st[S_MARKED_FAILS])} flights that had pruned another failed later "
-                       f"(the pruned one might not have): "
+        reasons.append(f"{int(st[S_MARKED_FAILS])} {MARKED_FAILS_REASON} "
                        + ", ".join(f"{name} {k:,}" for k, name in sorted(codes, reverse=True)))
     if st[S_SPILL_FAILS]:
-        reasons.append(f"{int(st[S_SPILL_FAILS])} flights had their TOD inside the manoeuvre that passed the EOC "
-                       "(not represented by the DP)")
+        reasons.append(f"{int(st[S_SPILL_FAILS])} {SPILL_FAILS_REASON}")
     if st[S_FINAL_KILLS]:
         reasons.append(f"{int(st[S_FINAL_KILLS])} final-level cruises failed before WPT_final (a plan whose "
                        "TOD comes first would still be valid)")

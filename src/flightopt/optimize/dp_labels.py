@@ -45,6 +45,7 @@ from flightopt.optimize.dp_paths import (
     S_ERROR,
     S_EXPANSIONS,
     S_FAIL0,
+    S_FAIL_FLOOR,
     S_FINAL_KILLS,
     S_LABELS,
     S_MARKED_FAILS,
@@ -174,6 +175,7 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
     only[K] = 0 if n_fm == 1 else -1
     vrow = np.zeros(v_width(K), dtype=np.int64)       # the climb's part of a vertical row, for climb_to_toc
     stats = np.zeros(N_S)
+    stats[S_FAIL_FLOOR] = np.inf                       # no failure met at no cost to go yet
     head = -np.ones(n + 1, dtype=np.int64)
     lab = np.empty((4096, N_L))
     n_lab = E.as_int(cf, 0)
@@ -412,9 +414,9 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
                                 stats[S_MARKED_FAILS] += 1
                                 stats[S_FAIL0 + code] += 1
                                 if mode == 1 and i >= eoc:      # the zone: its EOC label's bound at no cost
-                                    failed(lab, li, stats, True)
+                                    failed(cf, lab, li, stats, True)
                             elif mode == 1 and i >= eoc and merge and breaks(code, 1, 0):
-                                failed(lab, li, stats, False)
+                                failed(cf, lab, li, stats, False)
                             if mode == 1 and flag and breaks(code, merge, flag):   # a heavier flight might fly it on
                                 handled += 1
                                 fb = min(fb, TG.floor_after(hnode, kind, i, n, fd, eoc))
@@ -457,9 +459,9 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
                         stats[S_MARKED_FAILS] += 1
                         stats[S_FAIL0 + code] += 1
                         if mode == 1 and i >= eoc:              # the zone: its EOC label's bound at no cost
-                            failed(lab, li, stats, True)
+                            failed(cf, lab, li, stats, True)
                     elif mode == 1 and i >= eoc and merge and breaks(code, 1, 0):
-                        failed(lab, li, stats, False)
+                        failed(cf, lab, li, stats, False)
                     if mode == 1 and flag and breaks(code, merge, flag):
                         handled += 1
                         fb = min(fb, 0.0 if TG.is_finish(kind, i + 1, n, fd, eoc)

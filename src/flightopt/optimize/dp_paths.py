@@ -11,6 +11,7 @@ import math
 import numpy as np
 from numba import njit
 
+from flightopt.objective import total_cost
 from flightopt.simulate import engine as E
 from flightopt.simulate import layout as LY
 from flightopt.units import FT, KT_4DP
@@ -34,7 +35,7 @@ F_FAILED = 32             # a flight continuing this label failed in a way a hea
 # statistics
 (S_ERROR, S_ERR_NODE, S_EXPANSIONS, S_PRUNED, S_CAPPED, S_FINAL_KILLS, S_MARKED_FAILS, S_MAX_LABELS, S_FINISHES,
  S_FALLBACKS, S_LABELS, S_LATE, S_SPILL_FAILS, S_SPILL_EXCLUDED, S_ABORTED, S_OVER_UB, S_ROOT_H,
- S_ZONE_FAILS, S_ZONE_HANDLED, S_FAIL0) = range(20)
+ S_ZONE_FAILS, S_ZONE_HANDLED, S_FAIL_FLOOR, S_FAIL0) = range(21)
 N_S = S_FAIL0 + 16        # S_FAIL0 + reason code: the marked flights' failures by reason (simulate.layout.Reason)
 ERRORS = {1: "a manoeuvre (speed change / step climb) reaches WPT_final's segment",
           2: f"a manoeuvre (speed change / step climb) reaches more than {MAX_SUPER} segments"}
@@ -160,15 +161,19 @@ def breaks(code, merge, flag):
 
 
 @njit(cache=True, inline='always')
-def failed(lab, li, stats, counted):
+def failed(cf, lab, li, stats, counted):
     """Label ``li``'s flight failed in a way that breaks the search's argument
-    (:func:`breaks`): flag it (F_FAILED), and count the failure as handled
-    when ``counted`` (it was counted as a marked or spill failure): in the
-    backward pass's zone its EOC label's bound is then 0, which holds
-    whatever the flights it stood for would have cost."""
+    (:func:`breaks`): flag it (F_FAILED), and when ``counted`` (it was
+    counted as a marked or spill failure) count it as met at no cost to go
+    (S_ZONE_HANDLED) and keep the least cost so far of such labels
+    (S_FAIL_FLOOR): in the backward pass's zone its EOC label's bound is then
+    0, and in the whole-space bound the flights it stood for cost at least
+    its cost so far -- both true whatever those flights would have cost."""
     lab[li, L_FLAG] = float(int(lab[li, L_FLAG]) | F_FAILED)
     if counted:
         stats[S_ZONE_HANDLED] += 1
+        g = total_cost(cf[LY.M0] - lab[li, L_M], lab[li, L_T] - cf[LY.T0], cf[LY.CI]) + lab[li, L_AV]
+        stats[S_FAIL_FLOOR] = min(stats[S_FAIL_FLOOR], g)
 
 
 @njit(cache=True, error_model='numpy', fastmath=LY.FAST)
@@ -222,11 +227,11 @@ def _finish_all(b, P, w4, adm, grid, edge_ok, cf, ic, lab, li, i, j0, n, side, n
                         break
                     if int(lab[a, L_FLAG]) & F_SPILL:       # its EOC lies inside the manoeuvre that brought it here
                         stats[S_SPILL_FAILS] += 1
-                        failed(lab, li, stats, True)
+                        failed(cf, lab, li, stats, True)
                         break
                     if int(lab[a, L_PAR]) < 0:            # a cost-to-go label: no past to fall back to
                         stats[S_SPILL_FAILS] += 1
-                        failed(lab, li, stats, True)
+                        failed(cf, lab, li, stats, True)
                         break
                     # the TOD lies before this label's node: start from the label before it
                     a = int(lab[a, L_PAR])
@@ -259,13 +264,13 @@ def _finish_all(b, P, w4, adm, grid, edge_ok, cf, ic, lab, li, i, j0, n, side, n
                 elif flag and breaks(int(res[LY.R_REASON]), merge, flag):
                     stats[S_MARKED_FAILS] += 1
                     stats[S_FAIL0 + int(res[LY.R_REASON])] += 1
-                    failed(lab, li, stats, True)
+                    failed(cf, lab, li, stats, True)
                 elif int(lab[a, L_PAR]) < 0 and breaks(int(res[LY.R_REASON]), 1, 0):
                     # a cost-to-go label (the backward pass's, at the EOC) standing for heavier flights failed in
                     # its descent (TOD before the EOC, ...): a heavier one might not, so its bound is not proven
                     stats[S_SPILL_FAILS] += 1
-                    failed(lab, li, stats, True)
+                    failed(cf, lab, li, stats, True)
                 elif merge and breaks(int(res[LY.R_REASON]), 1, 0):
-                    failed(lab, li, stats, False)     # a merged search's flight stands for heavier ones too
+                    failed(cf, lab, li, stats, False)     # a merged search's flight stands for heavier ones too
         cur[d] += 1
     return fin, n_fin, fpath, n_fp
