@@ -151,8 +151,8 @@ def test_bound_command(tmp_path, jet_grib):  # noqa: F811
 def test_failed_finishes_count_at_their_cost_so_far_and_the_bound_holds(tmp_path):
     """At 260 t with the EOC at node 6 the relaxation's optimistic flights fail their descent (TOD not converged,
     no room to descend from the high levels) where the heavier flights they stand for might not: every such
-    failure was in a finish, so each counts at its label's cost so far (no cost to go): the bound is proven, at
-    most the relaxed value, and below every plan of the space flown one by one."""
+    failure was in a finish, so each counts at a floor (the finish flown 50 kg lighter, else its label's cost so
+    far): the bound is proven, at most the relaxed value, and below every plan of the space flown one by one."""
     from test_dp import SMALL
 
     from flightopt.optimize import certify

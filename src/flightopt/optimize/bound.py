@@ -25,9 +25,10 @@ lighter flight has less fuel left), a TOD that fell back before a label's
 node (the fallback flies one label's own past), the label limit. Each is a
 reason the result is not proven, never ignored -- except failures in a
 finish (the descent's: a TOD loop that does not converge, no room to
-descend): when every failure was one, each counts at its label's cost so
-far with no cost to go (cost only grows along a flight, so every flight it
-stood for costs at least that), and the bound is the least of the finals
+descend): when every failure was one, each counts at a floor of what the
+flights it stood for cost (the same finish flown 50 kg lighter when its TOD
+loop then settles -- a lighter flight continues at no more cost --, else its
+cost so far with no cost to go), and the bound is the least of the finals
 and those floors, proven. The monotonicity is the
 model's physics, checked on random plans by the tests, not proven. What the
 space does not hold (Machs between the grid's, a speed change or step climb
@@ -146,10 +147,13 @@ def check_modelled(ctx: SimContext, what: str) -> None:
 def _failures_at_no_cost(f, out: Bound) -> float:
     """When every failure of a flight standing for others that the search met
     was in a finish (its descent: TOD not converged, ...), each is counted at
-    its label's cost so far, with no cost to go -- at least what every flight
-    it stood for costs, since cost only grows along a flight: those reasons
-    leave ``out.reasons`` and the least such cost is returned (a floor of the
-    bound; inf when there were none, or when some failure was elsewhere)."""
+    a floor of what every flight it stood for costs: the final cost of the
+    same finish flown ``dp_paths.RETRY_DM_KG`` lighter from the same label
+    when its TOD loop settles then (a lighter flight continues at no more
+    cost: the relaxation's own premise), else the label's cost so far with no
+    cost to go (cost only grows along a flight). Those reasons leave
+    ``out.reasons`` and the least floor is returned (inf when there were
+    none, or when some failure was elsewhere)."""
     from flightopt.optimize import dp
 
     st = f.stats
@@ -157,7 +161,7 @@ def _failures_at_no_cost(f, out: Bound) -> float:
     if not fails or fails != st["zone_fails_at_no_cost"] or st["fail_floor_kg"] is None:
         return np.inf
     out.reasons = [r for r in out.reasons if dp.MARKED_FAILS_REASON not in r and dp.SPILL_FAILS_REASON not in r]
-    out.stats["failures_at_no_cost"] = {"finishes": int(fails), "least_cost_so_far_kg": round(st["fail_floor_kg"], 3)}
+    out.stats["failures_at_no_cost"] = {"finishes": int(fails), "floor_kg": round(st["fail_floor_kg"], 3)}
     return float(st["fail_floor_kg"])
 
 

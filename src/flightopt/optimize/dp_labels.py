@@ -414,9 +414,9 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
                                 stats[S_MARKED_FAILS] += 1
                                 stats[S_FAIL0 + code] += 1
                                 if mode == 1 and i >= eoc:      # the zone: its EOC label's bound at no cost
-                                    failed(cf, lab, li, stats, True)
+                                    failed(cf, lab, li, stats, True, -1.0)
                             elif mode == 1 and i >= eoc and merge and breaks(code, 1, 0):
-                                failed(cf, lab, li, stats, False)
+                                failed(cf, lab, li, stats, False, -1.0)
                             if mode == 1 and flag and breaks(code, merge, flag):   # a heavier flight might fly it on
                                 handled += 1
                                 fb = min(fb, TG.floor_after(hnode, kind, i, n, fd, eoc))
@@ -459,9 +459,9 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
                         stats[S_MARKED_FAILS] += 1
                         stats[S_FAIL0 + code] += 1
                         if mode == 1 and i >= eoc:              # the zone: its EOC label's bound at no cost
-                            failed(cf, lab, li, stats, True)
+                            failed(cf, lab, li, stats, True, -1.0)
                     elif mode == 1 and i >= eoc and merge and breaks(code, 1, 0):
-                        failed(cf, lab, li, stats, False)
+                        failed(cf, lab, li, stats, False, -1.0)
                     if mode == 1 and flag and breaks(code, merge, flag):
                         handled += 1
                         fb = min(fb, 0.0 if TG.is_finish(kind, i + 1, n, fd, eoc)

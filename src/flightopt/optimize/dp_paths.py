@@ -160,20 +160,26 @@ def breaks(code, merge, flag):
     return code == _FUEL or code == _TOD_EARLY or code == _TOD_LOOP or code == _NO_DESCENT
 
 
+RETRY_DM_KG = 50.0        # a failed TOD loop of a merged flight is flown again this much lighter (see failed)
+
+
 @njit(cache=True, inline='always')
-def failed(cf, lab, li, stats, counted):
+def failed(cf, lab, li, stats, counted, floor):
     """Label ``li``'s flight failed in a way that breaks the search's argument
     (:func:`breaks`): flag it (F_FAILED), and when ``counted`` (it was
     counted as a marked or spill failure) count it as met at no cost to go
     (S_ZONE_HANDLED) and keep the least cost so far of such labels
     (S_FAIL_FLOOR): in the backward pass's zone its EOC label's bound is then
     0, and in the whole-space bound the flights it stood for cost at least
-    its cost so far -- both true whatever those flights would have cost."""
+    its cost so far -- both true whatever those flights would have cost.
+    ``floor`` >= 0: a higher floor known for this failure (the final cost of
+    the same finish flown RETRY_DM_KG lighter: no more than a heavier
+    flight's, by the monotonicity the whole-space bound rests on)."""
     lab[li, L_FLAG] = float(int(lab[li, L_FLAG]) | F_FAILED)
     if counted:
         stats[S_ZONE_HANDLED] += 1
         g = total_cost(cf[LY.M0] - lab[li, L_M], lab[li, L_T] - cf[LY.T0], cf[LY.CI]) + lab[li, L_AV]
-        stats[S_FAIL_FLOOR] = min(stats[S_FAIL_FLOOR], g)
+        stats[S_FAIL_FLOOR] = min(stats[S_FAIL_FLOOR], max(g, floor))
 
 
 @njit(cache=True, error_model='numpy', fastmath=LY.FAST)
@@ -227,11 +233,11 @@ def _finish_all(b, P, w4, adm, grid, edge_ok, cf, ic, lab, li, i, j0, n, side, n
                         break
                     if int(lab[a, L_FLAG]) & F_SPILL:       # its EOC lies inside the manoeuvre that brought it here
                         stats[S_SPILL_FAILS] += 1
-                        failed(cf, lab, li, stats, True)
+                        failed(cf, lab, li, stats, True, -1.0)
                         break
                     if int(lab[a, L_PAR]) < 0:            # a cost-to-go label: no past to fall back to
                         stats[S_SPILL_FAILS] += 1
-                        failed(cf, lab, li, stats, True)
+                        failed(cf, lab, li, stats, True, -1.0)
                         break
                     # the TOD lies before this label's node: start from the label before it
                     a = int(lab[a, L_PAR])
@@ -262,15 +268,31 @@ def _finish_all(b, P, w4, adm, grid, edge_ok, cf, ic, lab, li, i, j0, n, side, n
                     n_fp += npth
                     n_fin += 1
                 elif flag and breaks(int(res[LY.R_REASON]), merge, flag):
+                    code = int(res[LY.R_REASON])
                     stats[S_MARKED_FAILS] += 1
-                    stats[S_FAIL0 + int(res[LY.R_REASON])] += 1
-                    failed(cf, lab, li, stats, True)
+                    stats[S_FAIL0 + code] += 1
+                    floor = -1.0
+                    if merge and n_back == 0 and code == _TOD_LOOP:
+                        # the optimistic flight's TOD loop does not settle (a TOD that jumps with the mass): the
+                        # same finish flown RETRY_DM_KG lighter, its cost to go counted from this label's cost so far
+                        for r in range(res.size):
+                            res[r] = 0.0
+                        stats[S_FINISHES] += 1
+                        E.finish(b, P, w4, adm, cf, cum[:npth], plat[:npth], plon[:npth], azd[:npth], aza[:npth],
+                                  nid[:npth], lab[a, L_M] - RETRY_DM_KG, lab[a, L_T], lab[a, L_S], h_c, lv, cm,
+                                  final_mach, desc_mach, desc_cas, res, buf, dbuf, nr0, rec0)
+                        if res[LY.R_VALID] > 0.5:
+                            av = lab[a, L_AV]
+                            for r in range(npth - 1):
+                                av += edge_ok[ia + r, chain[r], chain[r + 1] - chain[r] + nw]
+                            floor = total_cost(cf[LY.M0] - res[LY.R_MASS], res[LY.R_TIME], cf[LY.CI]) - RETRY_DM_KG + av
+                    failed(cf, lab, li, stats, True, floor)
                 elif int(lab[a, L_PAR]) < 0 and breaks(int(res[LY.R_REASON]), 1, 0):
                     # a cost-to-go label (the backward pass's, at the EOC) standing for heavier flights failed in
                     # its descent (TOD before the EOC, ...): a heavier one might not, so its bound is not proven
                     stats[S_SPILL_FAILS] += 1
-                    failed(cf, lab, li, stats, True)
+                    failed(cf, lab, li, stats, True, -1.0)
                 elif merge and breaks(int(res[LY.R_REASON]), 1, 0):
-                    failed(cf, lab, li, stats, False)     # a merged search's flight stands for heavier ones too
+                    failed(cf, lab, li, stats, False, -1.0)     # a merged search's flight stands for heavier ones too
         cur[d] += 1
     return fin, n_fin, fpath, n_fp
