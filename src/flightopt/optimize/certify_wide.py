@@ -17,8 +17,9 @@ The cost-to-go bounds come from two passes over the space before the search:
    heavier one it stands for might not (the descent's failures: a TOD that
    does not converge, ...) bounds its EOC label's group, and the groups of
    its column and cruise state, by 0 instead (true of every flight); then
-   node by node towards the start, one label per group, flown from the least mass a flight of the
-   group can have and still end below the upper bound (its least mass in the
+   node by node towards the start, one label per group, flown from the
+   least mass a flight of the group can have and still end below the upper
+   bound (its least mass in the
    relaxation, or its cost so far at its earliest time plus its cost to go,
    the bound of a first flight), its bound the least over its steps of what
    the step costs plus the bound of the group it reaches. A step that fails
@@ -43,8 +44,9 @@ pruning then rests on a heavier flight, and the bounds keep the labels few
 passes' 5 min). When that one is not exact either (or passes the label
 limit), the backward pass's bound at the start still bounds every plan of
 the space from below (it does not rest on the search's pruning): an arrival
-window's certificate then has that bound and a gap. The certificate needs the forecast of one time (the bounds fly the earliest
-time) and no areas with a level band or an active period.
+window's certificate then has that bound and a gap. The certificate needs
+the forecast of one time (the bounds fly the earliest time) and no areas
+with a level band or an active period.
 """
 
 from __future__ import annotations

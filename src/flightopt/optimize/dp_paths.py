@@ -133,6 +133,16 @@ def _path_from(lab, li, n_back, cols, depth, out):
         out[n_back + r] = cols[r]
 
 
+@njit(cache=True, inline='always', error_model='numpy', fastmath=LY.FAST, _nrt=False)
+def _avoid_along(lab, a, edge_ok, ia, chain, npth, nw):
+    """Label ``a``'s avoid-area cost so far plus that of the path ``chain``
+    (``npth`` columns from node ``ia``) to WPT_final: a final's G_AV."""
+    av = lab[a, L_AV]
+    for r in range(npth - 1):
+        av += edge_ok[ia + r, chain[r], chain[r + 1] - chain[r] + nw]
+    return av
+
+
 _FUEL, _TOD_EARLY, _TOD_LOOP, _NO_DESCENT = (int(LY.Reason.FUEL), int(LY.Reason.TOD_EARLY),
                                              int(LY.Reason.TOD_NOT_CONVERGED), int(LY.Reason.CANNOT_DESCEND))
 _SPEED_LIMIT, _MAX_ALT = int(LY.Reason.SPEED_LIMIT), int(LY.Reason.ABOVE_MAX_ALT)
@@ -259,10 +269,7 @@ def _finish_all(b, P, w4, adm, grid, edge_ok, cf, ic, lab, li, i, j0, n, side, n
                     fin[n_fin, G_LEN] = npth
                     fin[n_fin, G_FM] = fm
                     fin[n_fin, G_DESC] = dq
-                    av = lab[a, L_AV]
-                    for r in range(npth - 1):
-                        av += edge_ok[ia + r, chain[r], chain[r + 1] - chain[r] + nw]
-                    fin[n_fin, G_AV] = av
+                    fin[n_fin, G_AV] = _avoid_along(lab, a, edge_ok, ia, chain, npth, nw)
                     for r in range(npth):
                         fpath[n_fp + r] = chain[r]
                     n_fp += npth
@@ -282,10 +289,8 @@ def _finish_all(b, P, w4, adm, grid, edge_ok, cf, ic, lab, li, i, j0, n, side, n
                                   nid[:npth], lab[a, L_M] - RETRY_DM_KG, lab[a, L_T], lab[a, L_S], h_c, lv, cm,
                                   final_mach, desc_mach, desc_cas, res, buf, dbuf, nr0, rec0)
                         if res[LY.R_VALID] > 0.5:
-                            av = lab[a, L_AV]
-                            for r in range(npth - 1):
-                                av += edge_ok[ia + r, chain[r], chain[r + 1] - chain[r] + nw]
-                            floor = total_cost(cf[LY.M0] - res[LY.R_MASS], res[LY.R_TIME], cf[LY.CI]) - RETRY_DM_KG + av
+                            floor = (total_cost(cf[LY.M0] - res[LY.R_MASS], res[LY.R_TIME], cf[LY.CI]) - RETRY_DM_KG
+                                     + _avoid_along(lab, a, edge_ok, ia, chain, npth, nw))
                     failed(cf, lab, li, stats, True, floor)
                 elif int(lab[a, L_PAR]) < 0 and breaks(int(res[LY.R_REASON]), 1, 0):
                     # a cost-to-go label (the backward pass's, at the EOC) standing for heavier flights failed in
