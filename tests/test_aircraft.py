@@ -1,3 +1,4 @@
+import functools
 import itertools
 
 import numpy as np
@@ -178,6 +179,48 @@ def test_compiled_kernels_equal_numpy(backend):
     ref = [d, mod.thrust(P, 0, h, p, tas, t), mod.thrust(P, 1, h, p, tas, t), mod.thrust(P, 2, h, p, tas, t),
            mod.fuel_flow(P, d, h, p, tas, t), mod.idle_fuel_flow(P, h, p, tas, t)]
     np.testing.assert_allclose(out, np.stack(ref), rtol=1e-12)
+
+
+@functools.lru_cache(maxsize=1)
+def _at_one_condition():
+    """The evaluations direct and at one flight condition, compiled once with the engine's flags for every backend
+    (the backend id is an argument)."""
+    from numba import njit
+
+    from flightopt.aircraft import kernels as ak
+    from flightopt.simulate.layout import FAST
+
+    @njit(fastmath=FAST, error_model="numpy")
+    def both(b, P, m, h, p, tas, t, out):
+        for k in range(m.size):
+            c = ak.condition(b, P, h[k], p[k], tas[k], t[k])
+            d1, d12 = ak.drag_pair(b, P, m[k], 1.2 * m[k], h[k], p[k], tas[k], t[k])
+            e1, e12 = ak.drag_pair_at(b, P, c, m[k], 1.2 * m[k])
+            out[0, k, 0], out[0, k, 1] = d1, e1
+            out[1, k, 0], out[1, k, 1] = d12, e12
+            out[2, k, 0] = ak.drag(b, P, 0.97 * m[k], h[k], p[k], tas[k], t[k], 1.0)
+            out[2, k, 1] = ak.drag_at(b, P, c, 0.97 * m[k], 1.0)
+            for j, f in enumerate((d1, 0.0, 0.02 * d1, 50.0 * d1)):       # clipped at idle and at the maximum too
+                out[3 + j, k, 0] = ak.fuel_flow(b, P, f, h[k], p[k], tas[k], t[k])
+                out[3 + j, k, 1] = ak.fuel_flow_at(b, P, c, f)
+            out[7, k, 0] = ak.thrust(b, P, 1, h[k], p[k], tas[k], t[k])
+            out[7, k, 1] = ak.cruise_thrust_at(b, P, c)
+        return out
+
+    return both
+
+
+@pytest.mark.parametrize("backend", ["ps", "openap"])
+def test_evaluations_at_one_condition_are_the_same_bits(backend):
+    """The cruise's evaluations at one flight condition (aircraft.kernels.condition: the mass-free terms once,
+    reused by a step's end and the next step's start) give the same bits as drag / drag_pair / fuel_flow / thrust,
+    compiled with the engine's flags, at masses and thrusts inside and outside the fuel-flow clips."""
+    ac = aircraft.load("B77W", backend)
+    m, h, p, M, t = grid()
+    tas = isa.mach_to_tas(M, t)
+    out = _at_one_condition()(ac.backend_id, ac.params, m, h, p, tas, t, np.empty((8, m.size, 2)))
+    assert np.isfinite(out[:3]).all() and np.isfinite(out[7]).all()
+    np.testing.assert_array_equal(out[..., 0], out[..., 1])          # NaN where both are (OpenAP at no thrust)
 
 
 # ---------------------------------------------------------------- envelope

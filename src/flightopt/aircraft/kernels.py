@@ -87,3 +87,55 @@ def idle_fuel_flow(b, P, h, p, tas, temp):
     if b == BADA4:
         return _b4.idle_fuel_flow(P, h, p, tas, temp)
     return NAN
+
+
+# ---------------------------------------------------------------- one flight condition, several masses
+# (Poll-Schumann computes its mass-free terms once, aircraft.ps.condition; the other backends keep the condition's
+# arguments and evaluate as above)
+@register_jitable(_nrt=False)
+def condition(b, P, h, p, tas, temp):
+    """The flight condition (pressure altitude [m], pressure [Pa], TAS [m/s], temperature [K]) with the backend's
+    mass-free terms: 14 floats, the first four the arguments."""
+    if b == PS:
+        return _ps.condition(P, h, p, tas, temp)
+    z = 0.0 * h
+    return (h, p, tas, temp, z, z, z, z, z, z, z, z, z, z)
+
+
+@register_jitable(_nrt=False)
+def no_condition(h, p):
+    """A condition no evaluation matches (TAS and temperature NaN)."""
+    z = 0.0 * h
+    return (h, p, NAN, NAN, z, z, z, z, z, z, z, z, z, z)
+
+
+@register_jitable(_nrt=False)
+def drag_at(b, P, c, mass, n):
+    """Drag [N] at mass [kg] and load factor n at the condition ``c``."""
+    if b == PS:
+        return _ps.drag_at(P, c, mass, n)
+    return drag(b, P, mass, c[0], c[1], c[2], c[3], n)
+
+
+@register_jitable(_nrt=False)
+def drag_pair_at(b, P, c, w1, w2):
+    """Drag [N] for two lifts w1 g, w2 g at the condition ``c``."""
+    if b == PS:
+        return _ps.drag_pair_at(P, c, w1, w2)
+    return drag_pair(b, P, w1, w2, c[0], c[1], c[2], c[3])
+
+
+@register_jitable(_nrt=False)
+def fuel_flow_at(b, P, c, thrust_n):
+    """Fuel flow [kg/s] for a thrust [N] at the condition ``c``."""
+    if b == PS:
+        return _ps.fuel_flow_at(P, c, thrust_n)
+    return fuel_flow(b, P, thrust_n, c[0], c[1], c[2], c[3])
+
+
+@register_jitable(_nrt=False)
+def cruise_thrust_at(b, P, c):
+    """MCRZ thrust at the condition ``c``."""
+    if b == PS:
+        return _ps.cruise_thrust_at(P, c)
+    return thrust(b, P, 1, c[0], c[1], c[2], c[3])

@@ -120,6 +120,55 @@ def drag_pair(P, w1, w2, h, p, tas, temp):
             (c_d0 + _lift_dependent(P, w2 * G / q_s, mach, k_i)) * q_s)
 
 
+# ---------------------------------------------------------------- one flight condition, several masses
+# A level step's end point and the next step's start are the same flight condition (pressure, TAS, temperature)
+# when the forecast has one time: the terms of drag, fuel flow and thrust that do not depend on mass or thrust
+# (Reynolds number, efficiency at the Mach, the flow limits) are computed once for both. The same expressions in the
+# same order as drag / drag_pair / fuel_flow / thrust, so the same bits (tests/test_aircraft.py).
+@register_jitable(_nrt=False)
+def condition(P, h, p, tas, temp):
+    """(h, p, tas, temp, mach, q_s, c_d0, k_i, ct_eta_b, ct_available, eta_b,
+    sqrt(kappa R T), idle flow, maximum flow) at one flight condition."""
+    mach = mach_of(tas, temp)
+    c_d0, k_i = _profile_drag(P, p, temp, mach)
+    ct_eta_b = _ct_eta_b(P, mach)
+    denom = np.maximum((temp / T_MSL) ** 3.8 / (p / P_SURFACE) * np.exp(0.2 * mach * mach), 1.0)
+    return (h, p, tas, temp, mach, _q_s(P, p, mach), c_d0, k_i, ct_eta_b, _ct_available(P, temp, mach, ct_eta_b),
+            _eta_b(P, mach), np.sqrt(KAPPA * R_D * temp), idle_fuel_flow(P, h, p, tas, temp), P[FF_MAX_SLS] / denom)
+
+
+@register_jitable(_nrt=False)
+def drag_at(P, c, mass, n):
+    """:func:`drag` at the condition ``c`` (:func:`condition`)."""
+    p, mach = c[1], c[4]
+    c_l = lift_coefficient(P, mass, p, mach, n)
+    return (c[6] + _lift_dependent(P, c_l, mach, c[7])) * 0.5 * KAPPA * p * mach * mach * P[S]
+
+
+@register_jitable(_nrt=False)
+def drag_pair_at(P, c, w1, w2):
+    """:func:`drag_pair` at the condition ``c``."""
+    mach, q_s = c[4], c[5]
+    return ((c[6] + _lift_dependent(P, w1 * G / q_s, mach, c[7])) * q_s,
+            (c[6] + _lift_dependent(P, w2 * G / q_s, mach, c[7])) * q_s)
+
+
+@register_jitable(_nrt=False)
+def fuel_flow_at(P, c, thrust):
+    """:func:`fuel_flow` at the condition ``c``."""
+    p, mach, ct_eta_b = c[1], c[4], c[8]
+    c_t = np.minimum(np.maximum(thrust / c[5], 0.0), c[9])
+    eta = _eta_ratio(mach, c_t / ct_eta_b) * c[10]
+    ff = (KAPPA / 2.0) * (c_t * mach * mach * mach / eta) * c[11] * p * P[S] / Q_FUEL
+    return np.minimum(np.maximum(ff, c[12]), c[13])
+
+
+@register_jitable(_nrt=False)
+def cruise_thrust_at(P, c):
+    """:func:`thrust` at MCRZ at the condition ``c``."""
+    return MCRZ_FACTOR * (c[9] * c[5])
+
+
 # ---------------------------------------------------------------- engines
 @register_jitable(_nrt=False)
 def _ct_eta_b(P, mach):

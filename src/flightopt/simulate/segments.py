@@ -56,7 +56,7 @@ from flightopt.simulate.steps import (
     ground_speed,
     lift_code,
     limits_code,
-    margin_code,
+    margin_code_at,
     position,
     record_row,
     schedule,
@@ -158,7 +158,11 @@ def cruise_to(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, end_s,
     (and split legs longer than MAX_DS), integrated by :func:`advance`. Every
     step starts with a fresh evaluation at its actual state (weather, drag at
     load factors 1 and 1.2, fuel flow, ground speed), so the flight from a
-    waypoint on depends only on the time and mass there.
+    waypoint on depends only on the time and mass there. When the start's
+    flight condition is the previous step's end's (the same temperature and
+    TAS: a forecast of one time), the terms of drag, fuel flow and thrust that
+    do not depend on mass are taken from that evaluation
+    (aircraft.kernels.condition: the same bits, fewer powers and roots).
 
     Envelope (``check``: 0 none, 1 the checks at every step start, 2 also the
     section-start checks): the speed and altitude limits are constant along a
@@ -181,24 +185,28 @@ def cruise_to(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, end_s,
         if code:
             return m, t, s, nrec, code, gs1, ff1
     nc = 0
+    c = ak.no_condition(h, p)                    # the flight condition evaluated last (none yet)
     while True:
         T, U, V, lat, lon, trk = weather_at(w4, adm, s, h, p, t, cum, plat, plon, azd, aza, nid, level)
         if T != T:
             return m, t, s, nc if cache.shape[0] > 0 else nrec, 9, gs1, ff1
         tas = isa.mach_to_tas(mach, T)
-        d1, d12 = ak.drag_pair(b, P, m, MARGIN_LOAD_FACTOR * m, h, p, tas, T)
+        if not (T == c[3] and tas == c[2]):
+            # the previous step's end evaluated another condition (a forecast of several times: another time)
+            c = ak.condition(b, P, h, p, tas, T)
+        d1, d12 = ak.drag_pair_at(b, P, c, m, MARGIN_LOAD_FACTOR * m)
         if check >= 1:
             code = stability_code(b, P, m, h, p, tas, T, mach, d1)
             if code == 0:
                 code = lift_code(b, P, m, p, mach)
             if code:
                 return m, t, s, nc if cache.shape[0] > 0 else nrec, code, gs1, ff1
-        ff = ak.fuel_flow(b, P, d1, h, p, tas, T)
+        ff = ak.fuel_flow_at(b, P, c, d1)
         gs = ground_speed(tas, trk, U, V)
         if gs <= 0.0:
             return m, t, s, nc if cache.shape[0] > 0 else nrec, 8, gs1, ff1
         if check >= 1:
-            code = margin_code(b, P, m, h, p, tas, T, d12)
+            code = margin_code_at(b, P, c, m, tas, d12)
             if code:
                 return m, t, s, nc if cache.shape[0] > 0 else nrec, code, gs1, ff1
         if nc < cache.shape[0]:
@@ -209,8 +217,8 @@ def cruise_to(b, P, w4, adm, cf, cum, plat, plon, azd, aza, nid, m, t, s, end_s,
         if record:
             nrec = record_row(buf, nrec, t, s, lat, lon, h, isa.mach_to_cas(mach, p), tas, mach, gs, m, ff, PH_CRUISE)
         s1 = step_end(cum, s, end_s, cf[MAX_DS])
-        m, t, ff1, gs1, code = advance(b, P, w4, adm, cum, plat, plon, azd, aza, nid, m, t, s, ff, gs, s1, h, p,
-                                        mach, level)
+        m, t, ff1, gs1, code, c = advance(b, P, w4, adm, cum, plat, plon, azd, aza, nid, m, t, s, ff, gs, s1, h, p,
+                                           mach, level, c)
         if code:
             return m, t, s1, nc if cache.shape[0] > 0 else nrec, code, gs1, ff1
         s = s1

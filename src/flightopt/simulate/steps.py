@@ -204,9 +204,21 @@ def margin_code(b, P, m, h, p, tas, T, d12=-1.0):
     the drag at load factor 1.2 if already known)."""
     if d12 < 0.0:
         d12 = ak.drag(b, P, m, h, p, tas, T, MARGIN_LOAD_FACTOR)
-    if (ak.thrust(b, P, 1, h, p, tas, T) - d12) * tas / (m * G) < CLIMB_MARGIN_FPM * FPM:
+    return _margin(ak.thrust(b, P, 1, h, p, tas, T), d12, tas, m)
+
+
+@njit(cache=True, inline='always', error_model='numpy', fastmath=FAST, _nrt=False)
+def _margin(f_mcrz, d12, tas, m):
+    if (f_mcrz - d12) * tas / (m * G) < CLIMB_MARGIN_FPM * FPM:
         return WHY_CLIMB_MARGIN
     return 0
+
+
+@njit(cache=True, error_model='numpy', fastmath=FAST, _nrt=False)
+def margin_code_at(b, P, c, m, tas, d12):
+    """:func:`margin_code` at the flight condition ``c`` (aircraft.kernels.condition) with the drag at load
+    factor 1.2 known."""
+    return _margin(ak.cruise_thrust_at(b, P, c), d12, tas, m)
 
 
 @njit(cache=True, error_model='numpy', fastmath=FAST, _nrt=False)
@@ -300,27 +312,29 @@ def step_end(cum, s, end_s, max_ds):
 
 
 @njit(cache=True, inline='always', error_model='numpy', fastmath=FAST)
-def advance(b, P, w4, adm, cum, plat, plon, azd, aza, nid, m, t, s, ff, gs, s1, h, p, mach, level):
+def advance(b, P, w4, adm, cum, plat, plon, azd, aza, nid, m, t, s, ff, gs, s1, h, p, mach, level, c0):
     """One level constant-Mach step from s (fuel flow ``ff`` and ground speed
-    ``gs`` evaluated there) to s1, trapezoidal in time and fuel: predict the
-    mass and time at s1, evaluate weather, drag, fuel flow and ground speed
-    there, then average the rates. Returns the state at s1, the end point's
-    fuel flow and ground speed (at the predicted mass; the next step evaluates
-    its start afresh) and a code."""
+    ``gs`` evaluated there, at the flight condition ``c0``) to s1, trapezoidal
+    in time and fuel: predict the mass and time at s1, evaluate weather, drag,
+    fuel flow and ground speed there, then average the rates. Returns the
+    state at s1, the end point's fuel flow and ground speed (at the predicted
+    mass; the next step evaluates its start afresh), a code and the end
+    point's flight condition (``c0`` when it was not reached)."""
     dsa = (s1 - s) * (R_EARTH + h) / R_EARTH
     dt0 = dsa / gs
     m_p = m - ff * dt0
     T, U, V, lat, lon, trk = weather_at(w4, adm, s1, h, p, t + dt0, cum, plat, plon, azd, aza, nid, level)
     if T != T:
-        return m, t, ff, gs, WHY_OUTSIDE_FORECAST
+        return m, t, ff, gs, WHY_OUTSIDE_FORECAST, c0
     tas = isa.mach_to_tas(mach, T)
-    ff1 = ak.fuel_flow(b, P, ak.drag(b, P, m_p, h, p, tas, T, 1.0), h, p, tas, T)
+    c1 = ak.condition(b, P, h, p, tas, T)
+    ff1 = ak.fuel_flow_at(b, P, c1, ak.drag_at(b, P, c1, m_p, 1.0))
     k = cell(cum, s)
     gs1 = ground_speed(tas, trk, U, V)
     gs_end = gs1
     if abs(s1 - cum[k + 1]) < 1e-3:              # s1 is a waypoint: arrive on this leg's track
         gs_end = ground_speed(tas, aza[k], U, V)
     if gs_end <= 0.0:
-        return m, t, ff, gs, WHY_CROSSWIND
+        return m, t, ff, gs, WHY_CROSSWIND, c0
     dt = 0.5 * dsa * (1.0 / gs + 1.0 / gs_end)
-    return m - 0.5 * (ff + ff1) * dt, t + dt, ff1, gs1, 0
+    return m - 0.5 * (ff + ff1) * dt, t + dt, ff1, gs1, 0, c1
