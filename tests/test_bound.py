@@ -192,3 +192,32 @@ def test_a_failure_outside_a_finish_still_proves_nothing():
     assert bound._failures_at_no_cost(f, out) == np.inf and out.reasons == [reason]
     f.stats = {**stats, "zone_fails_at_no_cost": 3}
     assert bound._failures_at_no_cost(f, out) == 9000.0 and out.reasons == []
+
+
+def test_a_label_limit_the_machine_cannot_hold_is_refused_or_lowered(tmp_path, gfs_ctx, monkeypatch):
+    """The label table doubles as it fills: a limit whose table would pass 80 % of the machine's memory would end
+    in the kernel's out-of-memory kill, not an error. ``bound --max-labels`` over it is refused with the range this
+    machine allows (exit 2, one line); a search whose limit is a default is run with the limit lowered to fit, and
+    says so."""
+    from test_dp import _cli
+
+    from flightopt import resources
+    from flightopt.errors import ResourceError
+
+    from flightopt.optimize import dp_paths
+
+    assert resources.LABEL_BYTES == dp_paths.N_L * 8                  # the estimate follows the label's layout
+    monkeypatch.setattr(resources, "machine_bytes", lambda: 2.0 * 2 ** 30)          # a 2 GB machine
+    fit = resources.labels_fitting(20_000_000)
+    assert 1000 < fit < 20_000_000 and resources.label_table_bytes(fit) <= 0.8 * 2 * 2 ** 30
+    assert resources.labels_fitting(fit) == fit and resources.labels_fitting(500_000) == 500_000
+    with pytest.raises(ResourceError, match=f"allowed here: 1,000 to {fit:,}"):
+        resources.check_labels("bound: --max-labels", 20_000_000)
+    _scenario(tmp_path, "embedded", 1, cn="4", eoc=5)
+    r = _cli("bound", "--scenario", tmp_path / "s-1-40-5.toml", "--max-labels", 20_000_000, "--out", tmp_path / "b")
+    assert r.exit_code == 2 and "--max-labels 20,000,000" in r.output and f"1,000 to {fit:,}" in r.output, r.output
+    assert len(r.output.strip().splitlines()) == 1 and not (tmp_path / "b").exists()
+    b = bound.solve(gfs_ctx, 30.0, SPACE, max_labels=20_000_000)            # a default: lowered, and reported
+    assert b.lower_bound_kg is not None and b.stats["label_limit_lowered_to"] == fit
+    monkeypatch.setattr(resources, "machine_bytes", lambda: 64.0 * 2 ** 30)
+    assert "label_limit_lowered_to" not in bound.solve(gfs_ctx, 30.0, SPACE, max_labels=20_000_000).stats

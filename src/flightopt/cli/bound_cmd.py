@@ -32,7 +32,8 @@ def _levels(value: str | None) -> tuple[int, int] | None:
 @click.option("--levels", default=None,
               help="Cruise levels LOW-HIGH [thousands of ft], e.g. 31-41 (default: the template's range).")
 @click.option("--max-labels", type=click.IntRange(1000, 200_000_000), default=20_000_000, show_default=True,
-              help="The search stops past this many labels (then nothing is proven).")
+              help="The search stops past this many labels (then nothing is proven); about 100 bytes each, and a "
+              "limit whose label table could pass 80 % of this machine's memory is refused.")
 @click.option("--certify", is_flag=True, default=False,
               help="Also prove it (needs --plan with a route): branch and bound over the same space with the "
                    "plan's total cost as upper bound; the space's optimum when it is cheaper (then written as "

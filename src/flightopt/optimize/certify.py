@@ -324,6 +324,11 @@ def _search(ctx: SimContext, ci: float, space: Space, max_labels: int, merge: bo
     g = ctx.grid
     edge_ok = dp.edge_table(ctx)
     arrays = space.arrays()
+    from flightopt import resources
+
+    asked = int(max_labels)
+    if max_labels > 0:
+        max_labels = resources.labels_fitting(max_labels)      # never more labels than the machine holds
     lab, n_lab, fin, n_fin, fpath, st = label_search(
         ac.backend_id, ac.params, ctx.w4, ctx.adm_args, ctx.grid_args, edge_ok, kind, sec_of, sec_end, *arrays, cf,
         ctx.ic, ctx.cn, float(mass_bin_kg) if merge else 0.0, 0, dp.FINISH_DEPTH, np.zeros((g.n_seg + 1, 2 * g.side + 1)),
@@ -339,8 +344,11 @@ def _search(ctx: SimContext, ci: float, space: Space, max_labels: int, merge: bo
              "zone_fails_at_no_cost": int(st[S_ZONE_HANDLED]), "spill_fails": int(st[S_SPILL_FAILS]),
              "fail_floor_kg": float(st[S_FAIL_FLOOR]) if np.isfinite(st[S_FAIL_FLOOR]) else None}
     reasons = dp.uncertified_because(st)
+    if max_labels < asked:
+        stats["label_limit_lowered_to"] = int(max_labels)
     if st[S_ABORTED]:
-        reasons.append(f"more than {max_labels:,} labels: the search stopped (a smaller space would finish)")
+        reasons.append(f"more than {max_labels:,} labels: the search stopped (a smaller space would finish)"
+                       + (f"; the limit {asked:,} lowered to fit this machine's memory" if max_labels < asked else ""))
     return _Front(ctx, cf, arrays, lab, fin, int(n_fin), fpath, sec_end, K, stats, reasons, bool(st[S_ABORTED]))
 
 

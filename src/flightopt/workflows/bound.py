@@ -38,12 +38,14 @@ def whole_space_bound(scenario: Scenario, plan_path: str | None, settings: Bound
     below the plan's total cost under ``certificate`` (and the space's better
     plan, if any, as ``out_dir``/plan.json); writes ``out_dir``/bound.json and
     returns its content."""
+    from flightopt import resources
     from flightopt import simulate as sim
     from flightopt.optimize import bound
     from flightopt.plan import FlightPlan, encode
     from flightopt.workflows.dp import load_vertical
 
     s = settings
+    resources.check_labels("bound: --max-labels", s.max_labels)
     ctx = sim.context(scenario)
     ci = scenario.cost.ci if s.ci is None else s.ci
     space = bound.wide_space(ctx, mach_step=s.mach_step, climb=(s.speed_step, s.speed_step),
