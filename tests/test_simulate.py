@@ -399,12 +399,18 @@ def test_every_kernel_module_another_kernel_module_imports_is_hashed():
     assert not missing, f"kernel modules called from other kernel modules, not in KERNEL_SOURCES: {sorted(missing)}"
 
 
-def test_kernels_start_without_scipy_linalg_and_scipy_still_imports():
-    """_kernel_cache.skip_blas_probe: the first kernel no longer imports scipy.linalg (numba's BLAS probe,
-    0.2 s), the simulation is the same, and scipy.linalg imports normally afterwards."""
+def test_kernels_load_without_registries_compile_without_blas_probe_and_scipy_still_imports():
+    """_kernel_cache.load_without_registries: cached kernels load without numba's lowering registries (0.25-0.3 s)
+    and without scipy.linalg (numba's BLAS probe, 0.2 s); the simulation is the same; a function compiled
+    afterwards loads the registries then, still without the probe; scipy.linalg imports normally afterwards."""
     import subprocess
     import sys
 
+    from flightopt.scenario import load_scenario
+    from flightopt.workflows.simulate import orthodrome
+
+    sc = load_scenario("demo")
+    fuel = simulate.simulate(orthodrome(sc, 35000, 0.84), simulate.context(sc)).fuel_kg      # the kernels cached
     code = """
 import sys
 from flightopt.scenario import load_scenario
@@ -412,19 +418,18 @@ from flightopt.simulate import context, simulate
 from flightopt.workflows.simulate import orthodrome
 sc = load_scenario("demo")
 r = simulate(orthodrome(sc, 35000, 0.84), context(sc))
+assert "numba.np.arraymath" not in sys.modules, "the registries were loaded"
 assert "scipy.linalg" not in sys.modules, "numba imported scipy.linalg"
+from numba import njit
+assert njit(lambda x: x + 1.0)(1.0) == 2.0
 import numba.np.arraymath as am
-assert am._HAVE_BLAS is False
+assert am._HAVE_BLAS is False and "scipy.linalg" not in sys.modules
 import scipy.linalg.cython_blas, scipy.linalg
 print(repr(r.fuel_kg))
 """
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
-    from flightopt.scenario import load_scenario
-    from flightopt.workflows.simulate import orthodrome
-
-    sc = load_scenario("demo")
-    assert float(out.stdout.strip()) == simulate.simulate(orthodrome(sc, 35000, 0.84), simulate.context(sc)).fuel_kg
+    assert float(out.stdout.strip()) == fuel
 
 
 def test_flown_from_the_first_changed_section_equals_the_whole_flight(ctx, plans):

@@ -69,13 +69,56 @@ def skip_blas_probe() -> bool:
     return True
 
 
+def load_without_registries() -> bool:
+    """Let numba load cached kernels without first loading every lowering
+    registry (0.25-0.3 s of every command that runs a kernel, on the project's
+    2-core machine), and compile, when it compiles, without its BLAS probe.
+
+    Before it loads a cached function numba refreshes its CPU target context:
+    it imports and installs the implementations of every Python and numpy
+    construct it can compile (``CPUContext.load_additional_registries``), which
+    only compiling reads. Rebuilding a cached function needs the NRT (its
+    memory functions' symbols; initialised here) and the code generator, not
+    the registries. So the cache's load is made to initialise the NRT only;
+    a compilation still refreshes the context first (numba's compiler does,
+    ``CompilerBase``), and then :func:`skip_blas_probe` runs just before the
+    registries (``numba.np.arraymath`` among them) are imported. Applied once;
+    False (and numba left as it is) when this numba's cache has not the
+    methods it relies on."""
+    from numba.core import caching, cpu
+    from numba.core.runtime import rtsys
+
+    cache = caching.Cache
+    if getattr(cache.load_overload, "_flightopt", False):
+        return False
+    if not (hasattr(cache, "_load_overload") and hasattr(cache, "_guard_against_spurious_io_errors")
+            and hasattr(cpu.CPUContext, "load_additional_registries")):
+        return False
+    registries = cpu.CPUContext.load_additional_registries
+
+    def load_overload(self, sig, target_context):
+        rtsys.initialize(target_context)
+        with self._guard_against_spurious_io_errors():
+            return self._load_overload(sig, target_context)
+
+    def load_additional_registries(self):
+        skip_blas_probe()
+        registries(self)
+
+    load_overload._flightopt = True
+    cache.load_overload = load_overload
+    cpu.CPUContext.load_additional_registries = load_additional_registries
+    return True
+
+
 def refresh(root: Path | None = None) -> bool:
     """Delete stale cached kernels (see the module doc); True when it did.
     Once per process for the package; ``root`` (a package folder) for tests.
-    Also starts numba without its BLAS probe (:func:`skip_blas_probe`)."""
+    Also makes numba load kernels without its registries and compile without
+    its BLAS probe (:func:`load_without_registries`)."""
     global _done
     if root is None and not _done:
-        skip_blas_probe()
+        load_without_registries()
     if root is None:
         if _done or os.environ.get("NUMBA_CACHE_DIR") or os.environ.get("NUMBA_DISABLE_JIT") == "1":
             _done = True
