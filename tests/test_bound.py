@@ -221,3 +221,37 @@ def test_a_label_limit_the_machine_cannot_hold_is_refused_or_lowered(tmp_path, g
     assert b.lower_bound_kg is not None and b.stats["label_limit_lowered_to"] == fit
     monkeypatch.setattr(resources, "machine_bytes", lambda: 64.0 * 2 ** 30)
     assert "label_limit_lowered_to" not in bound.solve(gfs_ctx, 30.0, SPACE, max_labels=20_000_000).stats
+
+
+def test_a_mach_range_restricts_the_space_and_one_outside_the_template_is_refused(tmp_path, gfs_ctx):
+    """``bound --machs``: the cruise and final Machs of the space inside the range (its ends in, on the grid of
+    --mach-step), the rest listed as not covered; a range outside the template's cruise Machs is refused in one
+    line (exit 2)."""
+    from test_dp import _cli
+
+    from flightopt.optimize import operators as op
+
+    lo, hi = op.bounds_for(gfs_ctx).cruise_mach
+    w = bound.wide_space(gfs_ctx, mach_step=20, levels=(31, 33), machs=(lo + 30, lo + 75))
+    assert sorted({m for sec in w.sections for _, m in sec}) == [lo + 30, lo + 50, lo + 70, lo + 75]
+    assert list(w.finals) == [lo + 30, lo + 50, lo + 70, lo + 75]
+    full = bound.wide_space(gfs_ctx, mach_step=20, levels=(31, 33))
+    assert len(full.finals) > len(w.finals) and full.finals[0] == lo and full.finals[-1] == hi
+    assert bound.wide_space(gfs_ctx, mach_step=20, levels=(31, 33), machs=(lo - 100, hi + 50)).finals == full.finals
+    with pytest.raises(PlanError, match="outside the template"):
+        bound.wide_space(gfs_ctx, machs=(hi + 1, hi + 10))
+    _scenario(tmp_path, "embedded", 1, cn="4", eoc=5)
+    sc = tmp_path / "s-1-40-5.toml"
+    r = _cli("bound", "--scenario", sc, "--machs", f"{(hi + 5) / 1000:.3f}-0.990", "--out", tmp_path / "b")
+    assert r.exit_code == 2 and "outside the template" in r.output and len(r.output.strip().splitlines()) == 1
+    r = _cli("bound", "--scenario", sc, "--machs", "0.9-0.8", "--out", tmp_path / "b")
+    assert r.exit_code == 2 and "LOW <= HIGH" in r.output, r.output
+    r = _cli("bound", "--scenario", sc, "--levels", "31-33", "--mach-step", "20", "--speed-step", "90",
+             "--machs", f"{(lo + 30) / 1000:.3f}-{(lo + 75) / 1000:.3f}", "--out", tmp_path / "b")
+    assert r.exit_code == 0, r.output
+    import json
+
+    d = json.loads((tmp_path / "b" / "bound.json").read_text())
+    assert d["not_covered"].startswith("cruise levels and Machs outside the space's")
+    assert {m for sec in d["space"]["sections_alt_ft_mach"] for _, m in sec} == {
+        round((lo + k) / 1000, 3) for k in (30, 50, 70, 75)}

@@ -19,6 +19,18 @@ def _levels(value: str | None) -> tuple[int, int] | None:
     return lo, hi
 
 
+def _machs(value: str | None) -> tuple[int, int] | None:
+    if value is None:
+        return None
+    try:
+        lo, hi = (float(x) for x in value.split("-"))
+    except ValueError:
+        raise click.BadParameter(f"{value!r}: give LOW-HIGH as Mach numbers, e.g. 0.76-0.88") from None
+    if not 0.0 < lo <= hi < 1.0:
+        raise click.BadParameter(f"{value!r}: need 0 < LOW <= HIGH < 1 (Mach)")
+    return round(lo * 1000), round(hi * 1000)
+
+
 @click.command("bound")
 @click.option("--scenario", "scenario_name", required=True, help=SCENARIO_HELP)
 @click.option("--plan", "plan_path", default=None, type=click.Path(dir_okay=False),
@@ -31,6 +43,9 @@ def _levels(value: str | None) -> tuple[int, int] | None:
               help="Climb and descent grid: CAS [kt] and Mach [thousandths] alike.")
 @click.option("--levels", default=None,
               help="Cruise levels LOW-HIGH [thousands of ft], e.g. 31-41 (default: the template's range).")
+@click.option("--machs", default=None,
+              help="Cruise and final Machs LOW-HIGH, e.g. 0.76-0.88 (default: the template's range; the rest is "
+                   "listed as not covered).")
 @click.option("--max-labels", type=click.IntRange(1000, 200_000_000), default=20_000_000, show_default=True,
               help="The search stops past this many labels (then nothing is proven); about 100 bytes each, and a "
               "limit whose label table could pass 80 % of this machine's memory is refused.")
@@ -39,7 +54,8 @@ def _levels(value: str | None) -> tuple[int, int] | None:
                    "plan's total cost as upper bound; the space's optimum when it is cheaper (then written as "
                    "OUT/plan.json), else the plan proven optimal over the space; under 'certificate'.")
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Output folder.")
-def bound_cmd(scenario_name, plan_path, ci, mach_step, speed_step, levels, max_labels, certify, out_dir):
+def bound_cmd(scenario_name, plan_path, ci, mach_step, speed_step, levels, machs, max_labels, certify,
+              out_dir):
     """A proven lower bound on the total cost [kg] of every plan of a wide
     space: every route of the grid x every cruise level of the template in
     every section (altitudes never decreasing) x cruise and final Machs every
@@ -57,7 +73,8 @@ def bound_cmd(scenario_name, plan_path, ci, mach_step, speed_step, levels, max_l
     sc = scenario_named(scenario_name)
     with console.status("relaxed label search over the wide space"):
         d = whole_space_bound(sc, plan_path, BoundSettings(ci=ci, mach_step=mach_step, speed_step=speed_step,
-                                                           levels=_levels(levels), max_labels=max_labels,
+                                                           levels=_levels(levels), machs=_machs(machs),
+                                                           max_labels=max_labels,
                                                            certify=certify),
                               out_dir=out_dir)
     vp = d["space"]["vertical_plans"]

@@ -69,19 +69,26 @@ def _grid(lo: int, hi: int, step: int) -> list[int]:
 
 
 def wide_space(ctx: SimContext, mach_step: int = MACH_STEP, climb: tuple = CLIMB, descent: tuple = DESCENT,
-               levels: tuple[int, int] | None = None) -> certify.Space:
+               levels: tuple[int, int] | None = None, machs: tuple[int, int] | None = None) -> certify.Space:
     """Every cruise level of the template (``levels``: a sub-range, thousands
-    of ft) x cruise Machs from the optimiser's lower to upper bound every
-    ``mach_step`` thousandths, in every section; final Machs on the same grid;
-    climb laws every ``climb`` = (kt, thousandths) and descents every
-    ``descent`` = (thousandths, kt) over the ranges the optimiser draws them
-    from (climb and descent Machs from 0.70)."""
+    of ft) x cruise Machs from the optimiser's lower to upper bound (``machs``:
+    a sub-range, thousandths) every ``mach_step`` thousandths, in every
+    section; final Machs on the same grid; climb laws every ``climb`` = (kt,
+    thousandths) and descents every ``descent`` = (thousandths, kt) over the
+    ranges the optimiser draws them from (climb and descent Machs from
+    0.70)."""
     from flightopt.optimize import operators as op
 
     b = op.bounds_for(ctx)
     lo_ft, hi_ft = ctx.scenario.vertical.cruise_alt_ft
     a_lo, a_hi = levels or (int(np.ceil(lo_ft / 1000.0)), int(np.floor(hi_ft / 1000.0)))
-    machs = _grid(*b.cruise_mach, mach_step)
+    m_lo, m_hi = b.cruise_mach
+    if machs is not None:
+        if machs[1] < m_lo or machs[0] > m_hi:
+            raise PlanError(f"bound: cruise Machs {machs[0] / 1000:.3f}-{machs[1] / 1000:.3f} lie outside the "
+                            f"template's {m_lo / 1000:.3f}-{m_hi / 1000:.3f}")
+        m_lo, m_hi = max(m_lo, int(machs[0])), min(m_hi, int(machs[1]))
+    machs = _grid(m_lo, m_hi, mach_step)
     sec = tuple((a, m) for a in range(a_lo, a_hi + 1) for m in machs)
     K = 1 + len(ctx.scenario.vertical.change_nodes)
     climbs = tuple((c, m) for c in _grid(*b.climb_cas, climb[0])
@@ -106,7 +113,8 @@ class Bound:
              "proven": self.lower_bound_kg is not None, "not_proven_because": self.reasons,
              "relaxed_kg": None if self.relaxed_kg is None else round(self.relaxed_kg, 3),
              "space": self.space.describe(grid),
-             "not_covered": "Machs between the grid's; climb laws, final Machs and descents between the grids'; "
+             "not_covered": "cruise levels and Machs outside the space's (listed under space); "
+                            "Machs between the grid's; climb laws, final Machs and descents between the grids'; "
                             "plans whose manoeuvre at a change node reaches the next change node or more than "
                             "6 segments "
                             f"({self.stats.get('excluded_manoeuvres', 0)} met)",

@@ -20,12 +20,15 @@ class BoundSettings:
     """ci: cost index [kg/min] (None: the scenario's); mach_step: cruise and
     final Mach grid [thousandths]; speed_step: climb and descent grid (kt and
     thousandths alike); levels: (lowest, highest) cruise level [thousands of
-    ft] (None: the template's range); max_labels: the search's limit."""
+    ft] (None: the template's range); machs: (lowest, highest) cruise and
+    final Mach [thousandths] (None: the template's range); max_labels: the
+    search's limit."""
 
     ci: float | None = None
     mach_step: int = 10
     speed_step: int = 40
     levels: tuple[int, int] | None = None
+    machs: tuple[int, int] | None = None
     max_labels: int = 20_000_000
     certify: bool = False           # the branch-and-bound certificate with the plan's total cost as upper bound
 
@@ -49,7 +52,7 @@ def whole_space_bound(scenario: Scenario, plan_path: str | None, settings: Bound
     ctx = sim.context(scenario)
     ci = scenario.cost.ci if s.ci is None else s.ci
     space = bound.wide_space(ctx, mach_step=s.mach_step, climb=(s.speed_step, s.speed_step),
-                             descent=(s.speed_step, s.speed_step), levels=s.levels)
+                             descent=(s.speed_step, s.speed_step), levels=s.levels, machs=s.machs)
     best = None
     in_space = None
     if plan_path is not None:
