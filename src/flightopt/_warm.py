@@ -69,7 +69,7 @@ def _dp_kernel() -> None:
     cf[dp.LY.CI] = 30.0
     lab, n_lab, fin, n_fin, _, _ = dp.label_search(*dp.kernel_args(ctx, p.vertical, cf), 0.0, 0, dp.FINISH_DEPTH,
                                                    no_go, np.inf, 0, 0, 0, 0, dp.NO_TOGO, dp.NO_TOGO, dp.NO_TOGO,
-                                                   dp.NO_TOGO, np.inf)
+                                                   dp.NO_TOGO, np.inf, dp.GO_ON)
     time_to_go(lab, n_lab, fin, n_fin, ctx.grid.n_seg, ctx.grid.side)
 
 

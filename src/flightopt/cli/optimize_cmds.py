@@ -202,7 +202,8 @@ def _print_optimize(s: dict, out_dir: str) -> None:
                           f"route) costs less than {c['lower_bound_kg']:,.1f} kg; gap {c['gap_pct']:.3f} %")
         else:
             console.print(f"not certified: {'; '.join(c['not_certified_because'])}")
-        console.print(f"the space: {c['space']['summary']}; {c['space']['not_covered']}")
+        if "space" in c:                            # none when Ctrl-C stopped the certificate's first search
+            console.print(f"the space: {c['space']['summary']}; {c['space']['not_covered']}")
         if c.get("whole_range_laws"):
             w = c["whole_range_laws"]
             n = sum(v["plans"] for v in w.values() if isinstance(v, dict))

@@ -329,11 +329,15 @@ def _search(ctx: SimContext, ci: float, space: Space, max_labels: int, merge: bo
     asked = int(max_labels)
     if max_labels > 0:
         max_labels = resources.labels_fitting(max_labels)      # never more labels than the machine holds
-    lab, n_lab, fin, n_fin, fpath, st = label_search(
+    from flightopt.optimize import stoppable
+
+    stop = stoppable.flag()                    # Ctrl-C stops the search at its next stage (KeyboardInterrupt)
+    lab, n_lab, fin, n_fin, fpath, st = stoppable.call(
+        label_search,
         ac.backend_id, ac.params, ctx.w4, ctx.adm_args, ctx.grid_args, edge_ok, kind, sec_of, sec_end, *arrays, cf,
         ctx.ic, ctx.cn, float(mass_bin_kg) if merge else 0.0, 0, dp.FINISH_DEPTH, np.zeros((g.n_seg + 1, 2 * g.side + 1)),
         np.inf, int(max_labels), int(bool(merge)), int(cost_dom),
-        *((0, NO_TOGO, NO_TOGO, NO_TOGO, NO_TOGO, np.inf) if togo is None else togo))
+        *((0, NO_TOGO, NO_TOGO, NO_TOGO, NO_TOGO, np.inf) if togo is None else togo), stop, stop=stop)
     if st[S_ERROR]:
         raise PlanError(f"certify: space not supported: {ERRORS[int(st[S_ERROR])]} (from node {int(st[S_ERR_NODE])})")
     stats = {"labels": int(n_lab), "expansions": int(st[S_EXPANSIONS]), "pruned": int(st[S_PRUNED]),

@@ -77,6 +77,7 @@ from flightopt.optimize.dp_paths import (
     L_J,
     L_PAR,
     LATE_MARGIN_S,
+    GO_ON,
     NO_TOGO,
     S_CAPPED,
     S_FAIL0,
@@ -356,7 +357,8 @@ def _solve(ctx: SimContext, vertical: VerticalPlan, *, ci: float | None, windows
     n1 = ctx.grid.n_seg + 1
     no_go = np.zeros((n1, 2 * ctx.grid.side + 1))
     lab, n_lab, fin, n_fin, fpath, st = label_search(*args, 0.0, int(cap) if windows is None else 0, int(finish_depth),
-                                            no_go, np.inf, 0, 0, 0, 0, NO_TOGO, NO_TOGO, NO_TOGO, NO_TOGO, np.inf)
+                                            no_go, np.inf, 0, 0, 0, 0, NO_TOGO, NO_TOGO, NO_TOGO, NO_TOGO, np.inf,
+                                            GO_ON)
     late = 0
     if windows is not None and not st[S_ERROR]:
         # windows: a total-cost pass gives every node's time to go; the bucketed pass then drops labels that
@@ -364,7 +366,8 @@ def _solve(ctx: SimContext, vertical: VerticalPlan, *, ci: float | None, windows
         r_node = time_to_go(lab, n_lab, fin, n_fin, n1 - 1, ctx.grid.side)
         deadline = ctx.cf[LY.T0] + float(windows.hi.max()) + LATE_MARGIN_S
         lab, n_lab, fin, n_fin, fpath, st = label_search(*args, bucket, int(cap), int(finish_depth), r_node, deadline,
-                                                         0, 0, 0, 0, NO_TOGO, NO_TOGO, NO_TOGO, NO_TOGO, np.inf)
+                                                         0, 0, 0, 0, NO_TOGO, NO_TOGO, NO_TOGO, NO_TOGO, np.inf,
+                                                         GO_ON)
         late = int(st[S_LATE])
     if st[S_ERROR]:
         raise PlanError(f"dp: vertical plan not supported: {ERRORS[int(st[S_ERROR])]} (from node "

@@ -120,9 +120,10 @@ def _add(lab, n_lab, head, i, j, parent, s, t, m, flag, st, cl, fm, edge, nw):
     return lab, n_lab + 1
 
 
-@njit(cache=True, error_model='numpy', fastmath=LY.FAST)
+@njit(cache=True, nogil=True, error_model='numpy', fastmath=LY.FAST)
 def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, states, allowed, finals, descents, cf,
-                 ic, cn, bucket_s, cap, fd, rnode, deadline, max_labels, merge, cost_dom, mode, hc, mlo, tlo, glo, ub):
+                 ic, cn, bucket_s, cap, fd, rnode, deadline, max_labels, merge, cost_dom, mode, hc, mlo, tlo, glo, ub,
+                 stop):
     """The label search over the plans of a space: every lateral plan of the
     grid; climb laws ``climbs`` (rows: CAS kt, Mach x1000); per section k the
     (altitude / 1000 ft, Mach x1000) rows of ``states`` that ``allowed[k]``
@@ -153,7 +154,10 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
     bound is then inf, which prunes exactly what no such plan needs);
     the least cost of its continuations, through the bounds of the groups
     they reach, is written into ``hc``, the root's into stats[S_ROOT_H] (a
-    lower bound of every plan of the space below ``ub``)."""
+    lower bound of every plan of the space below ``ub``). ``stop`` (one
+    int64): read once per stage; 1 aborts the search as the label limit does
+    (set by another thread: Ctrl-C, :mod:`flightopt.optimize.stoppable`;
+    the function holds no GIL)."""
     n = ic[LY.IC_N]
     side = ic[LY.IC_SIDE]
     nw = ic[LY.IC_NW]
@@ -247,7 +251,7 @@ def label_search(b, P, w4, adm, grid, edge_ok, kind, sec_of, sec_end, climbs, st
         else:
             todo = _prune(lab, head, i, side, bucket_s, cap, cf, stats, rnode, deadline, n_st, n_fm, merge, cost_dom,
                           hc, ub if mode == 0 else np.inf, mode == 1)
-        if mode == 0 and max_labels > 0 and n_lab > max_labels:
+        if (mode == 0 and max_labels > 0 and n_lab > max_labels) or stop[0] != 0:
             stats[S_ABORTED] = 1
             break
         for it in range(todo.size + (1 if bw else 0)):

@@ -19,6 +19,7 @@ from flightopt.units import FT, KT_4DP
 FINISH_DEPTH = 3          # labels this many segments before WPT_final are finished along every remaining path
 MAX_SUPER = 6             # deepest continuation of a manoeuvre (segments)
 NO_TOGO = np.zeros((1, 1, 1))   # no cost-to-go bounds (the label search's hc, mlo, tlo, glo when unused)
+GO_ON = np.zeros(1, dtype=np.int64)     # a stop flag never set (short searches: the lateral DP)
 LATE_MARGIN_S = 60.0      # windows: labels later than the last window by more than their time to go + this are dropped
 
 # label columns: node, column, parent, distance, time, mass, flags, next label at the node, and the vertical

@@ -152,32 +152,51 @@ def closure_cost(ctx, ci: float, s: OptimizeSettings, cost_kg: float, deadline, 
             "note": "the same search (settings, seed) without the airspace constraints"}
 
 
+INTERRUPTED = "interrupted (Ctrl-C) during the certificate's search"
+
+
+def _certify(ctx, ci: float, res, progress) -> dict:
+    """``optimize --certify``: the certificate of the search's answer (and the
+    space's better plan, if any, into ``res``). Ctrl-C stops it (the label
+    searches at their next stage): the certificate then says so and proves
+    nothing, ``res.interrupted`` is set, and the answer is written as found."""
+    from flightopt.optimize import certify_wide, manoeuvres
+
+    incumbent, row = res.best_cost, res.best_vert.copy()
+    t0 = time.perf_counter()
+    try:
+        with progress("certify", 1, best=incumbent, valid=1.0) as update:
+            c, space, tried = certify_wide.solve_ladder(ctx, ci, row, lat=res.best_lat, incumbent_kg=incumbent)
+            update(completed=1, best=c.best_kg, valid=1.0)
+    except KeyboardInterrupt:
+        res.interrupted = True
+        res.wall_s += time.perf_counter() - t0
+        return {"certified": False, "interrupted": True, "lower_bound_kg": None, "gap_pct": None,
+                "not_certified_because": [INTERRUPTED]}
+    cert = c.summary(ctx.grid, incumbent_kg=incumbent, incumbent_in_space=space.contains(row))
+    cert["spaces_tried"] = tried
+    if c.lat is not None and c.best_kg < res.best_cost:
+        res.best_lat, res.best_vert, res.best_cost = c.lat, c.vert, c.best_kg
+    res.wall_s += sum(a["wall_s"] for a in tried)
+    if c.certified:                 # every gene over its whole range, one at a time
+        t = time.perf_counter()
+        try:
+            cert["whole_range_laws"] = manoeuvres.whole_range(ctx, ci, res.best_lat, res.best_vert, res.best_cost)
+        except KeyboardInterrupt:
+            res.interrupted = True
+            cert["whole_range_laws"] = {"interrupted": True, "proven": f"nothing: {INTERRUPTED}"}
+        cert["whole_range_laws"]["wall_s"] = round(time.perf_counter() - t, 3)
+        res.wall_s += cert["whole_range_laws"]["wall_s"]
+    return cert
+
+
 def _optimize(sc, s: OptimizeSettings, ctx, deadline, out_dir, progress, painter) -> OptimizeResult:
     from flightopt import checkpoint as ckpt
     from flightopt import simulate as sim
 
     ci = sc.cost.ci if s.ci is None else s.ci
     res, pol = _search(ctx, ci, s, deadline, progress, out_dir)
-    cert = None
-    if s.certify and not res.interrupted and res.best_valid:
-        from flightopt.optimize import certify_wide
-
-        incumbent, row = res.best_cost, res.best_vert.copy()
-        with progress("certify", 1, best=incumbent, valid=1.0) as update:
-            c, space, tried = certify_wide.solve_ladder(ctx, ci, row, lat=res.best_lat, incumbent_kg=incumbent)
-            update(completed=1, best=c.best_kg, valid=1.0)
-        cert = c.summary(ctx.grid, incumbent_kg=incumbent, incumbent_in_space=space.contains(row))
-        cert["spaces_tried"] = tried
-        if c.lat is not None and c.best_kg < res.best_cost:
-            res.best_lat, res.best_vert, res.best_cost = c.lat, c.vert, c.best_kg
-        res.wall_s += sum(a["wall_s"] for a in tried)
-        if c.certified:                 # every gene over its whole range, one at a time
-            from flightopt.optimize import manoeuvres
-
-            t = time.perf_counter()
-            cert["whole_range_laws"] = manoeuvres.whole_range(ctx, ci, res.best_lat, res.best_vert, res.best_cost)
-            cert["whole_range_laws"]["wall_s"] = round(time.perf_counter() - t, 3)
-            res.wall_s += cert["whole_range_laws"]["wall_s"]
+    cert = _certify(ctx, ci, res, progress) if s.certify and not res.interrupted and res.best_valid else None
     base = ga.baseline(ctx, ci)
     summary = {"scenario": sc.name, "aircraft": ctx.aircraft.type, "backend": ctx.aircraft.backend,
                "backend_version": ctx.aircraft.backend_version, "ci": ci, "seed": s.seed, "policy": s.policy,
