@@ -82,7 +82,10 @@ def test_ctrl_c_stops_a_whole_space_bound_at_once(tmp_path):
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     cmd = [sys.executable, "-m", "flightopt", "bound", "--scenario", "demo", "--levels", "33-41", "--mach-step", "20",
            "--speed-step", "80", "--out", str(tmp_path / "b")]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    # SIGINT as a terminal delivers it: a test run started in the background (a non-interactive shell's `&`)
+    # passes its children SIGINT ignored, and Python then installs no handler
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     time.sleep(8.0)                         # scenario, forecast and kernels loaded: the search runs (about 90 s)
     assert proc.poll() is None
     t0 = time.perf_counter()
