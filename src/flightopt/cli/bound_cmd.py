@@ -7,28 +7,29 @@ import click
 from flightopt.cli._helpers import SCENARIO_HELP, FiniteFloatRange, console, scenario_named
 
 
-def _levels(value: str | None) -> tuple[int, int] | None:
+def _span(value: str | None, number, give: str, inside, need: str) -> tuple | None:
+    """LOW-HIGH parsed with ``number``; ``give``: how to write it, ``inside(lo, hi)``: the allowed range, ``need``:
+    that range in words."""
     if value is None:
         return None
     try:
-        lo, hi = (int(x) for x in value.split("-"))
+        lo, hi = (number(x) for x in value.split("-"))
     except ValueError:
-        raise click.BadParameter(f"{value!r}: give LOW-HIGH in thousands of ft, e.g. 31-41") from None
-    if not 0 < lo <= hi <= 60:
-        raise click.BadParameter(f"{value!r}: need 0 < LOW <= HIGH <= 60 (thousands of ft)")
+        raise click.BadParameter(f"{value!r}: give LOW-HIGH {give}") from None
+    if not inside(lo, hi):
+        raise click.BadParameter(f"{value!r}: need {need}")
     return lo, hi
 
 
+def _levels(value: str | None) -> tuple[int, int] | None:
+    return _span(value, int, "in thousands of ft, e.g. 31-41", lambda lo, hi: 0 < lo <= hi <= 60,
+                 "0 < LOW <= HIGH <= 60 (thousands of ft)")
+
+
 def _machs(value: str | None) -> tuple[int, int] | None:
-    if value is None:
-        return None
-    try:
-        lo, hi = (float(x) for x in value.split("-"))
-    except ValueError:
-        raise click.BadParameter(f"{value!r}: give LOW-HIGH as Mach numbers, e.g. 0.76-0.88") from None
-    if not 0.0 < lo <= hi < 1.0:
-        raise click.BadParameter(f"{value!r}: need 0 < LOW <= HIGH < 1 (Mach)")
-    return round(lo * 1000), round(hi * 1000)
+    span = _span(value, float, "as Mach numbers, e.g. 0.76-0.88", lambda lo, hi: 0.0 < lo <= hi < 1.0,
+                 "0 < LOW <= HIGH < 1 (Mach)")
+    return None if span is None else (round(span[0] * 1000), round(span[1] * 1000))
 
 
 @click.command("bound")
